@@ -81,8 +81,14 @@ def test_default_demonstrations_give_every_event_a_command():
     assert set(cmds) <= shown and len(cmds) >= 0.8 * len(shown)
     for ec in cmds.values():
         assert all(math.isfinite(v) for v in (*ec.command.velocity, *ec.command.force))
-        if ec.source == ID["a-4"]:  # head on the floor: pressing along the floor normal
-            assert ec.command.selection[0] == 0 and ec.command.force[0] > 1.0
+        # A force-controlled axis is one the demonstrations loaded (> 0.5 N).
+        for axis in (0, 1):
+            if ec.command.selection[axis] == 0:
+                assert abs(ec.command.force[axis]) > 0.5
+        # Every demonstrated event knows where it happened and how it was reached.
+        assert ec.aim is not None and ec.speed > 0 and len(ec.paths) == ec.segments
+        ends = np.array([p[-1] for p in ec.paths])
+        assert np.allclose(ec.aim, np.median(ends, axis=0), atol=1e-9)
 
 
 def test_undemonstrated_event_from_geometry():

@@ -1,5 +1,6 @@
 """DiscreteEventController: the next event's command, in a small Diagram with the planner."""
 
+import numpy as np
 import pytest
 from pydrake.common.value import AbstractValue
 from pydrake.systems.analysis import Simulator
@@ -7,7 +8,7 @@ from pydrake.systems.framework import DiagramBuilder
 
 from hds_pbd.contact.formations import load_spindle_catalogue
 from hds_pbd.control.command import TaskCommand
-from hds_pbd.control.synthesis import EventCommand
+from hds_pbd.control.synthesis import EventCommand, PathFollower, thin_path
 from hds_pbd.systems import ContactStateReplay
 from hds_pbd.systems.discrete_event_controller import HOLD, DiscreteEventController
 
@@ -17,23 +18,81 @@ PUSH = TaskCommand(selection=(0, 1, 1), velocity=(0, 0.01, 0), force=(4, 0, 0), 
 STORED = {(ID["a-4"], ID["a-4+d-4"]): EventCommand(ID["a-4"], ID["a-4+d-4"], PUSH, True, 3)}
 
 
+def _update(dec, ctx):
+    """One periodic update, as the simulator would make it."""
+    state = ctx.get_mutable_state()
+    dec.CalcForcedUnrestrictedUpdate(ctx, state)
+
+
 def test_ports_and_commands_from_fixed_inputs():
     dec = DiscreteEventController(STORED, CAT)
-    assert [dec.get_input_port(i).get_name() for i in range(2)] == ["formation", "event_path"]
+    assert [dec.get_input_port(i).get_name() for i in range(3)] == [
+        "formation",
+        "event_path",
+        "spindle_pose",
+    ]
     assert [dec.get_output_port(i).get_name() for i in range(2)] == ["command", "event"]
     ctx = dec.CreateDefaultContext()
     plan = (ID["a-4"], ID["a-4+d-4"], ID["seated"])
     dec.GetInputPort("event_path").FixValue(ctx, AbstractValue.Make(plan))
     dec.GetInputPort("formation").FixValue(ctx, AbstractValue.Make(ID["a-4"]))
+    assert dec.GetOutputPort("command").Eval(ctx) == HOLD  # nothing sampled yet
+    _update(dec, ctx)
+    # No aim stored and the pose unconnected: the stored command as it is.
     assert dec.GetOutputPort("command").Eval(ctx) is PUSH
     assert dec.GetOutputPort("event").Eval(ctx) == (ID["a-4"], ID["a-4+d-4"])
     # Off the plan (the planner has not replanned yet): hold.
     dec.GetInputPort("formation").FixValue(ctx, AbstractValue.Make(ID["no contact"]))
+    _update(dec, ctx)
     assert dec.GetOutputPort("command").Eval(ctx) == HOLD
     assert dec.GetOutputPort("event").Eval(ctx) == ()
     # At the goal: hold.
     dec.GetInputPort("event_path").FixValue(ctx, AbstractValue.Make((ID["seated"],)))
     dec.GetInputPort("formation").FixValue(ctx, AbstractValue.Make(ID["seated"]))
+    _update(dec, ctx)
+    assert dec.GetOutputPort("command").Eval(ctx) == HOLD
+    assert dec.compute_time_s > 0.0
+
+
+def test_steers_along_the_demonstrated_path_from_the_sensed_pose():
+    # A path along +x then +y; the event's pose at its end.
+    path = np.array([[0.0, 0.0, 0.0], [0.01, 0.0, 0.0], [0.02, 0.0, 0.0], [0.02, 0.01, 0.0]])
+    free = TaskCommand(velocity=(0.01, 0.0, 0.0))
+    a, b = ID["no contact"], ID["a-4"]
+    ec = EventCommand(
+        a,
+        b,
+        free,
+        True,
+        1,
+        aim=(0.02, 0.01, 0.0),
+        approach=(0.0, 1.0),
+        speed=0.01,
+        paths=(thin_path(path, 0.05),),
+    )
+    dec = DiscreteEventController({(a, b): ec}, CAT, follower=PathFollower(lookahead_m=0.004))
+    ctx = dec.CreateDefaultContext()
+    dec.GetInputPort("event_path").FixValue(ctx, AbstractValue.Make((a, b, ID["seated"])))
+    dec.GetInputPort("formation").FixValue(ctx, AbstractValue.Make(a))
+    # At the start, 1 mm off the path in -y: heads 4 mm ahead along it, back toward it.
+    dec.GetInputPort("spindle_pose").FixValue(ctx, [0.0, -0.001, 0.0, 0.0])
+    _update(dec, ctx)
+    v = np.array(dec.GetOutputPort("command").Eval(ctx).velocity)
+    assert np.linalg.norm(v[:2]) == pytest.approx(0.01)
+    assert v[0] > 0.9 * 0.01 and v[1] > 0  # forward, and back onto the path
+    # Near the corner, the pursuit point has turned to +y.
+    dec.GetInputPort("spindle_pose").FixValue(ctx, [0.019, 0.0, 0.0, 0.0])
+    _update(dec, ctx)
+    v = np.array(dec.GetOutputPort("command").Eval(ctx).velocity)
+    assert v[1] > v[0] > 0
+    # Past the end: the event pose pushed on along the approach, slowing within 2 mm.
+    dec.GetInputPort("spindle_pose").FixValue(ctx, [0.02, 0.0125, 0.0, 0.0])
+    _update(dec, ctx)
+    v = np.array(dec.GetOutputPort("command").Eval(ctx).velocity)
+    assert v[1] == pytest.approx(0.01 * 0.0005 / 0.002, rel=1e-6) and abs(v[0]) < 1e-12
+    # A NaN from the sensor: hold, never a NaN command.
+    dec.GetInputPort("spindle_pose").FixValue(ctx, [np.nan, 0.0, 0.0, 0.0])
+    _update(dec, ctx)
     assert dec.GetOutputPort("command").Eval(ctx) == HOLD
 
 
@@ -69,6 +128,8 @@ def test_with_the_planner_in_a_diagram(tmp_path):
     sim = Simulator(diagram)
     sim.Initialize()
     ctx = dec.GetMyContextFromRoot(sim.get_context())
+    # Updates are simultaneous: the controller sees the plan one period after the planner.
+    sim.AdvanceTo(0.01)
     assert dec.GetOutputPort("event").Eval(ctx) == (a, b)
     assert dec.GetOutputPort("command").Eval(ctx) is PUSH
     sim.AdvanceTo(0.15)  # b entered: the planner advanced, the next event is b -> seated

@@ -1,13 +1,18 @@
 """Per-event commands for the Discrete Event Controller, synthesised from demonstrations.
 
 For each event i -> j the demonstrations show (seed 001 §4), the command u(t) that should
-make it happen again is taken from the demonstrated trajectories of that event: while in
-formation i, the directions its contacts constrain are force-controlled with the contact
-force the demonstrator kept, and the others velocity-controlled with the demonstrator's
-velocity (its direction and, scaled, its magnitude). The task frame is turned
-(``frame_yaw``) so that its x axis lies along the formation's main contact normal. An event
-never demonstrated (exploration) gets a command from the two formations' geometry: move
-from a pose of i toward a pose of j at a nominal speed, pressing lightly on i's contacts.
+make it happen again is taken from the demonstrated trajectories of that event. The task
+frame is turned (``frame_yaw``) so that its x axis lies along formation i's main contact
+normal. A contact direction is force-controlled, with the contact force the demonstrator
+kept, where the demonstrations held the spindle still along it (it is constrained: less
+than ``still_m`` of travel over the segment) while loading it (more than ``loaded_n``);
+every other axis is velocity-controlled with the demonstrator's velocity: its direction
+and, scaled, its magnitude. Each command also keeps where the event happened (the median
+pose at which j was entered, ``aim``) and the demonstrated speed, so that the Discrete
+Event Controller can steer the velocity axes toward that pose from wherever the robot is
+(:class:`PathFollower`), rather than replaying a direction blindly. An event never
+demonstrated (exploration) gets a command from the two formations' geometry: move from a
+pose of i toward a pose of j at a nominal speed, pressing lightly on i's contacts.
 
 Plain Python: recordings and the formation catalogue in, :class:`EventCommand` out. Only the
 sensed signals of a recording are read (pose and support forces), and the recognised state
@@ -18,7 +23,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -46,6 +51,18 @@ class EventCommand:
     duration_s
         Mean demonstrated time from entering ``source`` to entering ``target`` (NaN when
         not demonstrated).
+    aim
+        World pose (x m, y m, θ rad) at which ``target`` was entered (median over the
+        segments), or ``None``: the command is then issued as it is.
+    approach
+        Unit world direction (x, y) of the demonstrated motion at the event, shape (2,):
+        where to keep going once ``aim`` is reached and the event has not happened yet.
+    speed
+        Demonstrated speed toward the event (already scaled), m/s.
+    paths
+        The demonstrated trajectories of the event, each an array (n, 3) of world poses
+        (x m, y m, θ rad) from entering ``source`` to entering ``target``, thinned to about
+        one point per millimetre: what :class:`PathFollower` steers along.
     """
 
     source: str
@@ -54,6 +71,10 @@ class EventCommand:
     demonstrated: bool
     segments: int = 0
     duration_s: float = math.nan
+    aim: tuple[float, float, float] | None = None
+    approach: tuple[float, float] = (0.0, 0.0)
+    speed: float = 0.0
+    paths: tuple[np.ndarray, ...] = field(default=(), compare=False, repr=False)
 
 
 def contact_normals(
@@ -86,12 +107,23 @@ def _rotate(yaw: float, xy: np.ndarray) -> np.ndarray:
 
 
 def _command(
-    yaw: float, fixed: int, velocity_w: np.ndarray, omega: float, force_w: np.ndarray
+    yaw: float,
+    fixed: int | tuple[int, int],
+    velocity_w: np.ndarray,
+    omega: float,
+    force_w: np.ndarray,
 ) -> TaskCommand:
-    """A TaskCommand in the frame turned by ``yaw``: the first ``fixed`` axes force-controlled."""
+    """A TaskCommand in the frame turned by ``yaw``.
+
+    ``fixed`` is either how many of the frame's first axes are force-controlled, or the
+    selection (1 = velocity) of its x and y axes.
+    """
     v = _rotate(yaw, velocity_w)
     f = _rotate(yaw, force_w)
-    selection = (0 if fixed >= 1 else 1, 0 if fixed >= 2 else 1, 1)
+    if isinstance(fixed, tuple):
+        selection = (int(fixed[0]), int(fixed[1]), 1)
+    else:
+        selection = (0 if fixed >= 1 else 1, 0 if fixed >= 2 else 1, 1)
     return TaskCommand(
         selection=selection,
         velocity=(float(v[0]), float(v[1]), float(omega)),
@@ -119,6 +151,8 @@ def synthesise_commands(
     geometry: TaskGeometry | None = None,
     speed_scale: float = 1.0,
     tail_fraction: float = 0.5,
+    still_m: float = 0.003,
+    loaded_n: float = 0.5,
 ) -> dict[tuple[str, str], EventCommand]:
     """The command of every demonstrated event.
 
@@ -136,6 +170,11 @@ def synthesise_commands(
     tail_fraction
         The last part of each segment whose motion is averaged (the part that makes the
         event happen), 0-1.
+    still_m
+        Travel along a contact direction (median over the segments, m) below which the
+        direction counts as held still by the contact.
+    loaded_n
+        Mean force along a contact direction (N) above which it counts as loaded.
     """
     g = geometry or TaskGeometry()
     sums: dict[tuple[str, str], dict] = {}
@@ -150,11 +189,18 @@ def synthesise_commands(
                 continue
             k0 = a + int((b - a) * (1.0 - tail_fraction))
             force = rec.forces[a:b, :2].mean(0) + rec.forces[a:b, 2:].mean(0)
-            acc = sums.setdefault((src, dst), {"v": [], "w": [], "f": [], "t": []})
+            acc = sums.setdefault(
+                (src, dst), {"v": [], "w": [], "f": [], "t": [], "aim": [], "d": [], "s": []}
+            )
             acc["v"].append(vel[k0:b, :2].mean(0))
             acc["w"].append(float(vel[k0:b, 2].mean()))
             acc["f"].append(force)
             acc["t"].append(float(rec.times[b] - rec.times[a]))
+            acc["aim"].append(smooth[b, :3])
+            acc["d"].append(smooth[b, :2] - smooth[a, :2])
+            travel = np.linalg.norm(np.diff(smooth[a : b + 1, :2], axis=0), axis=1).sum()
+            acc["s"].append(travel / max(float(rec.times[b] - rec.times[a]), 1e-9))
+            acc.setdefault("p", []).append(thin_path(smooth[a : b + 1, :3], g.half_length))
     out: dict[tuple[str, str], EventCommand] = {}
     for (src, dst), acc in sums.items():
         formation = catalogue.by_id(src)
@@ -163,15 +209,143 @@ def synthesise_commands(
         v = speed_scale * np.mean(acc["v"], axis=0)
         w = speed_scale * float(np.mean(acc["w"]))
         f = np.mean(acc["f"], axis=0)
+        # Which contact directions the demonstrations held still while loading.
+        travel = np.abs([_rotate(yaw, d) for d in acc["d"]])
+        travel = np.median(travel, axis=0)
+        load = np.abs(_rotate(yaw, f))
+        selection = tuple(
+            0 if (axis < fixed and travel[axis] < still_m and load[axis] > loaded_n) else 1
+            for axis in (0, 1)
+        )
+        speed = np.linalg.norm(v)
         out[(src, dst)] = EventCommand(
             source=src,
             target=dst,
-            command=_command(yaw, fixed, v, w, f),
+            command=_command(yaw, selection, v, w, f),
             demonstrated=True,
             segments=len(acc["v"]),
             duration_s=float(np.mean(acc["t"])),
+            aim=tuple(float(x) for x in np.median(acc["aim"], axis=0)),
+            approach=tuple(float(x) for x in (v / speed if speed > 1e-9 else np.zeros(2))),
+            speed=float(speed_scale * np.median(acc["s"])),
+            paths=tuple(acc["p"]),
         )
     return out
+
+
+def thin_path(poses: np.ndarray, half_length: float, step_m: float = 0.001) -> np.ndarray:
+    """Poses (n, 3) thinned to about one per ``step_m`` of C-space travel (ends kept)."""
+    poses = np.asarray(poses, float)
+    if len(poses) < 2:
+        return poses.copy()
+    w = np.array([1.0, 1.0, half_length])
+    travel = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(poses * w, axis=0), axis=1))])
+    keep = [0]
+    for k in range(1, len(poses) - 1):
+        if travel[k] - travel[keep[-1]] >= step_m:
+            keep.append(k)
+    keep.append(len(poses) - 1)
+    return poses[keep].copy()
+
+
+@dataclass(frozen=True)
+class FollowState:
+    """Where a :class:`PathFollower` is: which demonstrated path, and how far along it."""
+
+    path: int = -1
+    index: int = 0
+
+
+class PathFollower:
+    """Steers along an event's demonstrated trajectory from wherever the robot is.
+
+    At the first call for an event it takes the demonstrated path that passes nearest
+    the current pose, then pursues a point ``lookahead_m`` ahead of the nearest point on
+    it (never moving back along it); past its end, the event's pose pushed ``overshoot_m``
+    on along the demonstrated approach. Distances are in C-space metres: yaw weighs by
+    ``half_length``.
+
+    Parameters
+    ----------
+    lookahead_m, overshoot_m, slow_m
+        Pursuit distance ahead, push past the event pose, slow-down radius at the end, m.
+    max_omega
+        Bound on the yaw rate, rad/s.
+    half_length
+        Length that weighs yaw against translation, m.
+    """
+
+    def __init__(
+        self,
+        *,
+        lookahead_m: float = 0.004,
+        overshoot_m: float = 0.003,
+        slow_m: float = 0.002,
+        max_omega: float = 0.5,
+        half_length: float = 0.05,
+    ) -> None:
+        self.lookahead_m = lookahead_m
+        self.overshoot_m = overshoot_m
+        self.slow_m = slow_m
+        self.max_omega = max_omega
+        self._w = np.array([1.0, 1.0, half_length])
+
+    def _nearest(self, path: np.ndarray, pose: np.ndarray, start: int = 0) -> tuple[int, float]:
+        d = np.linalg.norm((path[start:] - pose) * self._w, axis=1)
+        k = int(np.argmin(d))
+        return start + k, float(d[k])
+
+    def target(
+        self, event: EventCommand, pose: np.ndarray, state: FollowState
+    ) -> tuple[np.ndarray, bool, FollowState]:
+        """The pose to head for (3,), whether it is the final one, and the new state."""
+        pose = np.asarray(pose, float)[:3]
+        if event.aim is None:
+            raise ValueError(f"event {event.source}->{event.target} has no pose to steer to")
+        end = np.array(event.aim) + self.overshoot_m * np.array([*event.approach, 0.0])
+        if not event.paths:
+            return end, True, state
+        if state.path < 0:
+            best = min(
+                range(len(event.paths)), key=lambda i: self._nearest(event.paths[i], pose)[1]
+            )
+            state = FollowState(best, self._nearest(event.paths[best], pose)[0])
+        path = event.paths[state.path]
+        k, _ = self._nearest(path, pose, state.index)
+        state = FollowState(state.path, k)
+        ahead = np.linalg.norm(np.diff(path[k:] * self._w, axis=0), axis=1).cumsum()
+        j = int(np.searchsorted(ahead, self.lookahead_m))
+        if j >= len(ahead):
+            return end, True, state
+        return path[k + 1 + j], False, state
+
+    def velocity(
+        self, event: EventCommand, pose: np.ndarray, state: FollowState
+    ) -> tuple[np.ndarray, FollowState]:
+        """World velocity set-point (vx m/s, vy m/s, ω rad/s) and the new state."""
+        goal, final, state = self.target(event, pose, state)
+        e = goal - np.asarray(pose, float)[:3]
+        e[2] = math.remainder(e[2], 2.0 * math.pi)
+        dist = float(np.linalg.norm(e * self._w))
+        if dist < 1e-9:
+            return np.zeros(3), state
+        speed = event.speed * (min(1.0, dist / self.slow_m) if final else 1.0)
+        v = speed * e / dist
+        v[2] = float(np.clip(speed * e[2] / dist, -self.max_omega, self.max_omega))
+        return v, state
+
+
+def followed_command(event: EventCommand, velocity_world: np.ndarray) -> TaskCommand:
+    """The event's command with its velocity axes set to ``velocity_world`` (3,)."""
+    c = event.command
+    v = _rotate(c.frame_yaw, np.asarray(velocity_world[:2], float))
+    velocity = tuple(float(v[i]) if c.selection[i] else 0.0 for i in (0, 1))
+    return TaskCommand(
+        selection=c.selection,
+        velocity=(*velocity, float(velocity_world[2])),
+        force=c.force,
+        frame_yaw=c.frame_yaw,
+    )
 
 
 def geometric_command(
@@ -201,11 +375,15 @@ def geometric_command(
         if (normals.size)
         else np.zeros(2)
     )
+    direction = d[:2] / max(math.hypot(d[0], d[1]), 1e-9)
     return EventCommand(
         source=source,
         target=target,
         command=_command(yaw, fixed, step[:2], float(step[2]), force),
         demonstrated=False,
+        aim=(float(qb[0]), float(qb[1]), float(qb[2])),
+        approach=(float(direction[0]), float(direction[1])),
+        speed=float(speed),
     )
 
 
@@ -225,6 +403,8 @@ def command_table(commands: Mapping[tuple[str, str], EventCommand]) -> list[dict
                 "velocity": list(c.velocity),
                 "force": list(c.force),
                 "frame_yaw": c.frame_yaw,
+                "aim": None if ec.aim is None else list(ec.aim),
+                "speed": ec.speed,
             }
         )
     return rows

@@ -2,21 +2,35 @@
 
 from __future__ import annotations
 
+import time
 from collections.abc import Mapping
 
+import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import Context, LeafSystem
+from pydrake.systems.framework import Context, EventStatus, LeafSystem, State
 
 from hds_pbd.contact.formations import FormationCatalogue
 from hds_pbd.control.command import TaskCommand
-from hds_pbd.control.synthesis import EventCommand, geometric_command
+from hds_pbd.control.synthesis import (
+    EventCommand,
+    FollowState,
+    PathFollower,
+    followed_command,
+    geometric_command,
+)
 
 HOLD = TaskCommand()
 """The command at the goal, or without a plan: every axis velocity-controlled at rest."""
 
 
 class DiscreteEventController(LeafSystem):
-    """Issues the stored command of the next event of the plan.
+    """Issues the stored command of the next event of the plan, steered from the sensed pose.
+
+    Every ``period_s`` (and at initialisation) it reads the current formation, the plan and
+    the sensed spindle pose, and holds u(t) until the next update: the command of the
+    event ``formation -> next planned state``, its velocity axes steered along the
+    trajectory by which the demonstrations made that event happen
+    (:class:`~hds_pbd.control.synthesis.PathFollower`).
 
     Ports
     -----
@@ -24,6 +38,9 @@ class DiscreteEventController(LeafSystem):
         The current formation γ(k) (from the Process Monitor).
     event_path (input, abstract ``tuple[str, ...]``)
         The planned states σ(k) from the current one to the goal (from the planner).
+    spindle_pose (input, vector 4)
+        Sensed spindle pose (x m, y m, θ rad, δ m). Left unconnected, the stored commands
+        are issued unsteered.
     command (output, abstract :class:`~hds_pbd.control.command.TaskCommand`)
         u(t): the command of the event ``formation -> next planned state``; for an event
         with no stored command, one from the two formations' geometry; :data:`HOLD` at the
@@ -38,21 +55,54 @@ class DiscreteEventController(LeafSystem):
         :func:`~hds_pbd.control.synthesis.synthesise_commands`.
     catalogue
         The formations, for undemonstrated events' geometric commands.
+    period_s
+        Update period, s (the sensor or monitor rate).
+    follower
+        How to steer along the demonstrated trajectories (default
+        :class:`~hds_pbd.control.synthesis.PathFollower` ()).
+
+    Attributes
+    ----------
+    compute_time_s
+        Wall time spent in this system's updates since construction, s (diagnostics, not
+        state: it does not roll back with a context).
     """
 
     def __init__(
-        self, commands: Mapping[tuple[str, str], EventCommand], catalogue: FormationCatalogue
+        self,
+        commands: Mapping[tuple[str, str], EventCommand],
+        catalogue: FormationCatalogue,
+        *,
+        period_s: float = 0.005,
+        follower: PathFollower | None = None,
     ) -> None:
         super().__init__()
+        if not period_s > 0:
+            raise ValueError(f"DiscreteEventController period_s must be > 0, got {period_s!r}")
         self._commands = dict(commands)
         self._catalogue = catalogue
+        self._follower = follower or PathFollower()
         self._fallback: dict[tuple[str, str], EventCommand] = {}
+        self.compute_time_s = 0.0
         self._formation = self.DeclareAbstractInputPort("formation", AbstractValue.Make(""))
         self._path = self.DeclareAbstractInputPort("event_path", AbstractValue.Make(()))
+        self._pose = self.DeclareVectorInputPort("spindle_pose", 4)
+        self._state = self.DeclareAbstractState(AbstractValue.Make((HOLD, (), FollowState())))
+        self.DeclareInitializationUnrestrictedUpdateEvent(self._update)
+        self.DeclarePeriodicUnrestrictedUpdateEvent(period_s, 0.0, self._update)
+        self.DeclareForcedUnrestrictedUpdateEvent(self._update)  # one update on request
         self.DeclareAbstractOutputPort(
-            "command", lambda: AbstractValue.Make(HOLD), self._calc_command
+            "command",
+            lambda: AbstractValue.Make(HOLD),
+            self._calc_command,
+            prerequisites_of_calc={self.abstract_state_ticket(self._state)},
         )
-        self.DeclareAbstractOutputPort("event", lambda: AbstractValue.Make(()), self._calc_event)
+        self.DeclareAbstractOutputPort(
+            "event",
+            lambda: AbstractValue.Make(()),
+            self._calc_event,
+            prerequisites_of_calc={self.abstract_state_ticket(self._state)},
+        )
 
     def command_for(self, source: str, target: str) -> EventCommand:
         """The stored command of ``source -> target``, or a geometric one (memoised)."""
@@ -64,16 +114,33 @@ class DiscreteEventController(LeafSystem):
             self._fallback[key] = geometric_command(self._catalogue, source, target)
         return self._fallback[key]
 
-    def _event(self, context: Context) -> tuple[str, str] | tuple[()]:
+    def _update(self, context: Context, state: State) -> EventStatus:
+        start = time.perf_counter()
         current = self._formation.Eval(context)
         path = self._path.Eval(context)
+        _, last_event, follow = context.get_abstract_state(0).get_value()
         if len(path) < 2 or path[0] != current:
-            return ()
-        return (path[0], path[1])
+            value = (HOLD, (), FollowState())
+        else:
+            event = (path[0], path[1])
+            if event != last_event:
+                follow = FollowState()
+            stored = self.command_for(*event)
+            command = stored.command
+            if self._pose.HasValue(context) and stored.aim is not None:
+                pose = np.asarray(self._pose.Eval(context))
+                if np.all(np.isfinite(pose)):
+                    v, follow = self._follower.velocity(stored, pose, follow)
+                    command = followed_command(stored, v)
+                else:
+                    command = HOLD
+            value = (command, event, follow)
+        state.get_mutable_abstract_state(0).set_value(value)
+        self.compute_time_s += time.perf_counter() - start
+        return EventStatus.Succeeded()
 
     def _calc_command(self, context: Context, output: AbstractValue) -> None:
-        event = self._event(context)
-        output.set_value(HOLD if not event else self.command_for(*event).command)
+        output.set_value(context.get_abstract_state(0).get_value()[0])
 
     def _calc_event(self, context: Context, output: AbstractValue) -> None:
-        output.set_value(self._event(context))
+        output.set_value(context.get_abstract_state(0).get_value()[1])
