@@ -10,6 +10,7 @@ system keeps the current plan in its abstract state; at each update it
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 from pydrake.common.value import AbstractValue
@@ -77,6 +78,7 @@ class EventPathPlanner(LeafSystem):
 
     def __init__(self, planner: Planner, period_s: float = 0.01) -> None:
         super().__init__()
+        self.compute_time_s = 0.0  # wall time in updates, s (diagnostics, not state)
         if not period_s > 0:
             raise ValueError(f"period_s must be > 0, got {period_s!r}")
         self._planner = planner
@@ -142,6 +144,13 @@ class EventPathPlanner(LeafSystem):
         return EventStatus.Succeeded()
 
     def _update(self, context: Context, state: State) -> EventStatus:
+        start = time.perf_counter()
+        try:
+            return self._step(context, state)
+        finally:
+            self.compute_time_s += time.perf_counter() - start
+
+    def _step(self, context: Context, state: State) -> EventStatus:
         current = self._contact_state.Eval(context)
         held = self._held(context)
         if current == held.current:

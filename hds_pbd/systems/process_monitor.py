@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -55,6 +56,7 @@ class ProcessMonitor(LeafSystem):
 
     def __init__(self, monitor: ContactMonitor | None = None, period_s: float = 0.001) -> None:
         super().__init__()
+        self.compute_time_s = 0.0  # wall time in updates, s (diagnostics, not state)
         if not period_s > 0:
             raise ValueError(f"period_s must be > 0, got {period_s!r}")
         self._monitor = monitor if monitor is not None else make_monitor("geometric")
@@ -85,6 +87,13 @@ class ProcessMonitor(LeafSystem):
         return self._monitor
 
     def _update(self, context: Context, state: State) -> EventStatus:
+        start = time.perf_counter()
+        try:
+            return self._step(context, state)
+        finally:
+            self.compute_time_s += time.perf_counter() - start
+
+    def _step(self, context: Context, state: State) -> EventStatus:
         held: ProcessMonitorState = context.get_abstract_state(self._index).get_value()
         forces = np.concatenate([self._left.Eval(context), self._right.Eval(context)])
         t = context.get_time()
