@@ -7,7 +7,8 @@ from collections.abc import Sequence
 
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import ConstantValueSource
+import numpy as np
+from pydrake.systems.primitives import Adder, ConstantValueSource, ConstantVectorSource
 
 from hds_pbd.control.command import TaskCommand
 from hds_pbd.control.hybrid import HybridGains
@@ -43,6 +44,8 @@ def MakeHybridControlDiagram(
     period: float = 0.001,
     meshcat=None,
     dims: TaskDimensions = DIMENSIONS,
+    plant_dims: TaskDimensions | None = None,
+    pose_bias: Sequence[float] | None = None,
 ) -> Diagram:
     """Plant (Scorbot holding the spindle) + sensors + hybrid force-velocity controller.
 
@@ -61,6 +64,15 @@ def MakeHybridControlDiagram(
         Controller update period, s.
     meshcat : pydrake.geometry.Meshcat, optional
         Adds the scene and contact visualization.
+    dims : TaskDimensions
+        The dimensions the controller's model assumes.
+    plant_dims : TaskDimensions, optional
+        The dimensions the simulated world has, when they differ from ``dims`` (a
+        perturbed task: spring stiffness, friction, robot placement); default ``dims``.
+    pose_bias : sequence of float, shape (4,), optional
+        Added to the sensed spindle pose (x m, y m, θ rad, δ m): a position sensor whose
+        frame is off the supports' (with the robot's base moved by the opposite amount,
+        the supports are displaced relative to sensor and robot).
 
     Returns
     -------
@@ -79,7 +91,7 @@ def MakeHybridControlDiagram(
         )
     scenario = torque_controlled(scenario)
     builder = DiagramBuilder()
-    plant, scene_graph = MakeScorbotSpindlePlant(scenario, builder, dims)
+    plant, scene_graph = MakeScorbotSpindlePlant(scenario, builder, plant_dims or dims)
     arm = plant.GetModelInstanceByName(ARM_INSTANCE)
     pose, force = AddSpindleSensors(scenario, builder, plant)
     controller = builder.AddNamedSystem(
@@ -102,7 +114,15 @@ def MakeHybridControlDiagram(
             source = TaskCommandSchedule(command)
         builder.AddNamedSystem("command", source)
         builder.Connect(source.get_output_port(0), controller.GetInputPort("command"))
-    builder.ExportOutput(pose.GetOutputPort("measured_pose"), "sensors.spindle_pose")
+    measured = pose.GetOutputPort("measured_pose")
+    if pose_bias is not None:
+        bias = np.asarray(pose_bias, float).reshape(4)
+        adder = builder.AddNamedSystem("pose_bias", Adder(2, 4))
+        offset = builder.AddNamedSystem("pose_offset", ConstantVectorSource(bias))
+        builder.Connect(measured, adder.get_input_port(0))
+        builder.Connect(offset.get_output_port(), adder.get_input_port(1))
+        measured = adder.get_output_port()
+    builder.ExportOutput(measured, "sensors.spindle_pose")
     builder.ExportOutput(force.GetOutputPort("left_force"), "sensors.left_support_force")
     builder.ExportOutput(force.GetOutputPort("right_force"), "sensors.right_support_force")
     builder.ExportOutput(pose.GetOutputPort("true_pose"), "truth.spindle_pose")
