@@ -17,6 +17,8 @@ _EXPORTS = {
     "RESULT_COLUMNS": "hds_pbd.experiment.runner",
     "load_results": "hds_pbd.experiment.runner",
     "run_trials": "hds_pbd.experiment.runner",
+    "summarise": "hds_pbd.experiment.stats",
+    "wilson_interval": "hds_pbd.experiment.stats",
 }
 
 __all__ = sorted(_EXPORTS)
