@@ -19,6 +19,7 @@ _EXPORTS = {
     "run_trials": "hds_pbd.experiment.runner",
     "summarise": "hds_pbd.experiment.stats",
     "wilson_interval": "hds_pbd.experiment.stats",
+    "write_report": "hds_pbd.experiment.report",
 }
 
 __all__ = sorted(_EXPORTS)
