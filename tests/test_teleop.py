@@ -195,6 +195,36 @@ def test_set_point_stays_in_the_workspace_and_on_the_leash():
     np.testing.assert_allclose(desired, [-0.03, -0.08, -0.06, 0.0, 0.0, 0.0], atol=1e-12)
 
 
+INSERTION_SCRIPT = """\
+# A teleoperated direct-head insertion: tilt and approach, head toward the left rebate,
+# swing level while the head compresses the spindle in the rebate, then across into the
+# right rebate; the session ends once seated for 1 s.
+steps:
+  - {t: 0.0, vx: 0.0355, vy: 0.0212, vtheta: -0.1667}
+  - {t: 1.5}
+  - {t: 1.7, vx: -0.0188, vy: 0.0435}
+  - {t: 2.5}
+  - {t: 2.7, vx: -0.0291, vy: 0.0074}
+  - {t: 3.7}
+  - {t: 3.9, vx: -0.0311, vy: 0.022, vtheta: 0.1667}
+  - {t: 5.4}
+  - {t: 5.6, vx: 0.035}
+  - {t: 6.6}
+"""
+
+
+def test_scripted_teleoperation_seats_the_spindle():
+    session = run_teleop(parse_teleop_script(INSERTION_SCRIPT), time_limit=12.0)
+    rec = session.recording
+    assert session.stop_reason == "seated"
+    assert 7.0 < session.simulated_s < 8.5
+    assert rec.header["seated"] and rec.truth[-1] == "1"
+    # The spindle was compressed by pushing its head into the left rebate (the hand has no
+    # δ command), with the leash bounding the push.
+    assert rec.poses[:, 3].max() > 0.03
+    assert 3.0 < np.abs(rec.forces[:, 0]).max() < 17.0
+
+
 # --- the keyboard and the gamepad, through a real (local) Meshcat ---------------------------
 def test_keyboard_maps_each_key_to_its_step(meshcat):
     keyboard = MeshcatKeyboard(meshcat)
