@@ -22,8 +22,10 @@ Devices
 -------
 :class:`MeshcatKeyboard`
     Meshcat buttons bound to keys (``Meshcat.AddButton(name, keycode)``: a key press clicks
-    the button; a held key clicks at the keyboard's auto-repeat rate). Each click is one
-    step of the set-point:
+    the button; the page listens to the window's ``keydown`` events without filtering
+    auto-repeats, so a held key clicks at the keyboard's auto-repeat rate). Each click is
+    one step of the set-point (click into the Meshcat window first, so that it has the
+    keyboard):
 
     ========================  =====================================================
     key                       step
