@@ -1,0 +1,24 @@
+# Execution scenarios (hds_pbd.execution.ExecutionConfig); load with
+# hds_pbd.execution.load_execution_config(name). Periods in s, forces in N.
+
+default:
+  plant: scorbot_weld
+  monitor: geometric
+  monitor_period_s: 0.005
+  planner_period_s: 0.005
+  dec_period_s: 0.005
+  controller_period_s: 0.001
+  speed_scale: 0.5
+  time_limit_s: 40.0
+  goal_hold_s: 1.0
+  stuck_s: 12.0
+  max_force_n: 40.0
+  exploration: false
+  cost_model: path-length
+
+# A short run for tests and smoke checks.
+quick:
+  plant: scorbot_weld
+  time_limit_s: 20.0
+  goal_hold_s: 0.5
+  stuck_s: 8.0

@@ -1,0 +1,156 @@
+"""``hds-pbd execute``: one closed-loop run of a disposition's path on the simulated Scorbot."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+from hds_pbd.errors import InputError
+
+__all__ = ["add_execute_parser", "run_execute_command"]
+
+
+def add_execute_parser(subparsers: Any) -> argparse.ArgumentParser:
+    """Add the ``execute`` subcommand to an ``add_subparsers()`` object."""
+    from hds_pbd.costs import DISPOSITIONS
+
+    parser = subparsers.add_parser(
+        "execute",
+        help="run a disposition's path in closed loop on the simulated Scorbot",
+        description=(
+            "Learn from demonstration recordings (state paths and per-event commands), plan "
+            "a disposition's path, and execute it in closed loop: Process Monitor, Event "
+            "Path Planner (replanning on unexpected events), Discrete Event Controller and "
+            "hybrid force-velocity controller on the Scorbot with hydroelastic contact."
+        ),
+    )
+    parser.add_argument(
+        "--demos",
+        nargs="+",
+        metavar="REC.csv",
+        help="demonstration recordings (default: the six bundled ones)",
+    )
+    parser.add_argument(
+        "--task", metavar="TASK.yaml", help="task model (default: the spindle task's)"
+    )
+    parser.add_argument(
+        "--disposition",
+        default="even",
+        choices=list(DISPOSITIONS),
+        help="whose path to plan (default: even)",
+    )
+    parser.add_argument(
+        "--path",
+        metavar="S1-S2-...",
+        help="follow only this state path (e.g. copy a demonstration), no other events",
+    )
+    parser.add_argument("--seed", type=int, default=0, help="perturbation and noise seed")
+    parser.add_argument(
+        "--perturb",
+        metavar="FILE|default",
+        help="perturbation distribution YAML, or 'default' for the bundled one",
+    )
+    parser.add_argument(
+        "--scenario", default="default", help="execution scenario in diagrams/execution.yaml"
+    )
+    parser.add_argument("--time-limit", type=float, metavar="S", help="simulated time limit, s")
+    parser.add_argument(
+        "--exploration", action="store_true", help="plan with exploration on (W_u = 0.3)"
+    )
+    parser.add_argument("--log-dir", metavar="DIR", help="write events.csv and timeline.csv")
+    parser.add_argument(
+        "--meshcat-html", metavar="FILE", help="write a Meshcat replay of the run (HTML)"
+    )
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    parser.set_defaults(run=run_execute_command)
+    return parser
+
+
+def run_execute_command(args: argparse.Namespace) -> str:
+    """Run ``hds-pbd execute``; returns the text to print."""
+    from hds_pbd.execution import (
+        execute,
+        learn_from_recordings,
+        load_execution_config,
+        load_perturbation_distribution,
+        make_planner,
+        sample_perturbation,
+        write_run_logs,
+    )
+
+    overrides: dict[str, Any] = {}
+    if args.time_limit is not None:
+        if not args.time_limit > 0:
+            raise InputError("must be > 0", field="--time-limit", value=args.time_limit)
+        overrides["time_limit_s"] = args.time_limit
+    if args.exploration:
+        overrides["exploration"] = True
+    config = load_execution_config(args.scenario, **overrides)
+    for path in args.demos or []:
+        if not Path(path).is_file():
+            raise InputError("no such file", source=path, field="--demos")
+    learned = learn_from_recordings(
+        args.demos, task=args.task, monitor=config.monitor, speed_scale=config.speed_scale
+    )
+    if args.path is not None:
+        states = args.path.split("-")
+        unknown = [s for s in states if s not in learned.task.states]
+        if unknown:
+            raise InputError("not a state of the task", field="--path", value=unknown[0])
+    planner = make_planner(
+        learned,
+        args.disposition,
+        exploration=config.exploration,
+        cost_model=config.cost_model,
+        path=args.path,
+    )
+    dist = load_perturbation_distribution(args.perturb) if args.perturb else None
+    perturbation = sample_perturbation(dist, args.seed)
+    meshcat = None
+    if args.meshcat_html:
+        from pydrake.geometry import Meshcat
+
+        meshcat = Meshcat()
+        meshcat.StartRecording()
+
+    def progress(t: float, label: str) -> None:
+        print(f"\r  t = {t:5.1f} s  {label:<24}", end="", file=sys.stderr, flush=True)
+
+    result = execute(
+        planner,
+        learned.commands,
+        config,
+        perturbation=perturbation,
+        meshcat=meshcat,
+        progress=None if args.quiet else progress,
+    )
+    if not args.quiet:
+        print(file=sys.stderr)
+    if args.log_dir:
+        write_run_logs(result, args.log_dir)
+    if meshcat is not None:
+        meshcat.StopRecording()
+        meshcat.PublishRecording()
+        Path(args.meshcat_html).write_text(meshcat.StaticHtml(), encoding="utf-8")
+    summary = result.summary()
+    summary["disposition"] = args.disposition
+    summary["seed"] = args.seed
+    summary["perturbation"] = perturbation.as_dict()
+    if args.json:
+        return json.dumps(summary, indent=2)
+    lines = [
+        f"{'success' if result.success else 'failure'}: {result.reason}",
+        f"planned path   {result.path}",
+        f"realised path  {result.realised_path}",
+        f"execution time {result.execution_time:.2f} s (simulated), wall {result.wall_time:.1f} s",
+        f"events {result.events}, replans {result.replans}, "
+        f"max support force {result.max_force:.1f} N",
+        "compute time   "
+        + ", ".join(f"{k} {v:.2f} s" for k, v in result.compute.items())
+        + f" (total {result.compute_time:.2f} s)",
+    ]
+    return "\n".join(lines)

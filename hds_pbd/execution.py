@@ -1,0 +1,934 @@
+"""Closed-loop execution: the HDS loop on the simulated Scorbot, and the outcome of a run.
+
+The execution diagram (:func:`MakeExecutionDiagram`) wires::
+
+    plant (Scorbot + spindle + supports, hydroelastic) -> sensors
+      -> Process Monitor -> Event Path Planner -> Discrete Event Controller
+      -> hybrid force-velocity controller -> plant
+
+The Process Monitor sees the sensed pose and support forces only; the planner replans from
+the recognised formation whenever an event off the plan occurs; the Discrete Event
+Controller issues the command synthesised from the demonstrations for the next planned
+event. A ground-truth labeller runs beside the loop for scoring only (nothing in the loop
+reads it).
+
+:func:`execute` runs one trial and returns an :class:`ExecutionResult`: success (the goal
+formation recognised and held ``goal_hold_s``, and the true pose seated) or failure with
+its reason, the event log, the execution time, the number of replans and the wall time
+spent in the monitor, the planner and the controllers. :func:`run_trial` is the same for
+one picklable dict (a Monte Carlo trial).
+"""
+
+from __future__ import annotations
+
+import dataclasses as dc
+import math
+import time
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hds_pbd.errors import InputError, read_text
+
+__all__ = [
+    "EXECUTION_SCENARIOS",
+    "ExecutionConfig",
+    "ExecutionResult",
+    "MakeExecutionDiagram",
+    "Perturbation",
+    "execute",
+    "load_execution_config",
+    "load_perturbation_distribution",
+    "learn_from_recordings",
+    "make_planner",
+    "most_frequent_path",
+    "run_trial",
+    "sample_perturbation",
+]
+
+EXECUTION_SCENARIOS = Path(__file__).resolve().parent.parent / "diagrams" / "execution.yaml"
+"""The bundled execution scenarios (``default`` and others)."""
+
+_PACKAGED_PERTURB = Path(__file__).resolve().parent / "data" / "perturbations.yaml"
+
+
+@dc.dataclass(frozen=True)
+class ExecutionConfig:
+    """How a run is set up (one entry of ``diagrams/execution.yaml``).
+
+    Attributes
+    ----------
+    plant : str
+        Plant scenario name in ``diagrams/plant.yaml`` (a ``scorbot`` one).
+    monitor : str
+        ``"geometric"`` or ``"learned"``.
+    monitor_period_s, planner_period_s, dec_period_s, controller_period_s : float
+        Update periods of the HDS blocks, s.
+    speed_scale : float
+        Multiplies the demonstrated speeds in the synthesised commands, 1.
+    time_limit_s : float
+        Simulated time after which a run fails with ``time limit``, s.
+    goal_hold_s : float
+        How long the goal formation must be held for success, s.
+    stuck_s : float
+        A run in which no event is recognised for this long fails with ``stuck``, s.
+    max_force_n : float
+        A sensed support force above this ends the run with ``excessive force``, N.
+    exploration : bool
+        Plan with exploration on (W_u = 0.3) or off (W_u = 1000).
+    cost_model : str
+        ``"path-length"`` or ``"measured-time"``.
+    check_s : float
+        Interval at which the outcome conditions are checked and the timeline logged, s.
+    """
+
+    plant: str = "scorbot_weld"
+    monitor: str = "geometric"
+    monitor_period_s: float = 0.005
+    planner_period_s: float = 0.005
+    dec_period_s: float = 0.005
+    controller_period_s: float = 0.001
+    speed_scale: float = 0.5
+    time_limit_s: float = 40.0
+    goal_hold_s: float = 1.0
+    stuck_s: float = 12.0
+    max_force_n: float = 40.0
+    exploration: bool = False
+    cost_model: str = "path-length"
+    check_s: float = 0.01
+
+    def validate(self, source: str = "ExecutionConfig") -> None:
+        """Raise :class:`~hds_pbd.errors.InputError` naming the field at fault."""
+        for f in dc.fields(self):
+            value = getattr(self, f.name)
+            if f.name.endswith(("_s", "_n", "scale")) and not (
+                isinstance(value, (int, float)) and math.isfinite(value) and value > 0
+            ):
+                raise InputError(f"must be a positive number, got {value!r}", source, field=f.name)
+        if self.monitor not in ("geometric", "learned"):
+            raise InputError(
+                f"must be 'geometric' or 'learned', got {self.monitor!r}", source, field="monitor"
+            )
+        if self.cost_model not in ("path-length", "measured-time"):
+            raise InputError(
+                f"must be 'path-length' or 'measured-time', got {self.cost_model!r}",
+                source,
+                field="cost_model",
+            )
+
+
+def load_execution_config(
+    name: str = "default", path: str | Path | None = None, **overrides: Any
+) -> ExecutionConfig:
+    """Read execution scenario ``name`` from a YAML file (default the bundled one).
+
+    Raises
+    ------
+    InputError
+        Unknown scenario or field, or a bad value (the message names file and field).
+    """
+    import yaml
+
+    path = Path(path) if path is not None else EXECUTION_SCENARIOS
+    text = read_text(path)
+    try:
+        data = yaml.safe_load(text) or {}
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        line = mark.line + 1 if mark is not None else None
+        raise InputError(f"not valid YAML: {exc}", str(path), line=line) from None
+    if not isinstance(data, dict) or name not in data:
+        known = ", ".join(sorted(data)) if isinstance(data, dict) else "none"
+        raise InputError(f"no scenario {name!r} (known: {known})", str(path))
+    entry = dict(data[name] or {})
+    entry.update(overrides)
+    names = {f.name for f in dc.fields(ExecutionConfig)}
+    for key in entry:
+        if key not in names:
+            raise InputError(
+                f"unknown field (known: {', '.join(sorted(names))})",
+                str(path),
+                field=f"{name}.{key}",
+            )
+    config = ExecutionConfig(**entry)
+    config.validate(str(path))
+    return config
+
+
+# --------------------------------------------------------------------------- perturbations
+
+
+@dc.dataclass(frozen=True)
+class Perturbation:
+    """One draw of the task's uncertainties.
+
+    Attributes
+    ----------
+    support_offset : tuple of float, shape (2,)
+        Where the supports are, relative to where the demonstrations and the sensor frame
+        put them (x, y), m.
+    spring_scale, friction_scale : float
+        Factors on the spindle's cap spring stiffness and on every friction coefficient, 1.
+    pose_std : tuple of float, shape (4,) or None
+        Position sensor noise (x m, y m, θ rad, δ m); ``None`` keeps the plant scenario's.
+    force_std : float or None
+        Force sensor noise, N; ``None`` keeps the scenario's.
+    seed : int
+        Sensor noise seed.
+    sensor_fault_s : float or None
+        From this simulated time on, the position sensor reads NaN (a fault to survive).
+    """
+
+    support_offset: tuple[float, float] = (0.0, 0.0)
+    spring_scale: float = 1.0
+    friction_scale: float = 1.0
+    pose_std: tuple[float, float, float, float] | None = None
+    force_std: float | None = None
+    seed: int = 0
+    sensor_fault_s: float | None = None
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready fields."""
+        return dc.asdict(self)
+
+
+_DIST_KEYS = ("support_offset_m", "spring_scale", "friction_scale", "pose_std", "force_std")
+
+
+def load_perturbation_distribution(spec: str | Path) -> dict[str, Any]:
+    """Read a perturbation distribution YAML (``"default"``: the bundled one).
+
+    Keys: ``support_offset_m`` (``uniform: [lo, hi]``, drawn for x and y), ``spring_scale``
+    and ``friction_scale`` (``uniform: [lo, hi]``), ``pose_std`` (4 numbers) and
+    ``force_std`` (a number). Absent keys are not perturbed.
+    """
+    import yaml
+
+    path = _PACKAGED_PERTURB if str(spec) == "default" else Path(spec)
+    text = read_text(path)
+    try:
+        data = yaml.safe_load(text) or {}
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        line = mark.line + 1 if mark is not None else None
+        raise InputError(f"not valid YAML: {exc}", str(path), line=line) from None
+    if not isinstance(data, dict):
+        raise InputError("must be a mapping of perturbation names", str(path))
+    for key, value in data.items():
+        if key not in _DIST_KEYS:
+            raise InputError(f"unknown key (known: {', '.join(_DIST_KEYS)})", str(path), field=key)
+        if key in ("support_offset_m", "spring_scale", "friction_scale"):
+            lo_hi = value.get("uniform") if isinstance(value, dict) else None
+            if (
+                not isinstance(lo_hi, list)
+                or len(lo_hi) != 2
+                or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in lo_hi)
+                or lo_hi[0] > lo_hi[1]
+            ):
+                raise InputError(
+                    f"needs 'uniform: [lo, hi]' with lo <= hi, got {value!r}", str(path), field=key
+                )
+        if key == "pose_std" and not (
+            isinstance(value, list)
+            and len(value) == 4
+            and all(isinstance(v, (int, float)) and v >= 0 for v in value)
+        ):
+            raise InputError(f"needs 4 numbers >= 0, got {value!r}", str(path), field=key)
+        if key == "force_std" and not (isinstance(value, (int, float)) and value >= 0):
+            raise InputError(f"needs a number >= 0, got {value!r}", str(path), field=key)
+    data["_source"] = str(path)
+    return data
+
+
+def sample_perturbation(distribution: Mapping[str, Any] | None, seed: int) -> Perturbation:
+    """One seeded draw from a distribution (``None``: no perturbation, noise seed ``seed``)."""
+    if not distribution:
+        return Perturbation(seed=int(seed))
+    rng = np.random.default_rng([int(seed), 7])
+
+    def uniform(key: str, n: int = 1) -> np.ndarray | None:
+        if key not in distribution:
+            return None
+        lo, hi = distribution[key]["uniform"]
+        return rng.uniform(lo, hi, n)
+
+    offset = uniform("support_offset_m", 2)
+    spring = uniform("spring_scale")
+    friction = uniform("friction_scale")
+    pose_std = distribution.get("pose_std")
+    force_std = distribution.get("force_std")
+    return Perturbation(
+        support_offset=(0.0, 0.0) if offset is None else (float(offset[0]), float(offset[1])),
+        spring_scale=1.0 if spring is None else float(spring[0]),
+        friction_scale=1.0 if friction is None else float(friction[0]),
+        pose_std=None if pose_std is None else tuple(float(v) for v in pose_std),
+        force_std=None if force_std is None else float(force_std),
+        seed=int(seed),
+    )
+
+
+def _perturbed_dims(p: Perturbation):
+    from hds_pbd.plant.dimensions import DIMENSIONS
+
+    d = DIMENSIONS
+    spindle = dc.replace(
+        d.spindle,
+        spring_stiffness=d.spindle.spring_stiffness * p.spring_scale,
+        friction=d.spindle.friction * p.friction_scale,
+    )
+    supports = dc.replace(d.supports, friction=d.supports.friction * p.friction_scale)
+    bx, by = d.layout.robot_base_xy
+    # Moving the supports by +offset relative to robot and sensor frame is the same as
+    # moving the robot by -offset and seeing the pose from a frame biased by +offset.
+    layout = dc.replace(
+        d.layout, robot_base_xy=(bx - p.support_offset[0], by - p.support_offset[1])
+    )
+    return dc.replace(d, spindle=spindle, supports=supports, layout=layout)
+
+
+# --------------------------------------------------------------------------- the diagram
+
+
+@dc.dataclass
+class ExecutionHandles:
+    """The systems of an execution diagram that a run reads."""
+
+    robot: Any
+    monitor: Any
+    planner: Any
+    dec: Any
+    truth: Any
+    logger: Any
+    pose_source: Any = None
+    """The system whose output 0 (or ``sensors.spindle_pose``) is the pose the loop sees."""
+
+
+def _timed_controller_class():
+    from hds_pbd.systems.hybrid_controller import HybridForceVelocityController
+
+    class TimedHybridController(HybridForceVelocityController):
+        """The hybrid controller, with the wall time of its updates summed (diagnostics)."""
+
+        compute_time_s = 0.0
+
+        def _update(self, context, discrete_state):
+            start = time.perf_counter()
+            try:
+                return super()._update(context, discrete_state)
+            finally:
+                self.compute_time_s += time.perf_counter() - start
+
+    return TimedHybridController
+
+
+def _SensorFault(t_fault: float):
+    """A pass-through of a 4-vector that reads NaN from ``t_fault`` on."""
+    from pydrake.systems.framework import BasicVector, LeafSystem
+
+    class SensorFault(LeafSystem):
+        def __init__(self) -> None:
+            super().__init__()
+            self._in = self.DeclareVectorInputPort("in", 4)
+            self.DeclareVectorOutputPort("out", 4, self._calc)
+
+        def _calc(self, context, output: BasicVector) -> None:
+            if context.get_time() >= t_fault:
+                output.SetFromVector(np.full(4, np.nan))
+            else:
+                output.SetFromVector(self._in.Eval(context))
+
+    return SensorFault()
+
+
+def MakeExecutionDiagram(
+    config: ExecutionConfig,
+    planner,
+    commands: Mapping[tuple[str, str], Any],
+    *,
+    perturbation: Perturbation | None = None,
+    catalogue=None,
+    meshcat=None,
+    monitor=None,
+):
+    """The closed HDS loop on the Scorbot, as one Diagram.
+
+    Parameters
+    ----------
+    config
+        Periods, the monitor, the plant scenario.
+    planner
+        An :class:`~hds_pbd.planner.Planner` (the disposition's costs).
+    commands
+        Per-event commands (:func:`~hds_pbd.control.synthesis.synthesise_commands`).
+    perturbation
+        The task's uncertainties for this run (default none).
+    catalogue
+        The formation catalogue (default the shipped spindle catalogue).
+    meshcat
+        Adds the scene's visualization.
+    monitor
+        The Process Monitor's algorithm (default ``make_monitor(config.monitor, noise)``
+        with the sensors' noise).
+
+    Returns
+    -------
+    (Diagram, ExecutionHandles)
+        Subsystems ``robot`` (plant, sensors, hybrid controller), ``monitor``,
+        ``planner``, ``dec``, ``truth`` (scoring only), ``event_log``.
+    """
+    from pydrake.systems.framework import DiagramBuilder
+
+    from hds_pbd.contact.formations import load_spindle_catalogue
+    from hds_pbd.contact.monitors import make_monitor
+    from hds_pbd.control import diagram as control_diagram
+    from hds_pbd.plant.config import load_plant_scenario
+    from hds_pbd.plant.dimensions import DIMENSIONS
+    from hds_pbd.systems import (
+        ContactEventLogger,
+        DiscreteEventController,
+        EventPathPlanner,
+        GroundTruthFormation,
+        ProcessMonitor,
+    )
+
+    p = perturbation or Perturbation()
+    catalogue = catalogue or load_spindle_catalogue()
+    scenario = load_plant_scenario(config.plant)
+    sensors = dc.replace(
+        scenario.sensors,
+        pose_std=list(p.pose_std) if p.pose_std is not None else scenario.sensors.pose_std,
+        force_std=p.force_std if p.force_std is not None else scenario.sensors.force_std,
+        seed=p.seed,
+    )
+    if "noise_block" in {f.name for f in dc.fields(sensors)}:
+        sensors = dc.replace(sensors, noise_block=1000)
+    scenario = dc.replace(scenario, sensors=sensors, initial_pose=list(DIMENSIONS.start_pose))
+    builder = DiagramBuilder()
+    original = control_diagram.HybridForceVelocityController
+    control_diagram.HybridForceVelocityController = _timed_controller_class()
+    try:
+        robot_diagram = control_diagram.MakeHybridControlDiagram(
+            scenario,
+            None,
+            period=config.controller_period_s,
+            plant_dims=_perturbed_dims(p),
+            pose_bias=(*p.support_offset, 0.0, 0.0) if any(p.support_offset) else None,
+            meshcat=meshcat,
+        )
+    finally:
+        control_diagram.HybridForceVelocityController = original
+    robot = builder.AddNamedSystem("robot", robot_diagram)
+    noise = {"pose_std": list(sensors.pose_std), "force_std": float(sensors.force_std)}
+    algorithm = monitor if monitor is not None else make_monitor(config.monitor, noise)
+    monitor = builder.AddNamedSystem(
+        "monitor", ProcessMonitor(algorithm, period_s=config.monitor_period_s)
+    )
+    pose = robot.GetOutputPort("sensors.spindle_pose")
+    pose_source = robot
+    if p.sensor_fault_s is not None:
+        fault = builder.AddNamedSystem("sensor_fault", _SensorFault(p.sensor_fault_s))
+        builder.Connect(pose, fault.get_input_port())
+        pose = fault.get_output_port()
+        pose_source = fault
+    left = robot.GetOutputPort("sensors.left_support_force")
+    right = robot.GetOutputPort("sensors.right_support_force")
+    builder.Connect(pose, monitor.GetInputPort("spindle_pose"))
+    builder.Connect(left, monitor.GetInputPort("left_force"))
+    builder.Connect(right, monitor.GetInputPort("right_force"))
+    epp = builder.AddNamedSystem(
+        "planner", EventPathPlanner(planner, period_s=config.planner_period_s)
+    )
+    builder.Connect(monitor.GetOutputPort("formation"), epp.GetInputPort("contact_state"))
+    dec = builder.AddNamedSystem(
+        "dec", DiscreteEventController(commands, catalogue, period_s=config.dec_period_s)
+    )
+    builder.Connect(monitor.GetOutputPort("formation"), dec.GetInputPort("formation"))
+    builder.Connect(epp.GetOutputPort("event_path"), dec.GetInputPort("event_path"))
+    builder.Connect(pose, dec.GetInputPort("spindle_pose"))
+    builder.Connect(dec.GetOutputPort("command"), robot.GetInputPort("controller.command"))
+    # Scoring only: the formation in force from the simulator's privileged state.
+    plant = robot_diagram.GetSubsystemByName("plant")
+    truth = builder.AddNamedSystem("truth", GroundTruthFormation(plant))
+    builder.Connect(robot.GetOutputPort("truth.spindle_pose"), truth.GetInputPort("true_pose"))
+    builder.Connect(
+        robot.GetOutputPort("plant.contact_results"), truth.GetInputPort("contact_results")
+    )
+    labels = {f.id: f.label for f in catalogue.formations}
+    logger = builder.AddNamedSystem(
+        "event_log", ContactEventLogger(period_s=config.monitor_period_s, labels=labels)
+    )
+    from pydrake.systems.primitives import Multiplexer
+
+    forces = builder.AddNamedSystem("forces", Multiplexer([2, 2]))
+    builder.Connect(left, forces.get_input_port(0))
+    builder.Connect(right, forces.get_input_port(1))
+    builder.Connect(monitor.GetOutputPort("formation"), logger.GetInputPort("formation"))
+    builder.Connect(pose, logger.GetInputPort("pose"))
+    builder.Connect(forces.get_output_port(), logger.GetInputPort("forces"))
+    diagram = builder.Build()
+    diagram.set_name("execution")
+    return diagram, ExecutionHandles(robot, monitor, epp, dec, truth, logger, pose_source)
+
+
+# --------------------------------------------------------------------------- a run
+
+
+@dc.dataclass
+class ExecutionResult:
+    """The outcome of one run.
+
+    Attributes
+    ----------
+    success : bool
+        The goal formation was recognised and held ``goal_hold_s`` and the true state is
+        seated.
+    reason : str
+        ``"seated"``, or why it failed: ``"time limit"``, ``"stuck in <formation>"``,
+        ``"excessive force"``, ``"no plan from <formation>"``, ``"sensor fault"``,
+        ``"simulation fault: ..."``, ``"false goal"`` (recognised seated, truth not).
+    execution_time : float
+        Simulated time to enter the goal (or to the failure), s.
+    events : int
+        Events the monitor recognised.
+    replans : int
+        Plans made after an event off the plan.
+    compute_time : float
+        Wall time in the monitor, planner, Discrete Event Controller and hybrid
+        controller, s.
+    wall_time : float
+        Wall time of the whole run, s.
+    path : str
+        The plan at the start, e.g. ``"2-62-20-1"``.
+    realised_path : str
+        The recognised formations in order.
+    truth_path : str
+        The ground-truth formations in order (scoring).
+    max_force : float
+        Largest sensed support force, N.
+    event_log : list of EventRow
+        One row per recognised event.
+    timeline : pandas.DataFrame
+        t, formation, truth, x, y, theta, delta, fl_x, fl_y, fr_x, fr_y every ``check_s``.
+    compute : dict
+        Wall time per block, s.
+    """
+
+    success: bool
+    reason: str
+    execution_time: float
+    events: int
+    replans: int
+    compute_time: float
+    wall_time: float
+    path: str
+    realised_path: str
+    truth_path: str
+    max_force: float
+    event_log: list
+    timeline: Any
+    compute: dict
+
+    def summary(self) -> dict[str, Any]:
+        """JSON-ready fields (without the log and timeline)."""
+        out = {
+            k: getattr(self, k)
+            for k in (
+                "success",
+                "reason",
+                "execution_time",
+                "events",
+                "replans",
+                "compute_time",
+                "wall_time",
+                "path",
+                "realised_path",
+                "truth_path",
+                "max_force",
+            )
+        }
+        out["compute"] = dict(self.compute)
+        out["event_log"] = [
+            {"t": r.time, "from": r.source, "to": r.target, "label": r.label}
+            for r in self.event_log
+        ]
+        return out
+
+
+def _merged(seq: Sequence[str]) -> list[str]:
+    out: list[str] = []
+    for s in seq:
+        if not out or out[-1] != s:
+            out.append(s)
+    return out
+
+
+def execute(
+    planner,
+    commands: Mapping[tuple[str, str], Any],
+    config: ExecutionConfig | None = None,
+    *,
+    perturbation: Perturbation | None = None,
+    catalogue=None,
+    meshcat=None,
+    monitor=None,
+    progress=None,
+) -> ExecutionResult:
+    """Run the closed loop once, to success or failure; never raises on a failed run.
+
+    Parameters
+    ----------
+    planner
+        The disposition's :class:`~hds_pbd.planner.Planner`.
+    commands
+        Per-event commands.
+    config
+        Default :func:`load_execution_config` ().
+    perturbation
+        The task's uncertainties (default none).
+    monitor
+        The Process Monitor's algorithm (default from ``config``).
+    progress
+        Called with (simulated time s, formation label) about once a simulated second.
+    """
+    import pandas as pd
+    from pydrake.systems.analysis import Simulator
+
+    from hds_pbd.contact.formations import load_spindle_catalogue
+
+    config = config or load_execution_config()
+    catalogue = catalogue or load_spindle_catalogue()
+    labels = {f.id: f.label for f in catalogue.formations}
+    wall0 = time.perf_counter()
+    diagram, h = MakeExecutionDiagram(
+        config,
+        planner,
+        commands,
+        perturbation=perturbation,
+        catalogue=catalogue,
+        meshcat=meshcat,
+        monitor=monitor,
+    )
+    sim = Simulator(diagram)
+    root = sim.get_context()
+    rc = h.robot.GetMyContextFromRoot(root)
+    mc = h.monitor.GetMyContextFromRoot(root)
+    pc = h.planner.GetMyContextFromRoot(root)
+    tc = h.truth.GetMyContextFromRoot(root)
+    if h.pose_source is h.robot:
+        pose_port, pose_ctx = h.robot.GetOutputPort("sensors.spindle_pose"), rc
+    else:
+        pose_port = h.pose_source.get_output_port()
+        pose_ctx = h.pose_source.GetMyContextFromRoot(root)
+    left_port = h.robot.GetOutputPort("sensors.left_support_force")
+    right_port = h.robot.GetOutputPort("sensors.right_support_force")
+    form_port = h.monitor.GetOutputPort("formation")
+    truth_port = h.truth.get_output_port(0)
+    goal = planner.goal
+    rows: list[tuple] = []
+    reason = "time limit"
+    success = False
+    t_goal = math.nan
+    last_change = 0.0
+    last_form = None
+    max_force = 0.0
+    initial_plan = ""
+    try:
+        sim.Initialize()
+        initial_plan = "-".join(h.planner.GetOutputPort("event_path").Eval(pc))
+        if not initial_plan:
+            reason = f"no plan from {form_port.Eval(mc)}"
+        t = 0.0
+        next_progress = 1.0
+        while initial_plan:
+            t = min(t + config.check_s, config.time_limit_s)
+            sim.AdvanceTo(t)
+            pose = np.asarray(pose_port.Eval(pose_ctx))
+            fl, fr = np.asarray(left_port.Eval(rc)), np.asarray(right_port.Eval(rc))
+            form = form_port.Eval(mc)
+            truth = truth_port.Eval(tc)
+            rows.append((t, form, truth, *pose, *fl, *fr))
+            if not (
+                np.all(np.isfinite(pose)) and np.all(np.isfinite(fl)) and np.all(np.isfinite(fr))
+            ):
+                reason = "sensor fault"
+                break
+            max_force = max(max_force, float(np.hypot(*fl)), float(np.hypot(*fr)))
+            if max_force > config.max_force_n:
+                reason = "excessive force"
+                break
+            if form != last_form:
+                last_form, last_change = form, t
+                if form == goal:
+                    t_goal = t
+            if form == goal:
+                if t - t_goal >= config.goal_hold_s - 1e-9:
+                    if truth == goal:
+                        success, reason = True, "seated"
+                    else:
+                        reason = "false goal"
+                    break
+            elif not h.planner.GetOutputPort("event_path").Eval(pc):
+                reason = f"no plan from {labels.get(form, form)}"
+                break
+            elif t - last_change > config.stuck_s:
+                reason = f"stuck in {labels.get(form, form)}"
+                break
+            if t >= config.time_limit_s:
+                reason = "time limit"
+                break
+            if progress is not None and t >= next_progress:
+                progress(t, labels.get(form, form))
+                next_progress += 1.0
+    except Exception as exc:  # a fault of the simulation ends the run, never the caller
+        reason = f"simulation fault: {type(exc).__name__}: {str(exc).splitlines()[0][:200]}"
+    t_end = rows[-1][0] if rows else 0.0
+    timeline = pd.DataFrame(
+        rows,
+        columns=[
+            "t",
+            "formation",
+            "truth",
+            "x",
+            "y",
+            "theta",
+            "delta",
+            "fl_x",
+            "fl_y",
+            "fr_x",
+            "fr_y",
+        ],
+    )
+    ctrl = h.robot.GetSubsystemByName("controller")
+    compute = {
+        "monitor": h.monitor.compute_time_s,
+        "planner": h.planner.compute_time_s,
+        "dec": h.dec.compute_time_s,
+        "controller": float(getattr(ctrl, "compute_time_s", 0.0)),
+    }
+    lc = h.logger.GetMyContextFromRoot(root)
+    try:
+        log = list(h.logger.GetOutputPort("events").Eval(lc))
+    except Exception:
+        log = []
+    replans = int(h.planner.GetOutputPort("replans").Eval(pc)[0]) if initial_plan else 0
+    return ExecutionResult(
+        success=success,
+        reason=reason,
+        execution_time=float(t_goal if success else t_end),
+        events=len(log),
+        replans=replans,
+        compute_time=float(sum(compute.values())),
+        wall_time=time.perf_counter() - wall0,
+        path=initial_plan,
+        realised_path="-".join(_merged(timeline["formation"].tolist())) if rows else "",
+        truth_path="-".join(_merged(timeline["truth"].tolist())) if rows else "",
+        max_force=max_force,
+        event_log=log,
+        timeline=timeline,
+        compute=compute,
+    )
+
+
+# --------------------------------------------------------------------------- what is executed
+
+
+@dc.dataclass
+class Learned:
+    """What the demonstrations teach the robot: state paths and per-event commands.
+
+    Attributes
+    ----------
+    recordings : list of Recording
+        The demonstrations' signals.
+    labels : list of list of str
+        The recognised formation at every sample of each recording.
+    demonstrations : Demonstrations
+        The state paths (time entered, C-space length), as ``hds-pbd learn`` writes them.
+    commands : dict
+        Per-event commands synthesised from the recordings under ``labels``.
+    task : TaskModel
+        The task model.
+    """
+
+    recordings: list
+    labels: list
+    demonstrations: Any
+    commands: dict
+    task: Any
+
+
+def learn_from_recordings(
+    recordings: Sequence[str | Path] | None = None,
+    *,
+    task: str | Path | None = None,
+    monitor: str = "geometric",
+    speed_scale: float = 0.5,
+) -> Learned:
+    """Interpret recordings (default the bundled six) into paths and per-event commands."""
+    import tempfile
+
+    from hds_pbd.contact.formations import load_spindle_catalogue, spindle_task_path
+    from hds_pbd.contact.monitor_api import run_monitor
+    from hds_pbd.contact.monitors import make_monitor
+    from hds_pbd.control.synthesis import synthesise_commands
+    from hds_pbd.demonstrator import load_default_demonstrations
+    from hds_pbd.demos import load_demonstrations
+    from hds_pbd.interpreter import interpret, write_demonstrations
+    from hds_pbd.recording import load_recording
+    from hds_pbd.task import load_task
+
+    if recordings is None:
+        recs = load_default_demonstrations()
+        names = [Path(r.source).stem if r.source else f"demo{i + 1}" for i, r in enumerate(recs)]
+    else:
+        recs = [load_recording(p) for p in recordings]
+        names = [Path(p).stem for p in recordings]
+    task_model = load_task(str(task or spindle_task_path()))
+    monitors: dict[str, Any] = {}
+    labels, paths = [], []
+    for name, rec in zip(names, recs):
+        noise = rec.header.get("noise")
+        key = repr(noise)
+        if key not in monitors:
+            monitors[key] = make_monitor(monitor, noise)
+        labels.append(run_monitor(monitors[key], rec.times, rec.poses, rec.forces))
+        paths.append((name, interpret(rec, monitors[key])))
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "demonstrations.csv"
+        write_demonstrations(paths, out)
+        demos = load_demonstrations(str(out), task_model)
+    commands = synthesise_commands(
+        recs, load_spindle_catalogue(), labels=labels, speed_scale=speed_scale
+    )
+    return Learned(recs, labels, demos, commands, task_model)
+
+
+def make_planner(
+    learned: Learned,
+    disposition: str = "even",
+    *,
+    exploration: bool = False,
+    cost_model: str = "path-length",
+    path: str | Sequence[str] | None = None,
+):
+    """The planner of a named disposition, or one that can only follow ``path``.
+
+    With ``path`` (e.g. ``"2-62-20-1"``, copying a demonstration verbatim) the planner's
+    graph has only that path's events: any event off it leaves the robot without a plan.
+    """
+    from hds_pbd.costs import (
+        EXPLORATION_OFF_WU,
+        EXPLORATION_ON_WU,
+        CostModel,
+        cost_graph,
+        event_costs,
+        task_graph,
+    )
+    from hds_pbd.costs import disposition as weights_of
+    from hds_pbd.demos import parse_demonstrations
+    from hds_pbd.planner import Planner
+
+    task = learned.task
+    model = CostModel.parse(cost_model)
+    weights = weights_of(disposition).with_u(
+        EXPLORATION_ON_WU if exploration else EXPLORATION_OFF_WU
+    )
+    demos = learned.demonstrations
+    if path is not None:
+        states = path.split("-") if isinstance(path, str) else list(path)
+        rows = ["demo,step,state,time,length"]
+        rows += [f"copy,{k},{s},{k}.0,{'' if k == 0 else 0.01}" for k, s in enumerate(states)]
+        demos = parse_demonstrations("\n".join(rows) + "\n", "path", task)
+        weights = weights.with_u(EXPLORATION_OFF_WU)
+    graph = task_graph(task, demos)
+    db = event_costs(graph, task, weights, model, demos)
+    if path is not None:
+        db = db[db["N"] > 0]
+    return Planner(cost_graph(db, graph), task.goal, model.terms)
+
+
+def without_loops(path: Sequence[str]) -> list[str]:
+    """The path with every revisit's loop cut out (``2-12-2-12-153`` -> ``2-12-153``)."""
+    out: list[str] = []
+    for s in path:
+        if s in out:
+            del out[out.index(s) + 1 :]
+        else:
+            out.append(s)
+    return out
+
+
+def most_frequent_path(learned: Learned) -> str:
+    """The most often demonstrated state path, loops cut out (the first of equals).
+
+    This is what copying a demonstration verbatim executes: its own events in its order,
+    without the back-and-forth a person made on the way.
+    """
+    from collections import Counter
+
+    paths = ["-".join(without_loops(_merged(lab))) for lab in learned.labels]
+    return Counter(paths).most_common(1)[0][0]
+
+
+_LEARNED_CACHE: dict[tuple, Learned] = {}
+
+
+def _cached_learned(recordings, task, monitor, speed_scale) -> Learned:
+    key = (tuple(recordings) if recordings else None, task, monitor, speed_scale)
+    if key not in _LEARNED_CACHE:
+        _LEARNED_CACHE[key] = learn_from_recordings(
+            recordings, task=task, monitor=monitor, speed_scale=speed_scale
+        )
+    return _LEARNED_CACHE[key]
+
+
+def run_trial(spec: Mapping[str, Any]) -> dict[str, Any]:
+    """One trial from a picklable dict; returns a JSON-ready row (a Monte Carlo task).
+
+    Keys of ``spec``: ``path_name``, ``trial``, ``seed``; optional ``disposition``
+    (default ``path_name``), ``path`` (follow only this state path, e.g. copying a
+    demonstration), ``perturb`` (a distribution file or ``"default"``), ``recordings``,
+    ``task``, ``scenario`` and ``config`` (overrides of :class:`ExecutionConfig`),
+    ``log_dir`` (writes ``events.csv`` and ``timeline.csv`` there).
+    """
+    config = load_execution_config(
+        spec.get("scenario", "default"), **dict(spec.get("config") or {})
+    )
+    learned = _cached_learned(
+        spec.get("recordings"), spec.get("task"), config.monitor, config.speed_scale
+    )
+    name = str(spec.get("path_name", spec.get("disposition", "even")))
+    planner = make_planner(
+        learned,
+        str(spec.get("disposition") or (name if spec.get("path") is None else "even")),
+        exploration=config.exploration,
+        cost_model=config.cost_model,
+        path=spec.get("path"),
+    )
+    dist = load_perturbation_distribution(spec["perturb"]) if spec.get("perturb") else None
+    perturbation = sample_perturbation(dist, int(spec.get("seed", 0)))
+    result = execute(planner, learned.commands, config, perturbation=perturbation)
+    row = {
+        "path_name": name,
+        "trial": int(spec.get("trial", 0)),
+        "seed": int(spec.get("seed", 0)),
+        **{k: v for k, v in result.summary().items() if k not in ("event_log", "compute")},
+        **{f"compute_{k}": v for k, v in result.compute.items()},
+        "perturbation": perturbation.as_dict(),
+    }
+    if spec.get("log_dir"):
+        write_run_logs(result, spec["log_dir"])
+    return row
+
+
+def write_run_logs(result: ExecutionResult, log_dir: str | Path) -> Path:
+    """Write ``events.csv`` (the event log) and ``timeline.csv`` into ``log_dir``."""
+    from hds_pbd.systems.event_log import write_event_log
+
+    out = Path(log_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    write_event_log(result.event_log, out / "events.csv")
+    result.timeline.to_csv(out / "timeline.csv", index=False, float_format="%.6g")
+    return out

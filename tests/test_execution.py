@@ -1,0 +1,193 @@
+"""Closed-loop execution: configuration, perturbations, planners, and runs on the Scorbot."""
+
+import dataclasses
+import json
+import math
+
+import numpy as np
+import pytest
+
+from hds_pbd.contact.formations import load_spindle_catalogue
+from hds_pbd.errors import InputError
+from hds_pbd.execution import (
+    ExecutionConfig,
+    Perturbation,
+    execute,
+    learn_from_recordings,
+    load_execution_config,
+    load_perturbation_distribution,
+    make_planner,
+    most_frequent_path,
+    run_trial,
+    sample_perturbation,
+    without_loops,
+)
+from hds_pbd.planner import NoPathError
+
+CAT = load_spindle_catalogue()
+ID = {f.label: f.id for f in CAT.formations}
+
+
+@pytest.fixture(scope="module")
+def learned():
+    return learn_from_recordings()
+
+
+def test_config_from_the_bundled_scenarios_and_bad_fields(tmp_path):
+    config = load_execution_config()
+    assert config == ExecutionConfig()  # the file states the defaults
+    quick = load_execution_config("quick")
+    assert quick.time_limit_s == 20.0 and quick.goal_hold_s == 0.5
+    assert load_execution_config("quick", time_limit_s=3.0).time_limit_s == 3.0
+    bad = tmp_path / "exec.yaml"
+    bad.write_text("default:\n  monitor_period_s: -1\n")
+    with pytest.raises(InputError, match="monitor_period_s") as e:
+        load_execution_config(path=bad)
+    assert str(bad) in str(e.value)
+    bad.write_text("default:\n  speed: 2\n")
+    with pytest.raises(InputError, match="default.speed"):
+        load_execution_config(path=bad)
+    with pytest.raises(InputError, match="no scenario 'nope'"):
+        load_execution_config("nope")
+    bad.write_text("default: [1,\n")
+    with pytest.raises(InputError, match="YAML"):
+        load_execution_config(path=bad)
+
+
+def test_perturbations_are_seeded_and_within_their_bounds(tmp_path):
+    dist = load_perturbation_distribution("default")
+    draws = [sample_perturbation(dist, seed) for seed in range(200)]
+    assert sample_perturbation(dist, 3) == draws[3]  # reproducible
+    offsets = np.array([d.support_offset for d in draws])
+    assert np.all(np.abs(offsets) <= 0.002) and offsets.std(axis=0).min() > 0.0008
+    springs = np.array([d.spring_scale for d in draws])
+    assert springs.min() >= 0.8 and springs.max() <= 1.2
+    assert draws[0].pose_std[2] == pytest.approx(math.radians(0.5), rel=1e-3)
+    assert draws[0].force_std == 0.2
+    assert sample_perturbation(None, 5) == Perturbation(seed=5)
+    bad = tmp_path / "p.yaml"
+    bad.write_text("spring_scale: {uniform: [1.2, 0.8]}\n")
+    with pytest.raises(InputError, match="spring_scale"):
+        load_perturbation_distribution(bad)
+    bad.write_text("wind: 3\n")
+    with pytest.raises(InputError, match="wind"):
+        load_perturbation_distribution(bad)
+
+
+def test_learned_commands_and_planners(learned):
+    # Every event of every disposition's path has a demonstrated command.
+    for name in ("time", "reliability", "effort", "even"):
+        plan = make_planner(learned, name).plan(ID["no contact"])
+        assert plan.path[0] == ID["no contact"] and plan.path[-1] == ID["seated"]
+        for a, b in zip(plan.path, plan.path[1:]):
+            assert learned.commands[(a, b)].demonstrated
+    # A copied path: only its own events, so an event off it leaves no plan.
+    assert without_loops(["2", "12", "2", "12", "153", "74", "20", "74", "1"]) == [
+        "2",
+        "12",
+        "153",
+        "74",
+        "1",
+    ]
+    copy = most_frequent_path(learned)
+    assert len(set(copy.split("-"))) == len(copy.split("-"))
+    planner = make_planner(learned, path=copy)
+    assert "-".join(planner.plan(copy.split("-")[0]).path) == copy
+    with pytest.raises((NoPathError, KeyError)):
+        planner.plan(ID["D-ab"])
+
+
+def test_nominal_run_seats_the_spindle_and_recovers_from_an_unexpected_event(learned, tmp_path):
+    planner = make_planner(learned, "time")
+    config = load_execution_config("quick")
+    result = execute(planner, learned.commands, config)
+    assert result.success, result.summary()
+    assert result.reason == "seated"
+    assert result.path.split("-")[0] == ID["no contact"]
+    assert result.realised_path.split("-")[-1] == ID["seated"]
+    assert result.truth_path.split("-")[-1] == ID["seated"]
+    assert 3 <= result.events == len(result.event_log)
+    # The first contact made a formation the plan did not expect: it was replanned from
+    # there and the run went on to the goal.
+    planned = set(result.path.split("-"))
+    assert result.replans >= 1 and set(result.realised_path.split("-")) - planned
+    assert 5.0 < result.execution_time < config.time_limit_s
+    assert result.max_force < config.max_force_n
+    assert all(result.compute[k] > 0 for k in ("monitor", "planner", "dec", "controller"))
+    assert result.compute_time < result.wall_time
+    json.dumps(result.summary())  # JSON-ready
+    tl = result.timeline
+    assert list(tl.columns[:3]) == ["t", "formation", "truth"]
+    assert tl["t"].is_monotonic_increasing
+
+
+def test_a_sensor_fault_ends_the_run_with_its_reason(learned):
+    planner = make_planner(learned, "time")
+    config = load_execution_config("quick", time_limit_s=1.0)
+    result = execute(
+        planner, learned.commands, config, perturbation=Perturbation(sensor_fault_s=0.3)
+    )
+    assert not result.success and result.reason == "sensor fault"
+    assert result.execution_time == pytest.approx(0.3, abs=0.02)
+
+
+class _LostMonitor:
+    """A monitor that reports a formation the task graph does not know after 0.2 s."""
+
+    def __init__(self, inner):
+        self._inner = inner
+
+    def initial_state(self):
+        return self._inner.initial_state()
+
+    def step(self, state, t, pose, forces):
+        new = self._inner.step(state, t, pose, forces)
+        return dataclasses.replace(new, current="lost") if t >= 0.2 else new
+
+
+def test_a_monitor_that_loses_the_state_ends_the_run_with_no_plan(learned):
+    from hds_pbd.contact.monitors import make_monitor
+
+    planner = make_planner(learned, "time")
+    config = load_execution_config("quick", time_limit_s=1.0)
+    lost = _LostMonitor(make_monitor("geometric"))
+    result = execute(planner, learned.commands, config, monitor=lost)
+    assert not result.success and result.reason.startswith("no plan from")
+    assert result.execution_time < 0.5
+
+
+def test_run_trial_row_and_logs(tmp_path):
+    row = run_trial(
+        {
+            "path_name": "time",
+            "trial": 3,
+            "seed": 11,
+            "config": {"time_limit_s": 0.5},
+            "log_dir": str(tmp_path / "log"),
+        }
+    )
+    assert row["path_name"] == "time" and row["trial"] == 3 and row["seed"] == 11
+    assert row["success"] is False and row["reason"] == "time limit"
+    assert row["execution_time"] == pytest.approx(0.5)
+    json.dumps(row)
+    assert (tmp_path / "log" / "events.csv").exists()
+    assert (tmp_path / "log" / "timeline.csv").read_text().startswith("t,formation,truth")
+
+
+def test_execute_command_line(tmp_path, capsys):
+    from hds_pbd.cli import main
+
+    log = tmp_path / "log"
+    argv = ["execute", "--time-limit", "0.3", "--json", "--quiet", "--log-dir", str(log)]
+    assert main([*argv, "--disposition", "effort", "--perturb", "default", "--seed", "4"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    for key in ("success", "reason", "execution_time", "events", "replans", "compute_time"):
+        assert key in out
+    assert out["path"].startswith(ID["no contact"] + "-") and out["reason"] == "time limit"
+    assert out["perturbation"]["seed"] == 4 and out["perturbation"]["force_std"] == 0.2
+    assert (log / "timeline.csv").exists()
+    assert main(["execute", "--path", "2-999-1"]) == 2
+    err = capsys.readouterr().err
+    assert "--path" in err and "999" in err
+    assert main(["execute", "--demos", str(tmp_path / "missing.csv")]) == 2
+    assert "missing.csv" in capsys.readouterr().err
