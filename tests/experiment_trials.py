@@ -16,6 +16,8 @@ def fake_trial(spec):
     if delay:
         time.sleep(delay)
     events = 3 + rng.randrange(3)
+    if spec.get("log_dir"):
+        _write_logs(spec["log_dir"], spec.get("planned_path", "2-21-1").split("-"))
     return {
         "path_name": spec["path_name"],
         "trial": spec["trial"],
@@ -27,9 +29,23 @@ def fake_trial(spec):
         "replans": rng.randrange(2),
         "compute_time": 0.5 + rng.random(),
         "wall_time": delay,
-        "path": "2-21-27-8-1",
-        "realised_path": "2-21-27-8-1",
+        "path": spec.get("planned_path", "2-21-27-8-1"),
+        "realised_path": spec.get("planned_path", "2-21-27-8-1"),
     }
+
+
+def _write_logs(log_dir, states):
+    """An event log and a timeline that walk through ``states``, 1 s each."""
+    os.makedirs(log_dir, exist_ok=True)
+    with open(os.path.join(log_dir, "timeline.csv"), "w") as f:
+        f.write("t,formation,x,y,theta,fl_x,fl_y,fr_x,fr_y\n")
+        for k in range(10 * len(states)):
+            t = 0.1 * k
+            f.write(f"{t:.1f},{states[k // 10]},0,0,0,{k % 3},0,{k % 5},0\n")
+    with open(os.path.join(log_dir, "events.csv"), "w") as f:
+        f.write("t,from,to,label,x,y,theta,delta,fl_x,fl_y,fr_x,fr_y\n")
+        for k, (a, b) in enumerate(zip(states, states[1:])):
+            f.write(f"{k + 1}.0,{a},{b},{a}->{b},0,0,0,0,0,0,0,0\n")
 
 
 def dying_trial(spec):

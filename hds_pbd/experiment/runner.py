@@ -429,6 +429,7 @@ def _run_dask(
     record: Callable[[dict], None],
     address: str,
     retries: int,
+    connect_timeout: float = 10.0,
 ) -> None:
     try:
         from distributed import Client, as_completed
@@ -438,7 +439,11 @@ def _run_dask(
             "(pip install 'hds_pbd[dask]')"
         ) from None
     attempts: Counter = Counter()
-    with Client(address, set_as_default=False) as client:
+    try:
+        client = Client(address, set_as_default=False, timeout=connect_timeout)
+    except (OSError, TimeoutError) as e:
+        raise ConnectionError(f"cannot reach the Dask scheduler at {address}: {e}") from None
+    with client:
 
         def submit(spec: dict) -> Any:
             key = f"trial-{spec['path_name']}-{spec['trial']}-{uuid.uuid4().hex[:8]}"
@@ -523,6 +528,11 @@ def run_trials(
     ValueError
         On a spec without ``path_name`` or ``trial``, a repeated key, or a results file
         that is not one.
+    ConnectionError
+        When the Dask scheduler at ``dask_address`` cannot be reached (in 10 s).
+    ImportError
+        With ``dask_address`` but without the ``distributed`` package, or with a
+        ``.parquet`` file but without ``pyarrow``.
     """
     specs = [dict(s) for s in specs]
     seen: set[tuple] = set()

@@ -1,0 +1,493 @@
+"""``hds-pbd experiment``: Monte Carlo trials of each disposition's path, and the report.
+
+``hds-pbd experiment --trials M [--workers K] [--dask tcp://HOST:PORT] --out DIR`` plans
+the path of each named disposition (exploration off) from the demonstrations, adds the
+``copy`` baseline (the most frequent demonstration, replayed verbatim), runs ``M`` trials of
+each with seeded perturbations, and writes ``DIR/results.csv`` (one row per trial, as each
+finishes), ``DIR/report.md`` and ``DIR/report.html``. Run again with the same ``--out`` it
+does only the trials that are missing.
+
+Trial ``k`` has the same perturbation seed on every path (common random numbers), so the
+paths are compared on the same perturbations. Trial 0 of each path is logged (event log,
+timeline, Meshcat replay where the trial writes one) for the report.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import math
+import os
+from collections import Counter
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+from hds_pbd.costs import DISPOSITIONS, EXPLORATION_OFF_WU, CostModel
+from hds_pbd.demos import Demonstrations
+from hds_pbd.errors import InputError
+from hds_pbd.task import TaskModel
+
+COPY = "copy"
+"""The baseline's path name: the most frequent demonstration, copied verbatim."""
+
+DEFAULT_DISPOSITIONS = ("time", "reliability", "effort", "even")
+"""The dispositions of seed 001's Table 2 (W_r stands for W_r and W_n, as there)."""
+
+DEFAULT_TRIAL_FN = "hds_pbd.execution:run_trial"
+DEFAULT_TIME_LIMIT_S = 120.0
+
+# Settings that must not change between a run and its resumption (the results would mix).
+_FIXED = ("seed", "perturb", "time_limit", "demos", "task", "cost_model", "trial_fn")
+
+
+def add_experiment_parser(subparsers: Any) -> argparse.ArgumentParser:
+    """Add the ``experiment`` subcommand to an ``add_subparsers()`` object.
+
+    Parameters
+    ----------
+    subparsers
+        What ``ArgumentParser.add_subparsers`` returned.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The new subparser, with ``run`` defaulting to :func:`run_experiment_command`.
+    """
+    p = subparsers.add_parser(
+        "experiment",
+        help="Monte Carlo trials of each disposition's path, and their report",
+        description=(
+            "Run M closed-loop trials of each disposition's path and of the most frequent "
+            "demonstration (copy), with seeded perturbations, on local worker processes or "
+            "a Dask cluster; write DIR/results.csv and DIR/report.md (and .html) beside "
+            "seed 001's Table 2. Rerun with the same --out to resume."
+        ),
+    )
+    p.add_argument("--out", required=True, metavar="DIR", help="results and report directory")
+    p.add_argument(
+        "--trials", default="10", metavar="M", help="trials per path (default: 10, as seed 001)"
+    )
+    p.add_argument(
+        "--workers",
+        metavar="K",
+        help="local worker processes (default: the machine's cores; 0: in this process)",
+    )
+    p.add_argument(
+        "--dask",
+        metavar="tcp://HOST:PORT",
+        help="run each trial as a task on this Dask scheduler (needs hds_pbd[dask])",
+    )
+    p.add_argument(
+        "--demos",
+        metavar="DEMOS.csv",
+        help="demonstrations (default: learned from the shipped recordings into DIR/demos.csv)",
+    )
+    p.add_argument(
+        "--task", metavar="TASK.yaml", help="the task model (default: the bundled spindle task)"
+    )
+    p.add_argument(
+        "--perturb",
+        default="default",
+        metavar="FILE|default",
+        help="the perturbations drawn per trial, as the execution reads them (default: default)",
+    )
+    p.add_argument(
+        "--time-limit",
+        default=str(DEFAULT_TIME_LIMIT_S),
+        metavar="S",
+        help=f"simulated seconds before a trial fails (default: {DEFAULT_TIME_LIMIT_S:g})",
+    )
+    p.add_argument(
+        "--dispositions",
+        default=",".join(DEFAULT_DISPOSITIONS),
+        metavar="a,b,c",
+        help=f"named dispositions to try (default: {','.join(DEFAULT_DISPOSITIONS)}; "
+        f"choose from {', '.join(DISPOSITIONS)})",
+    )
+    p.add_argument("--seed", default="0", metavar="N", help="base perturbation seed (default: 0)")
+    p.add_argument(
+        "--cost-model",
+        default=CostModel.PATH_LENGTH.value,
+        choices=[m.value for m in CostModel],
+        help="what stands in for time when planning (default: path-length)",
+    )
+    p.add_argument(
+        "--trial-fn",
+        default=DEFAULT_TRIAL_FN,
+        metavar="MODULE:FUNCTION",
+        help=f"the trial function, spec -> row (default: {DEFAULT_TRIAL_FN})",
+    )
+    p.add_argument("--no-progress", action="store_true", help="no progress line on stderr")
+    p.set_defaults(run=run_experiment_command)
+    return p
+
+
+# --------------------------------------------------------------------------- paths
+
+
+def most_frequent_demonstration(demos: Demonstrations) -> tuple[str, ...]:
+    """The state path demonstrated most often; on a tie, the first in the file."""
+    if not demos.demos:
+        raise InputError("no demonstrations", source=demos.source)
+    counts = Counter(d.path for d in demos.demos)
+    top = max(counts.values())
+    return next(d.path for d in demos.demos if counts[d.path] == top)
+
+
+def experiment_paths(
+    demos: Demonstrations,
+    task: TaskModel,
+    *,
+    dispositions: Sequence[str] = DEFAULT_DISPOSITIONS,
+    cost_model: str | CostModel = CostModel.PATH_LENGTH,
+    w_u: float = EXPLORATION_OFF_WU,
+    copy: bool = True,
+) -> dict[str, str]:
+    """The path each disposition selects, and the ``copy`` baseline's.
+
+    Parameters
+    ----------
+    demos, task
+        The demonstrations and the task model the planner learns from.
+    dispositions
+        Names in :data:`hds_pbd.costs.DISPOSITIONS`.
+    cost_model
+        ``path-length`` or ``measured-time``.
+    w_u
+        Weight of undemonstrated events (default: exploration off).
+    copy
+        Add ``"copy"``: the most frequent demonstration's path.
+
+    Returns
+    -------
+    dict
+        Path name -> path text (``"2-62-20-1"``), in the order given, ``copy`` last.
+
+    Raises
+    ------
+    InputError
+        On an unknown disposition, or when no path reaches the goal.
+    """
+    from hds_pbd.costs import cost_graph, disposition, event_costs, task_graph
+    from hds_pbd.planner import NoPathError, Planner
+
+    model = CostModel.parse(cost_model)
+    graph = task_graph(task, demos)
+    out: dict[str, str] = {}
+    for name in dispositions:
+        weights = disposition(name).with_u(w_u)
+        db = event_costs(graph, task, weights, model, demos)
+        planner = Planner(cost_graph(db, graph), task.goal, model.terms)
+        try:
+            out[name] = planner.plan(task.start).as_text()
+        except NoPathError:
+            raise InputError(
+                f"no event path from {task.start!r} to the goal {task.goal!r}",
+                source=demos.source,
+                field="--dispositions",
+                value=name,
+            ) from None
+    if copy:
+        out[COPY] = "-".join(most_frequent_demonstration(demos))
+    return out
+
+
+# --------------------------------------------------------------------------- specs
+
+
+def trial_seed(base_seed: int, trial: int) -> int:
+    """The perturbation seed of trial ``trial``: the same on every path, independent across
+    trials and base seeds (a 32-bit word of ``numpy.random.SeedSequence([base, trial])``)."""
+    import numpy as np
+
+    return int(np.random.SeedSequence([base_seed, trial]).generate_state(1)[0])
+
+
+def experiment_specs(
+    paths: dict[str, str],
+    *,
+    trials: int,
+    seed: int,
+    settings: dict[str, Any],
+    log_root: Path | None = None,
+) -> list[dict[str, Any]]:
+    """One spec per (path, trial) for :func:`hds_pbd.execution.run_trial`.
+
+    Each spec has ``path_name``, ``trial``, ``seed`` (:func:`trial_seed`), ``base_seed``,
+    ``disposition`` (``None`` for ``copy``), ``weights`` (the disposition's with exploration
+    off, ``None`` for ``copy``), ``planned_path``, the ``settings`` other than ``seed`` and
+    ``trial_fn`` (``demos``, ``task``, ``perturb``, ``time_limit``, ``cost_model``), and
+    ``log_dir`` (trial 0 of each path, under ``log_root``; ``None`` otherwise).
+    """
+    specs = []
+    for name, path in paths.items():
+        weights = None if name == COPY else DISPOSITIONS[name].with_u(EXPLORATION_OFF_WU)
+        for k in range(trials):
+            log_dir = None
+            if log_root is not None and k == 0:
+                log_dir = str(log_root / name / f"trial{k:03d}")
+            specs.append(
+                {
+                    **{key: v for key, v in settings.items() if key not in ("trial_fn", "seed")},
+                    "path_name": name,
+                    "trial": k,
+                    "seed": trial_seed(seed, k),
+                    "base_seed": seed,
+                    "disposition": None if name == COPY else name,
+                    "weights": None if weights is None else weights.as_dict(),
+                    "planned_path": path,
+                    "log_dir": log_dir,
+                }
+            )
+    return specs
+
+
+# --------------------------------------------------------------------------- the command
+
+
+def _int(text: Any, field: str, minimum: int) -> int:
+    try:
+        value = int(str(text))
+    except ValueError:
+        raise InputError("not an integer", field=field, value=str(text)) from None
+    if value < minimum:
+        raise InputError(f"must be >= {minimum}", field=field, value=str(text))
+    return value
+
+
+def _positive(text: Any, field: str) -> float:
+    try:
+        value = float(str(text))
+    except ValueError:
+        raise InputError("not a number", field=field, value=str(text)) from None
+    if not (math.isfinite(value) and value > 0):
+        raise InputError("must be finite and > 0", field=field, value=str(text))
+    return value
+
+
+def load_trial_fn(text: str) -> Callable[[dict], dict]:
+    """The function ``MODULE:FUNCTION`` names (it must be top level, to be picklable)."""
+    module_name, sep, fn_name = text.partition(":")
+    if not sep or not module_name or not fn_name:
+        raise InputError("expected MODULE:FUNCTION", field="--trial-fn", value=text)
+    try:
+        module = importlib.import_module(module_name)
+    except ImportError as e:
+        raise InputError(
+            f"cannot import the trial function's module ({e})", field="--trial-fn", value=text
+        ) from None
+    fn = getattr(module, fn_name, None)
+    if not callable(fn):
+        raise InputError(f"{module_name} has no function {fn_name}", field="--trial-fn", value=text)
+    return fn
+
+
+def _dispositions(text: str) -> list[str]:
+    names = [n.strip() for n in str(text).split(",") if n.strip()]
+    if not names:
+        raise InputError("no disposition given", field="--dispositions", value=text)
+    for name in names:
+        if name not in DISPOSITIONS:
+            raise InputError(
+                f"unknown disposition (choose from {', '.join(DISPOSITIONS)})",
+                field="--dispositions",
+                value=name,
+            )
+    if len(set(names)) != len(names):
+        raise InputError("a disposition is named twice", field="--dispositions", value=text)
+    return names
+
+
+def _default_demos(out: Path) -> str:
+    """The shipped recordings, learned once into ``out/demos.csv``."""
+    demos = out / "demos.csv"
+    if not demos.is_file():
+        from hds_pbd.demonstrator import default_demonstrations_dir
+        from hds_pbd.interpreter import learn
+
+        recordings = sorted(str(p) for p in default_demonstrations_dir().glob("demo*.csv"))
+        learn(recordings, str(demos))
+    return str(demos)
+
+
+def _check_settings(out: Path, settings: dict[str, Any], paths: dict[str, str]) -> None:
+    """Refuse to resume a results file made with other settings; else record them."""
+    file = out / "experiment.json"
+    if file.is_file():
+        before = json.loads(file.read_text())
+        for key in _FIXED:
+            if key in before and before[key] != settings[key]:
+                raise InputError(
+                    f"{out} holds trials run with {key} = {before[key]!r}; "
+                    "give another --out or the same settings",
+                    field=f"--{key.replace('_', '-')}",
+                    value=settings[key],
+                )
+        for name, path in before.get("paths", {}).items():
+            if name in paths and paths[name] != path:
+                raise InputError(
+                    f"{out} holds trials of the path {path} for {name}, which now plans "
+                    f"{paths[name]}; give another --out",
+                    field="--dispositions",
+                    value=name,
+                )
+        merged = {**before.get("paths", {}), **paths}
+    else:
+        merged = dict(paths)
+    file.write_text(json.dumps({**settings, "paths": merged}, indent=2) + "\n")
+
+
+def _diagram_svg(logs: dict[str, Path], out: Path, trial_fn_name: str) -> Path | None:
+    """The execution diagram's SVG: one a trial logged, else the execution module's own."""
+    for log in logs.values():
+        if (log / "diagram.svg").is_file():
+            return log / "diagram.svg"
+    if trial_fn_name != DEFAULT_TRIAL_FN:
+        return None
+    try:
+        execution = importlib.import_module("hds_pbd.execution")
+    except ImportError:
+        return None
+    render = getattr(execution, "render_diagram", None)
+    if render is None:
+        return None
+    svg = Path(render(out / "diagram.svg"))
+    return svg if svg.suffix == ".svg" and svg.is_file() else None
+
+
+def format_summary(summary: Any) -> str:
+    """The lines ``hds-pbd experiment`` prints: one per path."""
+    width = max([len("path name")] + [len(n) for n in summary["path_name"]])
+    pw = max([len("path")] + [len(p) for p in summary["path"]])
+    lines = [
+        f"{'path name':<{width}}  {'path':<{pw}}  {'success':>7}  {'rate [95 % CI]':>18}  "
+        f"{'exec (s)':>8}  {'compute (s)':>11}  {'infra':>5}"
+    ]
+    for _, s in summary.iterrows():
+        ci = f"{s['success_rate']:.2f} [{s['ci_low']:.2f}, {s['ci_high']:.2f}]" if s["n"] else "-"
+        ex = "-" if math.isnan(s["exec_time_mean"]) else f"{s['exec_time_mean']:.1f}"
+        cp = "-" if math.isnan(s["compute_time_mean"]) else f"{s['compute_time_mean']:.2f}"
+        lines.append(
+            f"{s['path_name']:<{width}}  {s['path']:<{pw}}  "
+            f"{str(s['successes']) + '/' + str(s['n']):>7}  {ci:>18}  {ex:>8}  {cp:>11}  "
+            f"{s['infra_failures']:>5}"
+        )
+    return "\n".join(lines)
+
+
+def run_experiment_command(args: argparse.Namespace) -> str:
+    """Run ``hds-pbd experiment``; returns the text to print.
+
+    Raises
+    ------
+    InputError
+        On a bad option, demonstrations or task file, a disposition without a path, an
+        output directory holding trials of other settings, a trial function that cannot
+        be imported, or a Dask scheduler that cannot be reached.
+    """
+    from hds_pbd.contact.formations import spindle_task_path
+    from hds_pbd.demos import load_demonstrations
+    from hds_pbd.experiment.report import write_report
+    from hds_pbd.experiment.runner import run_trials
+    from hds_pbd.experiment.stats import summarise
+    from hds_pbd.task import load_task
+
+    trials = _int(args.trials, "--trials", 1)
+    workers = None if args.workers is None else _int(args.workers, "--workers", 0)
+    seed = _int(args.seed, "--seed", 0)
+    time_limit = _positive(args.time_limit, "--time-limit")
+    names = _dispositions(args.dispositions)
+    perturb = args.perturb
+    if perturb != "default":
+        if not Path(perturb).is_file():
+            raise InputError("no such perturbation file", field="--perturb", value=perturb)
+        perturb = str(Path(perturb).resolve())
+    trial_fn = load_trial_fn(args.trial_fn)
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise InputError("not a directory", field="--out", value=args.out)
+    out.mkdir(parents=True, exist_ok=True)
+
+    task_path = str(Path(args.task or spindle_task_path()).resolve())
+    task = load_task(task_path)
+    demos_path = str(Path(args.demos).resolve()) if args.demos else _default_demos(out)
+    demos = load_demonstrations(demos_path, task)
+    paths = experiment_paths(demos, task, dispositions=names, cost_model=args.cost_model)
+    settings = {
+        "seed": seed,
+        "perturb": perturb,
+        "time_limit": time_limit,
+        "demos": demos_path,
+        "task": task_path,
+        "cost_model": CostModel.parse(args.cost_model).value,
+        "trial_fn": args.trial_fn,
+    }
+    _check_settings(out, settings, paths)
+    specs = experiment_specs(
+        paths, trials=trials, seed=seed, settings=settings, log_root=out / "logs"
+    )
+    try:
+        results = run_trials(
+            trial_fn,
+            specs,
+            out / "results.csv",
+            workers=workers,
+            dask_address=args.dask,
+            progress=not args.no_progress,
+        )
+    except ConnectionError as e:
+        raise InputError(str(e), field="--dask", value=args.dask) from None
+    except ImportError as e:
+        raise InputError(str(e), field="--dask", value=args.dask) from None
+    except ValueError as e:
+        raise InputError(str(e), field="--out", value=args.out) from None
+    keys = {(s["path_name"], s["trial"]) for s in specs}
+    results = results[[k in keys for k in zip(results["path_name"], results["trial"])]]
+
+    from hds_pbd.costs import task_graph
+    from hds_pbd.plots import plot_graph_a
+
+    graph_png = plot_graph_a(
+        task_graph(task, demos),
+        {name: path.split("-") for name, path in paths.items()},
+        out / "graph_a.png",
+        start=task.start,
+        goal=task.goal,
+        title="Graph A and the paths of the experiment (no exploration)",
+    )
+    logs = {
+        name: out / "logs" / name / "trial000"
+        for name in paths
+        if (out / "logs" / name / "trial000").is_dir()
+    }
+    where = (
+        f"Dask scheduler {args.dask}"
+        if args.dask
+        else "this process"
+        if workers == 0
+        else f"{workers or os.cpu_count()} local worker processes"
+    )
+    notes = [
+        f"{trials} trials per path on {where}; trial function `{args.trial_fn}`; "
+        f"perturbations `{perturb}` with base seed {seed} (trial k has the same seed on every "
+        f"path); time limit {time_limit:g} s; cost model {settings['cost_model']}, "
+        f"exploration off. Demonstrations `{demos_path}`; task `{task_path}`.",
+    ]
+    md = write_report(
+        results,
+        out,
+        paths=paths,
+        graph_png=graph_png,
+        diagram_svg=_diagram_svg(logs, out, args.trial_fn),
+        trial_logs=logs,
+        notes=notes,
+    )
+    summary = summarise(results, list(paths))
+    summary["path"] = [paths[n] for n in summary["path_name"]]
+    return (
+        format_summary(summary)
+        + f"\n\nwrote {md} and {md.with_suffix('.html')} ({len(results)} trials in "
+        f"{out / 'results.csv'})"
+    )

@@ -1,0 +1,123 @@
+"""``hds-pbd experiment`` end to end with a cheap trial function, resumption and refusals."""
+
+import argparse
+
+import pandas as pd
+import pytest
+
+from hds_pbd.demos import load_demonstrations
+from hds_pbd.errors import InputError
+from hds_pbd.experiment.cli import (
+    add_experiment_parser,
+    experiment_paths,
+    most_frequent_demonstration,
+    run_experiment_command,
+    trial_seed,
+)
+from hds_pbd.task import load_task
+from tests.helpers import write_example
+
+
+def _parse(argv):
+    parser = argparse.ArgumentParser(prog="hds-pbd")
+    add_experiment_parser(parser.add_subparsers(dest="command"))
+    return parser.parse_args(["experiment", *argv])
+
+
+@pytest.fixture
+def example(tmp_path):
+    demos, task = write_example(tmp_path)
+    return demos, task
+
+
+def _argv(example, out, *more):
+    demos, task = example
+    return [
+        "--out",
+        str(out),
+        "--demos",
+        demos,
+        "--task",
+        task,
+        "--dispositions",
+        "time,effort",
+        "--trials",
+        "3",
+        "--workers",
+        "2",
+        "--trial-fn",
+        "tests.experiment_trials:fake_trial",
+        "--no-progress",
+        *more,
+    ]
+
+
+def test_a_small_experiment_end_to_end(example, tmp_path):
+    out = tmp_path / "exp"
+    args = _parse(_argv(example, out))
+    assert args.run is run_experiment_command
+    text = run_experiment_command(args)
+    results = pd.read_csv(out / "results.csv")
+    assert sorted(set(results["path_name"])) == ["copy", "effort", "time"]
+    assert len(results) == 9 and not results["infra_failure"].any()
+    for name in ("report.md", "report.html", "graph_a.png", "summary.csv", "experiment.json"):
+        assert (out / name).is_file(), name
+    for name in ("time", "effort", "copy"):  # trial 0 of each path is logged
+        assert (out / "logs" / name / "trial000" / "timeline.csv").is_file()
+        assert (out / "timelines" / f"{name}.png").is_file()
+    lines = text.splitlines()
+    assert lines[0].split()[:2] == ["path", "name"]
+    assert [ln.split()[0] for ln in lines[1:4]] == ["time", "effort", "copy"]
+    assert lines[3].split()[1] == "A-B-G"  # the most frequent demonstration
+    assert f"wrote {out / 'report.md'}" in text
+    # Trial k has one seed on every path; the seeds differ between trials.
+    seeds = results.pivot(index="trial", columns="path_name", values="seed")
+    assert (seeds.nunique(axis=1) == 1).all() and seeds["time"].is_unique
+
+
+def test_running_again_resumes_and_refuses_other_settings(example, tmp_path):
+    out = tmp_path / "exp"
+    run_experiment_command(_parse([*_argv(example, out), "--workers", "0"]))
+    first = pd.read_csv(out / "results.csv")
+    run_experiment_command(_parse([*_argv(example, out), "--workers", "0"]))  # nothing to do
+    pd.testing.assert_frame_equal(pd.read_csv(out / "results.csv"), first)
+    run_experiment_command(_parse([*_argv(example, out), "--trials", "4", "--workers", "0"]))
+    more = pd.read_csv(out / "results.csv")
+    assert len(more) == 12
+    pd.testing.assert_frame_equal(more.head(9), first)  # the first 9 rows untouched
+    with pytest.raises(InputError, match="--seed = 5: .* holds trials run with seed = 0"):
+        run_experiment_command(_parse([*_argv(example, out), "--seed", "5"]))
+
+
+@pytest.mark.parametrize(
+    "more,message",
+    [
+        (["--trials", "0"], "--trials = '0': must be >= 1"),
+        (["--workers", "x"], "--workers = 'x': not an integer"),
+        (["--time-limit", "-1"], "--time-limit = '-1': must be finite and > 0"),
+        (["--dispositions", "time,bold"], "--dispositions = 'bold': unknown disposition"),
+        (["--perturb", "/no/such.yaml"], "--perturb = '/no/such.yaml': no such perturbation"),
+        (["--trial-fn", "no_such_module:f"], "--trial-fn = 'no_such_module:f': cannot import"),
+        (["--trial-fn", "tests.experiment_trials"], "expected MODULE:FUNCTION"),
+    ],
+)
+def test_bad_options_are_one_input_error(example, tmp_path, more, message):
+    with pytest.raises(InputError) as e:
+        run_experiment_command(_parse([*_argv(example, tmp_path / "exp"), *more]))
+    assert message in str(e.value)
+
+
+def test_experiment_paths_and_the_copy_baseline(example):
+    demos_path, task_path = example
+    task = load_task(task_path)
+    demos = load_demonstrations(demos_path, task)
+    assert most_frequent_demonstration(demos) == ("A", "B", "G")
+    paths = experiment_paths(demos, task, dispositions=["time", "even"])
+    assert list(paths) == ["time", "even", "copy"]
+    assert paths["copy"] == "A-B-G"
+    assert all(p.startswith("A-") and p.endswith("-G") for p in paths.values())
+
+
+def test_trial_seeds_are_fixed_and_distinct():
+    assert trial_seed(0, 3) == trial_seed(0, 3)
+    assert len({trial_seed(b, k) for b in range(3) for k in range(50)}) == 150
