@@ -161,16 +161,18 @@ def test_session_ends_when_seated_and_held():
 def test_speed_limit_leash_and_time_limit():
     # Straight into the supports' front faces at "1 m/s": capped at 50 mm/s; once blocked,
     # the set-point leads the spindle by 8 mm, pressing with kp x 8 mm = 16 N in all.
+    scenario = load_plant_scenario("free_spindle_exact")
+    scenario.initial_pose = [0.0, -0.035, 0.0, 0.0]  # 20 mm in front of the front faces
     session = run_teleop(
         ScriptedInput([(0.0, TeleopCommand(velocity=(0.0, 1.0, 0.0)))]),
-        scenario="free_spindle_exact",
-        time_limit=2.0,
+        scenario=scenario,
+        time_limit=1.0,
     )
     rec = session.recording
     assert session.stop_reason == "time limit"
-    assert session.simulated_s == pytest.approx(2.0)
-    np.testing.assert_allclose(_pose_at(rec, 0.5) - START, [0.0, 0.025, 0.0], atol=2e-4)
-    late = rec.times > 1.6
+    assert session.simulated_s == pytest.approx(1.0)
+    np.testing.assert_allclose(_pose_at(rec, 0.3), [0.0, -0.02, 0.0], atol=2e-4)
+    late = rec.times > 0.7
     y = rec.frame["truth_y"].astype(float)[late]
     lead = rec.frame["cmd_y"].astype(float)[late] - y
     np.testing.assert_allclose(lead, 0.008, atol=1e-5)
@@ -198,7 +200,7 @@ def test_set_point_stays_in_the_workspace_and_on_the_leash():
 INSERTION_SCRIPT = """\
 # A teleoperated direct-head insertion: tilt and approach, head toward the left rebate,
 # swing level while the head compresses the spindle in the rebate, then across into the
-# right rebate; the session ends once seated for 1 s.
+# right rebate.
 steps:
   - {t: 0.0, vx: 0.0355, vy: 0.0212, vtheta: -0.1667}
   - {t: 1.5}
@@ -214,10 +216,10 @@ steps:
 
 
 def test_scripted_teleoperation_seats_the_spindle():
-    session = run_teleop(parse_teleop_script(INSERTION_SCRIPT), time_limit=12.0)
+    session = run_teleop(parse_teleop_script(INSERTION_SCRIPT), time_limit=12.0, seated_hold=0.3)
     rec = session.recording
     assert session.stop_reason == "seated"
-    assert 7.0 < session.simulated_s < 8.5
+    assert 6.3 < session.simulated_s < 7.8
     assert rec.header["seated"] and rec.truth[-1] == "1"
     # The spindle was compressed by pushing its head into the left rebate (the hand has no
     # δ command), with the leash bounding the push.
