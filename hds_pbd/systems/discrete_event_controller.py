@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Mapping
+from dataclasses import dataclass
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -21,6 +22,32 @@ from hds_pbd.control.synthesis import (
 
 HOLD = TaskCommand()
 """The command at the goal, or without a plan: every axis velocity-controlled at rest."""
+
+
+@dataclass(frozen=True)
+class DecState:
+    """The abstract state of :class:`DiscreteEventController`.
+
+    Attributes
+    ----------
+    command
+        u(t) held until the next update.
+    event
+        The event commanded, ``()`` when holding.
+    follow
+        Where the path follower is on the event's demonstrated trajectory.
+    """
+
+    command: TaskCommand = HOLD
+    event: tuple[str, str] | tuple[()] = ()
+    follow: FollowState = FollowState()
+
+    def __copy__(self) -> DecState:
+        return self
+
+    def __deepcopy__(self, memo: dict) -> DecState:
+        # Immutable: Drake copies abstract state at every update; sharing is safe.
+        return self
 
 
 class DiscreteEventController(LeafSystem):
@@ -87,7 +114,7 @@ class DiscreteEventController(LeafSystem):
         self._formation = self.DeclareAbstractInputPort("formation", AbstractValue.Make(""))
         self._path = self.DeclareAbstractInputPort("event_path", AbstractValue.Make(()))
         self._pose = self.DeclareVectorInputPort("spindle_pose", 4)
-        self._state = self.DeclareAbstractState(AbstractValue.Make((HOLD, (), FollowState())))
+        self._state = self.DeclareAbstractState(AbstractValue.Make(DecState()))
         self.DeclareInitializationUnrestrictedUpdateEvent(self._update)
         self.DeclarePeriodicUnrestrictedUpdateEvent(period_s, 0.0, self._update)
         self.DeclareForcedUnrestrictedUpdateEvent(self._update)  # one update on request
@@ -118,9 +145,10 @@ class DiscreteEventController(LeafSystem):
         start = time.perf_counter()
         current = self._formation.Eval(context)
         path = self._path.Eval(context)
-        _, last_event, follow = context.get_abstract_state(0).get_value()
+        held: DecState = context.get_abstract_state(0).get_value()
+        last_event, follow = held.event, held.follow
         if len(path) < 2 or path[0] != current:
-            value = (HOLD, (), FollowState())
+            value = DecState()
         else:
             event = (path[0], path[1])
             if event != last_event:
@@ -134,13 +162,13 @@ class DiscreteEventController(LeafSystem):
                     command = followed_command(stored, v)
                 else:
                     command = HOLD
-            value = (command, event, follow)
+            value = DecState(command, event, follow)
         state.get_mutable_abstract_state(0).set_value(value)
         self.compute_time_s += time.perf_counter() - start
         return EventStatus.Succeeded()
 
     def _calc_command(self, context: Context, output: AbstractValue) -> None:
-        output.set_value(context.get_abstract_state(0).get_value()[0])
+        output.set_value(context.get_abstract_state(0).get_value().command)
 
     def _calc_event(self, context: Context, output: AbstractValue) -> None:
-        output.set_value(context.get_abstract_state(0).get_value()[1])
+        output.set_value(context.get_abstract_state(0).get_value().event)

@@ -83,6 +83,13 @@ class EventLogState:
     current: str = ""
     rows: tuple[EventRow, ...] = ()
 
+    def __copy__(self) -> EventLogState:
+        return self
+
+    def __deepcopy__(self, memo: dict) -> EventLogState:
+        # Immutable: Drake copies abstract state at every update; sharing is safe.
+        return self
+
 
 class ContactEventLogger(LeafSystem):
     """Logs every change of contact formation with the pose and forces at that moment.

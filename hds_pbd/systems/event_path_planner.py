@@ -40,6 +40,13 @@ class PlannerState:
     current: str = ""
     plan: Plan = NO_PLAN
 
+    def __copy__(self) -> PlannerState:
+        return self
+
+    def __deepcopy__(self, memo: dict) -> PlannerState:
+        # Immutable: Drake copies abstract state at every update; sharing is safe.
+        return self
+
 
 class EventPathPlanner(LeafSystem):
     """Plans, and replans on unexpected events, the event path to the goal.

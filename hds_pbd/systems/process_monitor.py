@@ -30,6 +30,13 @@ class ProcessMonitorState:
     monitor: MonitorState
     events: tuple[tuple[float, str, str], ...] = ()
 
+    def __copy__(self) -> ProcessMonitorState:
+        return self
+
+    def __deepcopy__(self, memo: dict) -> ProcessMonitorState:
+        # Immutable: Drake copies abstract state at every update; sharing is safe.
+        return self
+
 
 class ProcessMonitor(LeafSystem):
     """γ(k) = δ(γ(k-1), ψ(x(t))): the contact formation, from sensor signals only.
