@@ -13,6 +13,7 @@ from hds_pbd.experiment.cli import (
     most_frequent_demonstration,
     run_experiment_command,
     trial_seed,
+    without_loops,
 )
 from hds_pbd.task import load_task
 from tests.helpers import write_example
@@ -116,6 +117,26 @@ def test_experiment_paths_and_the_copy_baseline(example):
     assert list(paths) == ["time", "even", "copy"]
     assert paths["copy"] == "A-B-G"
     assert all(p.startswith("A-") and p.endswith("-G") for p in paths.values())
+
+
+def test_copy_cuts_loops_as_the_execution_does():
+    from hds_pbd import execution
+
+    path = "2-12-2-12-153-74-62-20-74-120-20-87-1".split("-")
+    assert (
+        list(without_loops(path))
+        == execution.without_loops(path)
+        == [
+            "2",
+            "12",
+            "153",
+            "74",
+            "120",
+            "20",
+            "87",
+            "1",
+        ]
+    )
 
 
 def test_trial_seeds_are_fixed_and_distinct():

@@ -127,13 +127,29 @@ def add_experiment_parser(subparsers: Any) -> argparse.ArgumentParser:
 # --------------------------------------------------------------------------- paths
 
 
+def without_loops(path: Sequence[str]) -> tuple[str, ...]:
+    """The path with every revisit's loop cut out (``2-12-2-12-153`` -> ``2-12-153``).
+
+    The same as :func:`hds_pbd.execution.without_loops`: what a copied demonstration
+    executes is its own events in order, without the back-and-forth made on the way.
+    """
+    out: list[str] = []
+    for s in path:
+        if s in out:
+            del out[out.index(s) + 1 :]
+        else:
+            out.append(s)
+    return tuple(out)
+
+
 def most_frequent_demonstration(demos: Demonstrations) -> tuple[str, ...]:
-    """The state path demonstrated most often; on a tie, the first in the file."""
+    """The demonstrated state path (loops cut out) shown most often; on a tie, the first."""
     if not demos.demos:
         raise InputError("no demonstrations", source=demos.source)
-    counts = Counter(d.path for d in demos.demos)
+    paths = [without_loops(d.path) for d in demos.demos]
+    counts = Counter(paths)
     top = max(counts.values())
-    return next(d.path for d in demos.demos if counts[d.path] == top)
+    return next(p for p in paths if counts[p] == top)
 
 
 def experiment_paths(
@@ -217,9 +233,11 @@ def experiment_specs(
 
     Each spec has ``path_name``, ``trial``, ``seed`` (:func:`trial_seed`), ``base_seed``,
     ``disposition`` (``None`` for ``copy``), ``weights`` (the disposition's with exploration
-    off, ``None`` for ``copy``), ``planned_path``, the ``settings`` other than ``seed`` and
-    ``trial_fn`` (``demos``, ``task``, ``perturb``, ``time_limit``, ``cost_model``), and
-    ``log_dir`` (trial 0 of each path, under ``log_root``; ``None`` otherwise).
+    off, ``None`` for ``copy``), ``path`` (``copy`` only: the one path it may follow),
+    ``planned_path``, ``config`` (the execution's overrides: ``time_limit_s``,
+    ``cost_model``, exploration off), the ``settings`` other than ``seed`` and ``trial_fn``
+    (``demos``, ``task``, ``perturb``, ``time_limit``, ``cost_model``), and ``log_dir``
+    (trial 0 of each path, under ``log_root``; ``None`` otherwise).
     """
     specs = []
     for name, path in paths.items():
@@ -237,7 +255,13 @@ def experiment_specs(
                     "base_seed": seed,
                     "disposition": None if name == COPY else name,
                     "weights": None if weights is None else weights.as_dict(),
+                    "path": path if name == COPY else None,
                     "planned_path": path,
+                    "config": {
+                        "time_limit_s": settings["time_limit"],
+                        "cost_model": settings["cost_model"],
+                        "exploration": False,
+                    },
                     "log_dir": log_dir,
                 }
             )
@@ -340,21 +364,33 @@ def _check_settings(out: Path, settings: dict[str, Any], paths: dict[str, str]) 
 
 
 def _diagram_svg(logs: dict[str, Path], out: Path, trial_fn_name: str) -> Path | None:
-    """The execution diagram's SVG: one a trial logged, else the execution module's own."""
+    """The execution diagram's SVG: one a trial logged, else drawn once here.
+
+    Drawn (with the ``even`` planner) only for the default trial function and only where
+    Graphviz's ``dot`` is installed; ``None`` otherwise.
+    """
     for log in logs.values():
         if (log / "diagram.svg").is_file():
             return log / "diagram.svg"
+    svg = out / "diagram.svg"
+    if svg.is_file():
+        return svg
     if trial_fn_name != DEFAULT_TRIAL_FN:
         return None
-    try:
-        execution = importlib.import_module("hds_pbd.execution")
-    except ImportError:
-        return None
-    render = getattr(execution, "render_diagram", None)
-    if render is None:
-        return None
-    svg = Path(render(out / "diagram.svg"))
-    return svg if svg.suffix == ".svg" and svg.is_file() else None
+    from hds_pbd.execution import (
+        MakeExecutionDiagram,
+        learn_from_recordings,
+        load_execution_config,
+        make_planner,
+    )
+    from hds_pbd.render import RenderDiagram
+
+    learned = learn_from_recordings()
+    diagram, _ = MakeExecutionDiagram(
+        load_execution_config(), make_planner(learned, "even"), learned.commands
+    )
+    drawn = RenderDiagram(diagram, svg, max_depth=1)
+    return drawn if drawn.suffix == ".svg" else None
 
 
 def format_summary(summary: Any) -> str:
