@@ -225,6 +225,27 @@ class Planner:
         """Whether an event path leads from ``state`` to the goal."""
         return math.isfinite(self.cost_to_go(state))
 
+    def with_factors(self, factors: Mapping[tuple[Hashable, Hashable], float]) -> Planner:
+        """A planner over the same graph with the cost of some events multiplied.
+
+        For replanning around events that failed in execution: ``{(a, b): 4.0}`` makes
+        ``a -> b`` four times as costly. Events not in the graph are ignored.
+
+        Raises
+        ------
+        ValueError
+            For a planner made :meth:`from_arrays` (no graph), or a factor < 0.
+        """
+        if self._graph is None:
+            raise ValueError("with_factors needs a planner built from a graph")
+        graph = self._graph.copy()
+        for (a, b), factor in factors.items():
+            if not factor >= 0:
+                raise ValueError(f"factor for {a!r}->{b!r} must be >= 0, got {factor!r}")
+            if graph.has_edge(a, b):
+                graph[a][b][self._weight] = graph[a][b][self._weight] * float(factor)
+        return Planner(graph, self._nodes[self._goal], self._terms, self._weight)
+
     def plan(self, state: Hashable) -> Plan:
         """The least-cost event path from ``state`` to the goal.
 

@@ -123,3 +123,30 @@ def test_state_lives_in_the_context(planner_system):
 def test_period_must_be_positive(planner_system):
     with pytest.raises(ValueError, match="period_s must be > 0"):
         EventPathPlanner(planner_system.planner, period_s=0.0)
+
+
+def test_events_that_keep_failing_get_costlier(planner_system):
+    # A -> C planned, B happens instead, then back to A: without a failure factor the
+    # same plan again; with one, A -> C now costs 100 x and the plan goes another way.
+    times, states = [0.0, 0.1, 0.2], ["A", "B", "A"]
+    diagram, simulator = _diagram(planner_system, times, states)
+    simulator.AdvanceTo(0.25)
+    assert _read(diagram, simulator)[:2] == (("A", "C", "G"), 2)
+    learning = EventPathPlanner(planner_system.planner, period_s=0.01, failure_factor=100.0)
+    diagram, simulator = _diagram(learning, times, states)
+    simulator.AdvanceTo(0.25)
+    path, replans, _ = _read(diagram, simulator)
+    assert replans == 2 and path[0] == "A" and path[1] != "C"
+    held = learning.GetMyContextFromRoot(simulator.get_context()).get_abstract_state(0)
+    assert dict(held.get_value().failures) == {("A", "C"): 1, ("B", "G"): 1}
+    with pytest.raises(ValueError, match="failure_factor"):
+        EventPathPlanner(planner_system.planner, failure_factor=0.5)
+
+
+def test_planner_with_factors(planner_system):
+    base = planner_system.planner
+    assert base.plan("A").path == ("A", "C", "G")
+    assert base.with_factors({("A", "C"): 100.0}).plan("A").path != ("A", "C", "G")
+    assert base.with_factors({("X", "Y"): 3.0}).plan("A").path == ("A", "C", "G")
+    with pytest.raises(ValueError, match=">= 0"):
+        base.with_factors({("A", "C"): -1.0})

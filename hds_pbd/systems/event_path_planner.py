@@ -35,10 +35,14 @@ class PlannerState:
         The contact state the plan was last made or advanced for.
     plan
         The plan from ``current`` (:data:`NO_PLAN` when the goal is unreachable from it).
+    failures
+        How often each planned event ``(from, to)`` was pre-empted by another event, in
+        first-failure order.
     """
 
     current: str = ""
     plan: Plan = NO_PLAN
+    failures: tuple[tuple[tuple[str, str], int], ...] = ()
 
     def __copy__(self) -> PlannerState:
         return self
@@ -81,14 +85,24 @@ class EventPathPlanner(LeafSystem):
         The algorithm (see :class:`~hds_pbd.planner.Planner`), built once for a disposition.
     period_s
         Update period, seconds (the Process Monitor's rate).
+    failure_factor
+        Each time a planned event is pre-empted by another one, its cost is multiplied by
+        this in every later plan (1: plans never change with experience), so that a robot
+        that keeps failing one event tries another way.
     """
 
-    def __init__(self, planner: Planner, period_s: float = 0.01) -> None:
+    def __init__(
+        self, planner: Planner, period_s: float = 0.01, failure_factor: float = 1.0
+    ) -> None:
         super().__init__()
         self.compute_time_s = 0.0  # wall time in updates, s (diagnostics, not state)
         if not period_s > 0:
             raise ValueError(f"period_s must be > 0, got {period_s!r}")
         self._planner = planner
+        if not failure_factor >= 1.0:
+            raise ValueError(f"failure_factor must be >= 1, got {failure_factor!r}")
+        self._failure_factor = float(failure_factor)
+        self._penalised: dict[tuple, Planner] = {}  # a cache: a pure function of the key
         self._contact_state = self.DeclareAbstractInputPort("contact_state", AbstractValue.Make(""))
         self._plan_index = self.DeclareAbstractState(AbstractValue.Make(PlannerState()))
         self._replans_index = self.DeclareDiscreteState(1)
@@ -134,9 +148,17 @@ class EventPathPlanner(LeafSystem):
         """The algorithm this system wraps (immutable during a simulation)."""
         return self._planner
 
-    def _plan_from(self, state: str) -> Plan:
+    def _planner_for(self, failures: tuple) -> Planner:
+        if not failures or self._failure_factor == 1.0:
+            return self._planner
+        if failures not in self._penalised:
+            factors = {event: self._failure_factor**count for event, count in failures}
+            self._penalised[failures] = self._planner.with_factors(factors)
+        return self._penalised[failures]
+
+    def _plan_from(self, state: str, failures: tuple = ()) -> Plan:
         try:
-            return self._planner.plan(state)
+            return self._planner_for(failures).plan(state)
         except (KeyError, NoPathError):
             return NO_PLAN
 
@@ -168,10 +190,18 @@ class EventPathPlanner(LeafSystem):
                 path=plan.path[1:], cost=plan.cost - plan.events[0].cost, events=plan.events[1:]
             )
             state.get_mutable_abstract_state(self._plan_index).set_value(
-                PlannerState(current=current, plan=advanced)
+                PlannerState(current=current, plan=advanced, failures=held.failures)
             )
             return EventStatus.Succeeded()
-        replanned = PlannerState(current=current, plan=self._plan_from(current))
+        failures = held.failures
+        if len(plan.path) > 1 and self._failure_factor != 1.0:
+            failed = (held.current, plan.path[1])
+            counts = dict(failures)
+            counts[failed] = counts.get(failed, 0) + 1
+            failures = tuple(counts.items())
+        replanned = PlannerState(
+            current=current, plan=self._plan_from(current, failures), failures=failures
+        )
         state.get_mutable_abstract_state(self._plan_index).set_value(replanned)
         replans = context.get_discrete_state(self._replans_index).get_value()[0]
         state.get_mutable_discrete_state(self._replans_index).set_value([replans + 1.0])
