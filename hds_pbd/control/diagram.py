@@ -5,9 +5,9 @@ from __future__ import annotations
 import dataclasses as dc
 from collections.abc import Sequence
 
+import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import Diagram, DiagramBuilder
-import numpy as np
 from pydrake.systems.primitives import Adder, ConstantValueSource, ConstantVectorSource
 
 from hds_pbd.control.command import TaskCommand
