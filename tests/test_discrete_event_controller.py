@@ -70,7 +70,8 @@ def test_steers_along_the_demonstrated_path_from_the_sensed_pose():
         speed=0.01,
         paths=(thin_path(path, 0.05),),
     )
-    dec = DiscreteEventController({(a, b): ec}, CAT, follower=PathFollower(lookahead_m=0.004))
+    follower = PathFollower(lookahead_m=0.004, overshoot_m=0.003)
+    dec = DiscreteEventController({(a, b): ec}, CAT, follower=follower)
     ctx = dec.CreateDefaultContext()
     dec.GetInputPort("event_path").FixValue(ctx, AbstractValue.Make((a, b, ID["seated"])))
     dec.GetInputPort("formation").FixValue(ctx, AbstractValue.Make(a))
@@ -85,7 +86,7 @@ def test_steers_along_the_demonstrated_path_from_the_sensed_pose():
     _update(dec, ctx)
     v = np.array(dec.GetOutputPort("command").Eval(ctx).velocity)
     assert v[1] > v[0] > 0
-    # Past the end: the event pose pushed on along the approach, slowing within 2 mm.
+    # Past the end: the path's end pushed 3 mm on along its last stretch, slowing within 2 mm.
     dec.GetInputPort("spindle_pose").FixValue(ctx, [0.02, 0.0125, 0.0, 0.0])
     _update(dec, ctx)
     v = np.array(dec.GetOutputPort("command").Eval(ctx).velocity)

@@ -261,9 +261,10 @@ class PathFollower:
 
     At the first call for an event it takes the demonstrated path that passes nearest
     the current pose, then pursues a point ``lookahead_m`` ahead of the nearest point on
-    it (never moving back along it); past its end, the event's pose pushed ``overshoot_m``
-    on along the demonstrated approach. Distances are in C-space metres: yaw weighs by
-    ``half_length``.
+    it (never moving back along it); past its end, that end pushed ``overshoot_m`` on
+    along the path's last few millimetres (a contact-seeking move: the event may need a
+    little more than the demonstration did where the world is not quite as it was).
+    Distances are in C-space metres: yaw weighs by ``half_length``.
 
     Parameters
     ----------
@@ -279,7 +280,7 @@ class PathFollower:
         self,
         *,
         lookahead_m: float = 0.004,
-        overshoot_m: float = 0.003,
+        overshoot_m: float = 0.008,
         slow_m: float = 0.002,
         max_omega: float = 0.5,
         half_length: float = 0.05,
@@ -316,8 +317,20 @@ class PathFollower:
         ahead = np.linalg.norm(np.diff(path[k:] * self._w, axis=0), axis=1).cumsum()
         j = int(np.searchsorted(ahead, self.lookahead_m))
         if j >= len(ahead):
-            return end, True, state
+            return self._beyond(path, event), True, state
         return path[k + 1 + j], False, state
+
+    def _beyond(self, path: np.ndarray, event: EventCommand) -> np.ndarray:
+        """The path's end pushed ``overshoot_m`` on along its last few millimetres."""
+        back = np.linalg.norm(np.diff(path[::-1] * self._w, axis=0), axis=1).cumsum()
+        i = min(int(np.searchsorted(back, self.lookahead_m)), len(path) - 2)
+        if len(path) < 2:
+            return np.array(event.aim) + self.overshoot_m * np.array([*event.approach, 0.0])
+        d = (path[-1] - path[-2 - i]) * self._w
+        norm = float(np.linalg.norm(d))
+        if norm < 1e-9:
+            return path[-1].copy()
+        return path[-1] + self.overshoot_m * d / norm / self._w
 
     def velocity(
         self, event: EventCommand, pose: np.ndarray, state: FollowState
