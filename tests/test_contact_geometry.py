@@ -88,6 +88,18 @@ def test_penetration_and_distances_agree():
     assert G.penetration(q_inside) == pytest.approx(0.002)
 
 
+def test_distances_stacked_is_distances_one():
+    rng = np.random.default_rng(4)
+    for q in rng.uniform([-0.1, -0.05, -1.0, 0.0], [0.1, 0.08, 1.0, 0.04], size=(20, 4)):
+        d, s, normals = G.distances_one(q)
+        ds, normals_t = G.distances_stacked(tuple(q))
+        assert ds.shape == (2, len(G.primitives)) and normals_t.shape == (2, 4)
+        np.testing.assert_array_equal(ds, [d, s])
+        np.testing.assert_array_equal(normals_t.T, normals)
+        _, _, edge_normals = G.spindle_edges(q)
+        np.testing.assert_allclose(normals, edge_normals, atol=1e-12)
+
+
 def test_shipped_catalogue_is_consistent():
     cat = load_spindle_catalogue()
     ids = [f.id for f in cat.formations]

@@ -245,6 +245,14 @@ class TaskGeometry:
         self._boxes = [b for side in ("left", "right") for b in su.boxes(side).values()]
         self._side_right = np.array([p.side == "right" for p in prims])
         self._head = np.array([p.involves_head for p in prims])
+        # distances_stacked: VE distances and positions from one batched product (by the
+        # edge normals, then by the edge directions); EV from spindle edges ab, bc, cd, da.
+        n_e = len(self.edges)
+        self._ve_weights = np.ascontiguousarray(np.stack([self._edge_n.T, self._edge_seg.T]))
+        self._ve_offset = np.stack([self._edge_n_p0, self._edge_seg_p0])[:, None, :]
+        self._ve_scale = np.stack([np.ones(n_e), self._edge_inv_len2])[:, None, :]
+        self._next_vertex = np.array([1, 2, 3, 0])
+        self._normal_sign = np.array([[1.0], [-1.0]])
 
     def _check_normals(self) -> None:
         su = self.dims.supports
@@ -350,27 +358,40 @@ class TaskGeometry:
         normals
             The spindle edges' outward normals ab, bc, cd, da, shape (4, 2).
         """
+        ds, normals_t = self.distances_stacked(q)
+        return ds[0], ds[1], np.ascontiguousarray(normals_t.T)
+
+    def distances_stacked(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`distances_one` in two arrays (the same numbers, fewer steps).
+
+        Returns
+        -------
+        ds
+            Signed distance (row 0, m) and contact-point parameter (row 1) of every
+            primitive, shape (2, n_primitives).
+        normals_t
+            The spindle edges' outward normals ab, bc, cd, da as columns, shape (2, 4).
+        """
         x, y, th, de = float(q[0]), float(q[1]), float(q[2]), float(q[3])
         c, s_ = math.cos(th), math.sin(th)
         local = self._local_vertices.copy()
         local[0, 0] += de
         local[3, 0] += de
         v = local @ np.array([[c, s_], [-s_, c]])
-        v[:, 0] += x
-        v[:, 1] += y
+        v += (x, y)
         # VE: linear in the vertex positions: v . n_e - p0_e . n_e (and likewise along e).
-        d_ve = v @ self._edge_n.T - self._edge_n_p0
-        s_ve = (v @ self._edge_seg.T - self._edge_seg_p0) * self._edge_inv_len2
-        seg2 = v[[1, 2, 3, 0]] - v
-        length2 = (seg2 * seg2).sum(1)
-        n = seg2[:, ::-1] * np.array([1.0, -1.0]) / np.sqrt(length2)[:, None]
-        d_ev = self._vert_p @ n.T - (v * n).sum(1)
-        s_ev = (self._vert_p @ seg2.T - (v * seg2).sum(1)) / length2
-        return (
-            np.concatenate([d_ve.ravel(), d_ev.ravel()]),
-            np.concatenate([s_ve.ravel(), s_ev.ravel()]),
-            n,
-        )
+        ve = (v @ self._ve_weights - self._ve_offset) * self._ve_scale  # (2, 4, 16)
+        vt = v.T
+        ns = np.empty((2, 2, 4))  # spindle edges' normals and vectors, as columns
+        seg = np.subtract(vt[:, self._next_vertex], vt, out=ns[1])
+        sq = seg * seg
+        length2 = sq[0] + sq[1]
+        np.divide(seg[::-1] * self._normal_sign, np.sqrt(length2), out=ns[0])
+        along = ns * vt  # (2, 2, 4): the dot products' terms
+        ev = self._vert_p @ ns - (along[:, 0] + along[:, 1])[:, None, :]  # (2, 12, 4)
+        ev[1] /= length2
+        lead = (2, -1)
+        return np.concatenate([ve.reshape(lead), ev.reshape(lead)], axis=1), ns[0]
 
     def active(self, q: np.ndarray, tol: float = 5e-4, s_margin: float = 0.0) -> np.ndarray:
         """Which primitives are in contact: ``|distance| <= tol`` with the point on the edge.
