@@ -363,34 +363,42 @@ def _check_settings(out: Path, settings: dict[str, Any], paths: dict[str, str]) 
     file.write_text(json.dumps({**settings, "paths": merged}, indent=2) + "\n")
 
 
-def _diagram_svg(logs: dict[str, Path], out: Path, trial_fn_name: str) -> Path | None:
-    """The execution diagram's SVG: one a trial logged, else drawn once here.
+def _diagram_svg(
+    logs: dict[str, Path], out: Path, trial_fn_name: str
+) -> tuple[Path | None, str | None]:
+    """The execution diagram's SVG (one a trial logged, else drawn once here) and, when
+    there is none, why.
 
     Drawn (with the ``even`` planner) only for the default trial function and only where
-    Graphviz's ``dot`` is installed; ``None`` otherwise.
+    Graphviz's ``dot`` is installed. Never raises: the report goes on without the diagram.
     """
     for log in logs.values():
         if (log / "diagram.svg").is_file():
-            return log / "diagram.svg"
+            return log / "diagram.svg", None
     svg = out / "diagram.svg"
     if svg.is_file():
-        return svg
+        return svg, None
     if trial_fn_name != DEFAULT_TRIAL_FN:
-        return None
-    from hds_pbd.execution import (
-        MakeExecutionDiagram,
-        learn_from_recordings,
-        load_execution_config,
-        make_planner,
-    )
-    from hds_pbd.render import RenderDiagram
+        return None, f"no execution diagram: the trial function is {trial_fn_name}"
+    try:
+        from hds_pbd.execution import (
+            MakeExecutionDiagram,
+            learn_from_recordings,
+            load_execution_config,
+            make_planner,
+        )
+        from hds_pbd.render import RenderDiagram
 
-    learned = learn_from_recordings()
-    diagram, _ = MakeExecutionDiagram(
-        load_execution_config(), make_planner(learned, "even"), learned.commands
-    )
-    drawn = RenderDiagram(diagram, svg, max_depth=1)
-    return drawn if drawn.suffix == ".svg" else None
+        learned = learn_from_recordings()
+        diagram, _ = MakeExecutionDiagram(
+            load_execution_config(), make_planner(learned, "even"), learned.commands
+        )
+        drawn = RenderDiagram(diagram, svg, max_depth=1)
+    except Exception as e:  # noqa: BLE001 (the diagram is a picture, not a result)
+        return None, f"no execution diagram: drawing it failed ({type(e).__name__}: {e})"
+    if drawn.suffix != ".svg":
+        return None, f"no execution diagram as SVG (Graphviz's dot is missing): see {drawn}"
+    return drawn, None
 
 
 def format_summary(summary: Any) -> str:
@@ -511,12 +519,15 @@ def run_experiment_command(args: argparse.Namespace) -> str:
         f"path); time limit {time_limit:g} s; cost model {settings['cost_model']}, "
         f"exploration off. Demonstrations `{demos_path}`; task `{task_path}`.",
     ]
+    diagram, why_not = _diagram_svg(logs, out, args.trial_fn)
+    if why_not:
+        notes.append(why_not.replace("`", "'"))
     md = write_report(
         results,
         out,
         paths=paths,
         graph_png=graph_png,
-        diagram_svg=_diagram_svg(logs, out, args.trial_fn),
+        diagram_svg=diagram,
         trial_logs=logs,
         notes=notes,
     )

@@ -278,7 +278,7 @@ def plot_timeline(log_dir: str | Path, out: str | Path, title: str = "") -> Path
     """Support forces and the recognised formation against time, from ``timeline.csv``.
 
     Returns ``None`` when ``log_dir`` has no ``timeline.csv``. Events from ``events.csv``
-    (where present) are drawn as vertical lines.
+    (where present, and at most 200) are drawn as vertical lines.
     """
     log_dir = Path(log_dir)
     if not (log_dir / "timeline.csv").is_file():
@@ -303,7 +303,8 @@ def plot_timeline(log_dir: str | Path, out: str | Path, title: str = "") -> Path
     bottom.set_xlabel("t, s")
     if (log_dir / "events.csv").is_file():
         ev = pd.read_csv(log_dir / "events.csv")
-        for t in ev.get("t", []):
+        times = list(ev.get("t", []))
+        for t in times if len(times) <= 200 else []:  # a chattering run: the steps say it
             for ax in (top, bottom):
                 ax.axvline(float(t), color="0.8", lw=0.6, zorder=0)
     if title:
