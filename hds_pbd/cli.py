@@ -38,6 +38,7 @@ from hds_pbd.demos import Demonstrations, load_demonstrations
 from hds_pbd.errors import InputError
 from hds_pbd.examples import example_files, example_names
 from hds_pbd.execute_cli import add_execute_parser
+from hds_pbd.experiment.cli import add_experiment_parser
 from hds_pbd.interpreter import add_learn_parser
 from hds_pbd.monitor_cli import add_monitor_parser
 from hds_pbd.planner import NoPathError, Plan, Planner
@@ -125,6 +126,7 @@ def _build_parser() -> argparse.ArgumentParser:
     add_learn_parser(sub)
     add_demonstrate_parser(sub)
     add_execute_parser(sub)
+    add_experiment_parser(sub)
     return parser
 
 
