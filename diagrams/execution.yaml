@@ -15,6 +15,7 @@ default:
   max_force_n: 40.0
   exploration: false
   cost_model: path-length
+  failure_factor: 4.0
 
 # A short run for tests and smoke checks.
 quick:

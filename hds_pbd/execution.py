@@ -73,7 +73,9 @@ class ExecutionConfig:
     goal_hold_s : float
         How long the goal formation must be held for success, s.
     stuck_s : float
-        A run in which no event is recognised for this long fails with ``stuck``, s.
+        A run in which no event is recognised for this long fails with ``stuck``, and
+        one whose plan's remaining cost has not come below its lowest yet for this long
+        (going round between formations) fails with ``no progress``, s.
     max_force_n : float
         A sensed support force above this ends the run with ``excessive force``, N.
     exploration : bool
@@ -82,6 +84,9 @@ class ExecutionConfig:
         ``"path-length"`` or ``"measured-time"``.
     check_s : float
         Interval at which the outcome conditions are checked and the timeline logged, s.
+    failure_factor : float
+        The planner multiplies the cost of a planned event by this each time another
+        event pre-empts it (>= 1; 1: no learning during the run).
     """
 
     plant: str = "scorbot_weld"
@@ -98,6 +103,7 @@ class ExecutionConfig:
     exploration: bool = False
     cost_model: str = "path-length"
     check_s: float = 0.01
+    failure_factor: float = 4.0
 
     def validate(self, source: str = "ExecutionConfig") -> None:
         """Raise :class:`~hds_pbd.errors.InputError` naming the field at fault."""
@@ -107,6 +113,12 @@ class ExecutionConfig:
                 isinstance(value, (int, float)) and math.isfinite(value) and value > 0
             ):
                 raise InputError(f"must be a positive number, got {value!r}", source, field=f.name)
+        if not (isinstance(self.failure_factor, (int, float)) and self.failure_factor >= 1):
+            raise InputError(
+                f"must be a number >= 1, got {self.failure_factor!r}",
+                source,
+                field="failure_factor",
+            )
         if self.monitor not in ("geometric", "learned"):
             raise InputError(
                 f"must be 'geometric' or 'learned', got {self.monitor!r}", source, field="monitor"
@@ -438,7 +450,10 @@ def MakeExecutionDiagram(
     builder.Connect(left, monitor.GetInputPort("left_force"))
     builder.Connect(right, monitor.GetInputPort("right_force"))
     epp = builder.AddNamedSystem(
-        "planner", EventPathPlanner(planner, period_s=config.planner_period_s)
+        "planner",
+        EventPathPlanner(
+            planner, period_s=config.planner_period_s, failure_factor=config.failure_factor
+        ),
     )
     builder.Connect(monitor.GetOutputPort("formation"), epp.GetInputPort("contact_state"))
     dec = builder.AddNamedSystem(
@@ -486,6 +501,7 @@ class ExecutionResult:
         seated.
     reason : str
         ``"seated"``, or why it failed: ``"time limit"``, ``"stuck in <formation>"``,
+        ``"no progress (<formations visited>)"``,
         ``"excessive force"``, ``"no plan from <formation>"``, ``"sensor fault"``,
         ``"simulation fault: ..."``, ``"false goal"`` (recognised seated, truth not).
     execution_time : float
@@ -631,6 +647,8 @@ def execute(
     success = False
     t_goal = math.nan
     last_change = 0.0
+    best_cost, last_progress = math.inf, 0.0
+    visited_since: list[str] = []
     last_form = None
     max_force = 0.0
     initial_plan = ""
@@ -660,6 +678,8 @@ def execute(
                 break
             if form != last_form:
                 last_form, last_change = form, t
+                if form not in visited_since:
+                    visited_since.append(form)
                 if form == goal:
                     t_goal = t
             if form == goal:
@@ -674,6 +694,12 @@ def execute(
                 break
             elif t - last_change > config.stuck_s:
                 reason = f"stuck in {labels.get(form, form)}"
+                break
+            cost = h.planner.GetOutputPort("plan").Eval(pc).cost
+            if cost < best_cost - 1e-9:
+                best_cost, last_progress, visited_since = cost, t, [form]
+            elif t - last_progress > config.stuck_s:
+                reason = f"no progress ({', '.join(labels.get(f, f) for f in visited_since)})"
                 break
             if t >= config.time_limit_s:
                 reason = "time limit"
