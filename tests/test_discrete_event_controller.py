@@ -139,3 +139,49 @@ def test_with_the_planner_in_a_diagram(tmp_path):
     assert dec.GetOutputPort("command").Eval(ctx) == dec.command_for(b, s).command
     with pytest.raises(KeyError):
         CAT.by_id("no such formation")
+
+
+def test_a_motion_done_without_its_event_goes_on_with_the_next_event():
+    path = np.array([[0.0, 0.0, 0.0], [0.01, 0.0, 0.0], [0.02, 0.0, 0.0]])
+    a, b, c = ID["no contact"], ID["a-4"], ID["a-4+d-4"]
+    ab = EventCommand(
+        a,
+        b,
+        TaskCommand(),
+        True,
+        1,
+        aim=(0.02, 0.0, 0.0),
+        approach=(1.0, 0.0),
+        speed=0.01,
+        paths=(thin_path(path, 0.05),),
+    )
+    bc = EventCommand(b, c, PUSH, True, 1)
+    follower = PathFollower(lookahead_m=0.004, overshoot_m=0.003)
+    dec = DiscreteEventController(
+        {(a, b): ab, (b, c): bc}, CAT, follower=follower, assume_after_s=0.5
+    )
+    ctx = dec.CreateDefaultContext()
+    dec.GetInputPort("event_path").FixValue(ctx, AbstractValue.Make((a, b, c, ID["seated"])))
+    dec.GetInputPort("formation").FixValue(ctx, AbstractValue.Make(a))
+    dec.GetInputPort("spindle_pose").FixValue(ctx, [0.023, 0.0, 0.0, 0.0])  # at the end
+    for t in (0.0, 0.2, 0.4):
+        ctx.SetTime(t)
+        _update(dec, ctx)
+        assert dec.GetOutputPort("event").Eval(ctx) == (a, b)
+    ctx.SetTime(0.6)  # 0.6 s at the end of a -> b and the monitor still says a
+    _update(dec, ctx)
+    assert dec.GetOutputPort("event").Eval(ctx) == (b, c)
+    assert dec.GetOutputPort("command").Eval(ctx) is PUSH
+    ctx.SetTime(0.7)  # and it stays there while the plan does not change
+    _update(dec, ctx)
+    assert dec.GetOutputPort("event").Eval(ctx) == (b, c)
+    # Moving away from the end resets the clock: no skipping while the motion is under way.
+    dec2 = DiscreteEventController({(a, b): ab}, CAT, follower=follower, assume_after_s=0.5)
+    ctx2 = dec2.CreateDefaultContext()
+    dec2.GetInputPort("event_path").FixValue(ctx2, AbstractValue.Make((a, b, c)))
+    dec2.GetInputPort("formation").FixValue(ctx2, AbstractValue.Make(a))
+    dec2.GetInputPort("spindle_pose").FixValue(ctx2, [0.005, 0.0, 0.0, 0.0])
+    for t in (0.0, 0.6, 1.2):
+        ctx2.SetTime(t)
+        _update(dec2, ctx2)
+        assert dec2.GetOutputPort("event").Eval(ctx2) == (a, b)

@@ -250,10 +250,16 @@ def thin_path(poses: np.ndarray, half_length: float, step_m: float = 0.001) -> n
 
 @dataclass(frozen=True)
 class FollowState:
-    """Where a :class:`PathFollower` is: which demonstrated path, and how far along it."""
+    """Where a :class:`PathFollower` is: which demonstrated path, and how far along it.
+
+    ``final`` is set once the pursuit has passed the path's end, and ``remaining`` is the
+    C-space distance (m) to the point pursued then.
+    """
 
     path: int = -1
     index: int = 0
+    final: bool = False
+    remaining: float = math.inf
 
 
 class PathFollower:
@@ -340,6 +346,7 @@ class PathFollower:
         e = goal - np.asarray(pose, float)[:3]
         e[2] = math.remainder(e[2], 2.0 * math.pi)
         dist = float(np.linalg.norm(e * self._w))
+        state = FollowState(state.path, state.index, final, dist)
         if dist < 1e-9:
             return np.zeros(3), state
         speed = event.speed * (min(1.0, dist / self.slow_m) if final else 1.0)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -36,11 +37,18 @@ class DecState:
         The event commanded, ``()`` when holding.
     follow
         Where the path follower is on the event's demonstrated trajectory.
+    step
+        Which event of the plan is commanded: 0 for the plan's first; 1 once the first's
+        motion was completed without the monitor seeing its event (assumed made).
+    arrived_at
+        When the commanded motion reached its end (NaN while under way), s.
     """
 
     command: TaskCommand = HOLD
     event: tuple[str, str] | tuple[()] = ()
     follow: FollowState = FollowState()
+    step: int = 0
+    arrived_at: float = math.nan
 
     def __copy__(self) -> DecState:
         return self
@@ -87,6 +95,11 @@ class DiscreteEventController(LeafSystem):
     follower
         How to steer along the demonstrated trajectories (default
         :class:`~hds_pbd.control.synthesis.PathFollower` ()).
+    assume_after_s
+        When the motion of the commanded event has reached its end and stood there this
+        long (s) with no event recognised, the event is taken as made but missed by the
+        monitor, and the plan's next event is commanded (never the goal itself). The
+        planner is not told: it replans when the monitor sees where the robot is.
 
     Attributes
     ----------
@@ -102,6 +115,7 @@ class DiscreteEventController(LeafSystem):
         *,
         period_s: float = 0.005,
         follower: PathFollower | None = None,
+        assume_after_s: float = 1.0,
     ) -> None:
         super().__init__()
         if not period_s > 0:
@@ -109,6 +123,11 @@ class DiscreteEventController(LeafSystem):
         self._commands = dict(commands)
         self._catalogue = catalogue
         self._follower = follower or PathFollower()
+        if not assume_after_s > 0:
+            raise ValueError(
+                f"DiscreteEventController assume_after_s must be > 0, got {assume_after_s!r}"
+            )
+        self._assume_after_s = float(assume_after_s)
         self._fallback: dict[tuple[str, str], EventCommand] = {}
         self.compute_time_s = 0.0
         self._formation = self.DeclareAbstractInputPort("formation", AbstractValue.Make(""))
@@ -146,13 +165,16 @@ class DiscreteEventController(LeafSystem):
         current = self._formation.Eval(context)
         path = self._path.Eval(context)
         held: DecState = context.get_abstract_state(0).get_value()
-        last_event, follow = held.event, held.follow
+        t = context.get_time()
         if len(path) < 2 or path[0] != current:
             value = DecState()
         else:
-            event = (path[0], path[1])
-            if event != last_event:
-                follow = FollowState()
+            # Still on the same plan from the same state: keep the step (an assumed event).
+            same = bool(held.event) and held.step < len(path) - 1
+            same = same and held.event == (path[held.step], path[held.step + 1])
+            step = held.step if same else 0
+            event = (path[step], path[step + 1])
+            follow, arrived = (held.follow, held.arrived_at) if same else (FollowState(), math.nan)
             stored = self.command_for(*event)
             command = stored.command
             if self._pose.HasValue(context) and stored.aim is not None:
@@ -160,9 +182,24 @@ class DiscreteEventController(LeafSystem):
                 if np.all(np.isfinite(pose)):
                     v, follow = self._follower.velocity(stored, pose, follow)
                     command = followed_command(stored, v)
+                    if follow.final and follow.remaining < self._follower.slow_m:
+                        arrived = t if math.isnan(arrived) else arrived
+                    else:
+                        arrived = math.nan
                 else:
                     command = HOLD
-            value = DecState(command, event, follow)
+            if (
+                not math.isnan(arrived)
+                and t - arrived >= self._assume_after_s
+                and step + 2 < len(path)
+            ):
+                # The motion that makes the event is done and nothing was seen: the monitor
+                # may have missed a change below its resolution. Go on with the next event.
+                step += 1
+                event = (path[step], path[step + 1])
+                follow, arrived = FollowState(), math.nan
+                command = self.command_for(*event).command
+            value = DecState(command, event, follow, step, arrived)
         state.get_mutable_abstract_state(0).set_value(value)
         self.compute_time_s += time.perf_counter() - start
         return EventStatus.Succeeded()
