@@ -7,7 +7,7 @@ ARGS   ?=
 
 export DRAKE_ALLOW_NETWORK := none
 
-.PHONY: venv demo test lint bench clean
+.PHONY: venv demo example test lint bench clean
 
 venv: $(STAMP)
 
@@ -17,8 +17,20 @@ $(STAMP): pyproject.toml constraints.txt
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check -c constraints.txt -e '.[test]'
 	@touch $@
 
-# The main job on the bundled example (seed 000's five demonstrated paths), both cost models.
+# The main job on the bundled default: the six demonstrations -> Process Monitor -> database
+# -> each disposition's path -> closed-loop trials on the Scorbot -> the report.
+TRIALS ?= 3
+DEMO   := build/demo
 demo: venv
+	@mkdir -p $(DEMO)
+	$(BIN)/hds-pbd learn hds_pbd/data/demonstrations/*.csv --out $(DEMO)/demos.csv
+	$(BIN)/hds-pbd plan $(DEMO)/demos.csv --all-dispositions --plot $(DEMO)/graph_a.png
+	$(BIN)/hds-pbd experiment --trials $(TRIALS) --out $(DEMO) $(ARGS)
+	@echo
+	@echo "the report: $(DEMO)/report.md (and report.html)"
+
+# Seed 000's bundled example: the planner alone, both cost models.
+example: venv
 	$(BIN)/hds-pbd plan --example seed000 --all-dispositions --cost-model measured-time \
 		--plot build/seed000_graph_a.png $(ARGS)
 	@echo "graph A with the selected paths: build/seed000_graph_a.png"

@@ -1,0 +1,104 @@
+"""Compose the whole HDS loop by hand from the public systems, and run it.
+
+What :func:`hds_pbd.execution.MakeExecutionDiagram` does, spelled out for a user who wants
+the blocks in a diagram of their own: the Scorbot holding the spindle under the hybrid
+force-velocity controller (``MakeHybridControlDiagram`` with its command input exported),
+the Process Monitor on the sensed pose and forces, the Event Path Planner for a
+disposition, and the Discrete Event Controller with the per-event commands synthesised
+from the bundled demonstrations. Renders the diagram to ``diagrams/compose_execution.svg``
+and prints the recognised events.
+
+Usage::
+
+    python scripts/compose_execution.py [--disposition time] [--duration 20]
+        [--render diagrams/compose_execution.svg]
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses as dc
+import os
+import time
+
+os.environ.setdefault("DRAKE_ALLOW_NETWORK", "none")
+
+from pydrake.systems.analysis import Simulator  # noqa: E402
+from pydrake.systems.framework import DiagramBuilder  # noqa: E402
+
+from hds_pbd.contact.formations import load_spindle_catalogue  # noqa: E402
+from hds_pbd.contact.monitors import make_monitor  # noqa: E402
+from hds_pbd.control.diagram import MakeHybridControlDiagram  # noqa: E402
+from hds_pbd.execution import learn_from_recordings, make_planner  # noqa: E402
+from hds_pbd.plant import DIMENSIONS, load_plant_scenario  # noqa: E402
+from hds_pbd.render import RenderDiagram  # noqa: E402
+from hds_pbd.systems import (  # noqa: E402
+    DiscreteEventController,
+    EventPathPlanner,
+    ProcessMonitor,
+)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--disposition", default="time")
+    parser.add_argument("--duration", type=float, default=20.0, help="simulated s")
+    parser.add_argument("--render", default="diagrams/compose_execution.svg")
+    args = parser.parse_args()
+
+    catalogue = load_spindle_catalogue()
+    learned = learn_from_recordings()  # state paths and per-event commands
+    scenario = dc.replace(
+        load_plant_scenario("scorbot_weld"), initial_pose=list(DIMENSIONS.start_pose)
+    )
+    noise = {"pose_std": scenario.sensors.pose_std, "force_std": scenario.sensors.force_std}
+
+    builder = DiagramBuilder()
+    robot = builder.AddNamedSystem("robot", MakeHybridControlDiagram(scenario, None))
+    monitor = builder.AddNamedSystem(
+        "monitor", ProcessMonitor(make_monitor("geometric", noise), period_s=0.005)
+    )
+    planner = builder.AddNamedSystem(
+        "planner",
+        EventPathPlanner(make_planner(learned, args.disposition), period_s=0.005),
+    )
+    dec = builder.AddNamedSystem(
+        "dec", DiscreteEventController(learned.commands, catalogue, period_s=0.005)
+    )
+    pose = robot.GetOutputPort("sensors.spindle_pose")
+    builder.Connect(pose, monitor.GetInputPort("spindle_pose"))
+    builder.Connect(
+        robot.GetOutputPort("sensors.left_support_force"), monitor.GetInputPort("left_force")
+    )
+    builder.Connect(
+        robot.GetOutputPort("sensors.right_support_force"), monitor.GetInputPort("right_force")
+    )
+    builder.Connect(monitor.GetOutputPort("formation"), planner.GetInputPort("contact_state"))
+    builder.Connect(monitor.GetOutputPort("formation"), dec.GetInputPort("formation"))
+    builder.Connect(planner.GetOutputPort("event_path"), dec.GetInputPort("event_path"))
+    builder.Connect(pose, dec.GetInputPort("spindle_pose"))
+    builder.Connect(dec.GetOutputPort("command"), robot.GetInputPort("controller.command"))
+    diagram = builder.Build()
+    print(f"diagram: {RenderDiagram(diagram, args.render)}")
+
+    simulator = Simulator(diagram)
+    simulator.Initialize()
+    root = simulator.get_context()
+    mc = monitor.GetMyContextFromRoot(root)
+    pc = planner.GetMyContextFromRoot(root)
+    print(f"plan: {'-'.join(planner.GetOutputPort('event_path').Eval(pc))}")
+    labels = {f.id: f.label for f in catalogue.formations}
+    start = time.perf_counter()
+    t = 0.0
+    while t < args.duration and monitor.GetOutputPort("formation").Eval(mc) != "1":
+        t = min(t + 0.1, args.duration)
+        simulator.AdvanceTo(t)
+    wall = time.perf_counter() - start
+    for when, a, b in monitor.GetOutputPort("events").Eval(mc):
+        print(f"  {when:6.2f} s  {labels[a]:>16} -> {labels[b]}")
+    now = labels[monitor.GetOutputPort("formation").Eval(mc)]
+    print(f"{t:.1f} s simulated in {wall:.1f} s wall; now in {now}")
+
+
+if __name__ == "__main__":
+    main()
