@@ -18,6 +18,10 @@ scorbot_weld: &scorbot
     force_std: 0.05
     period: 0.001
     seed: 0
+    # Periods of noise drawn at once. 1 is the stream the shipped demonstrations were
+    # recorded with; a closed-loop run sets 1000 (same statistics, other draws, far cheaper),
+    # e.g. scenario_text="{sensors: {noise_block: 1000}}".
+    noise_block: 1
 
 scorbot_bushing:
   <<: *scorbot

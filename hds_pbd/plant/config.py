@@ -115,12 +115,20 @@ class SensorConfig:
         Noise sample-and-hold period, s.
     seed : int
         Seed; equal seeds give equal noise sequences.
+    noise_block : int
+        Number of periods whose noise is drawn at once, from one generator seeded
+        ``(seed, block index)`` (>= 1). 1 draws every period from its own generator seeded
+        ``(seed, period index)``: the stream the shipped demonstrations were recorded with.
+        A block of 1000 (1 s at 1 ms) gives equally distributed, equally reproducible noise
+        (another sequence) for an array index per period instead of a generator, the
+        cheaper choice for long closed-loop runs.
     """
 
     pose_std: list[float] = dc.field(default_factory=lambda: [0.0, 0.0, 0.0, 0.0])
     force_std: float = 0.0
     period: float = 0.001
     seed: int = 0
+    noise_block: int = 1
 
 
 @dc.dataclass
@@ -182,6 +190,11 @@ class PlantScenario:
             raise ValueError("PlantScenario.plant_config.time_step must be > 0 (discrete plant)")
         if not self.sensors.period > 0:
             raise ValueError("PlantScenario.sensors.period must be > 0")
+        block = self.sensors.noise_block
+        if isinstance(block, bool) or not isinstance(block, int) or block < 1:
+            raise ValueError(
+                f"PlantScenario.sensors.noise_block must be an integer >= 1, got {block!r}"
+            )
 
 
 def load_plant_scenario(
