@@ -25,6 +25,7 @@ from hds_pbd.control.controller_plant import (
 from hds_pbd.control.diagram import MakeHybridControlDiagram, torque_controlled
 from hds_pbd.control.hybrid import (
     HybridGains,
+    HybridLaw,
     IntegralState,
     hold_wrench,
     joint_torques,
@@ -169,6 +170,39 @@ def test_joint_torques_transpose_and_saturation():
     W_big = np.array([0.0, 0.0, 100.0, -1000.0, 0.0, 0.0])
     tau = joint_torques(J, W_big, np.zeros(2), np.zeros(2), [0, 0], [40.0, 5.0])
     np.testing.assert_allclose(tau, [-40.0, 5.0])
+
+
+@pytest.mark.parametrize("frame_yaw", [0.0, 0.7])
+def test_the_fused_law_is_the_functions_in_turn_to_the_bit(frame_yaw):
+    """HybridLaw.step (the controller's update) = update_integrals, planar_command,
+    hold_wrench, spatial_wrench and joint_torques in turn, on random states and commands."""
+    rng = np.random.default_rng(7)
+    limits = np.array([40.0, 60.0, 40.0, 10.0, 5.0])
+    law = HybridLaw(GAINS, limits, 0.21, 0.001)
+    for _ in range(200):
+        sel = tuple(int(v) for v in rng.integers(0, 2, 3))
+        command = TaskCommand(
+            selection=sel,
+            velocity=tuple(rng.normal(0, 0.05, 3)),
+            force=tuple(rng.normal(0, 5.0, 3)),
+            frame_yaw=frame_yaw,
+        )
+        held = rng.normal(0, 0.02, 6) * np.concatenate([sel, 1 - np.array(sel)])
+        J, qdot, force = rng.normal(size=(6, 5)), rng.normal(0, 0.5, 5), rng.normal(0, 4, 2)
+        X_WS = np.hstack([rng.normal(size=(3, 3)), rng.normal(0, 0.3, (3, 1))])
+        tau_g = rng.normal(0, 5, 5)
+        tau, integrals = law.step(command, held, J, qdot, force, X_WS, tau_g)
+        twist = J @ qdot
+        v = np.array([twist[3], twist[4], twist[2]])
+        ints = update_integrals(command, GAINS, IntegralState(held[:3], held[3:]), v, force, 0.001)
+        planar = planar_command(command, GAINS, ints, v, force)
+        tilt = tilt_error(X_WS[:, :3])
+        f_z, m_xy = hold_wrench(GAINS, 0.21 - X_WS[2, 3], twist[5], tilt, twist[:2])
+        expected = joint_torques(
+            J, spatial_wrench(planar, f_z, m_xy), -tau_g, qdot, GAINS.joint_damping, limits
+        )
+        np.testing.assert_array_equal(tau, expected)
+        np.testing.assert_array_equal(integrals, np.concatenate([ints.velocity, ints.force]))
 
 
 # --- the LeafSystem -----------------------------------------------------------------------

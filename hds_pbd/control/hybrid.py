@@ -41,7 +41,9 @@ from hds_pbd.control.command import TaskCommand
 
 __all__ = [
     "HybridGains",
+    "HybridLaw",
     "IntegralState",
+    "TASK_TWIST",
     "hold_wrench",
     "joint_torques",
     "planar_command",
@@ -382,3 +384,133 @@ def joint_torques(
     tau = J.T @ wrench + gravity - np.asarray(joint_damping) * qdot
     limits = np.asarray(effort_limits, dtype=float)
     return np.minimum(np.maximum(tau, -limits), limits)
+
+
+TASK_TWIST = np.array([3, 4, 2])
+"""Indices of the task axes (x, y, θ) in a spatial velocity (ω_x, ω_y, ω_z, v_x, v_y, v_z)."""
+TASK_TWIST.flags.writeable = False
+
+
+class HybridLaw:
+    """The whole law of one controller period in one pass, for the controller's update.
+
+    The same arithmetic, operation for operation, as :func:`update_integrals`,
+    :func:`planar_command`, :func:`tilt_error`, :func:`hold_wrench`, :func:`spatial_wrench`
+    and :func:`joint_torques` in turn (the same numbers, to the bit), but the per-axis part
+    on Python floats, with the task frame computed once and the gains unpacked once at
+    construction: on 3-vectors, a NumPy call costs more than the arithmetic it does, and
+    the controller runs this every millisecond.
+
+    Parameters
+    ----------
+    gains : HybridGains
+    effort_limits : numpy.ndarray, shape (n,)
+        N·m.
+    z_ref : float
+        Height of the spindle frame origin to hold, m.
+    dt : float
+        Controller period, s.
+    """
+
+    __slots__ = ("gains", "dt", "z_ref", "_axes", "_hold", "_tau")
+
+    def __init__(
+        self, gains: HybridGains, effort_limits: np.ndarray, z_ref: float, dt: float
+    ) -> None:
+        g = gains.arrays
+        self.gains = gains
+        self.dt = float(dt)
+        self.z_ref = float(z_ref)
+        # Per task axis: K_v, K_p, velocity-integral bound, K_f, K_i, force-integral bound, D_f.
+        columns = (g.k_v, g.k_p, g.v_lim, g.k_f, g.k_i, g.f_lim, g.d_f)
+        self._axes = tuple(tuple(float(c[i]) for c in columns) for i in range(3))
+        self._hold = (
+            gains.tilt_stiffness,
+            gains.tilt_damping,
+            gains.z_stiffness,
+            gains.z_damping,
+        )
+        tau_max = np.asarray(effort_limits, dtype=float).copy()
+        self._tau = (-tau_max, tau_max, g.d_q)
+
+    def step(
+        self,
+        command: TaskCommand,
+        integrals: np.ndarray,
+        J: np.ndarray,
+        qdot: np.ndarray,
+        force_W: np.ndarray,
+        X_WS: np.ndarray,
+        gravity_forces: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """One period: the joint torques and the integrators after it.
+
+        Parameters
+        ----------
+        command : TaskCommand
+        integrals : numpy.ndarray, shape (6,)
+            ∫(v_d − v) dt (m, m, rad) then ∫(F_d − F) dt (N·s, N·s, N·m·s), task frame,
+            before the period.
+        J : numpy.ndarray, shape (6, n)
+            Spatial-velocity Jacobian of the spindle frame (ω then v), world.
+        qdot : numpy.ndarray, shape (n,)
+            Joint velocities, rad/s.
+        force_W : numpy.ndarray, shape (2,)
+            Measured force of the spindle on the supports (F_x, F_y), world, N.
+        X_WS : numpy.ndarray, shape (3, 4)
+            Pose of the spindle frame in world, [R_WS | p_WSo], m.
+        gravity_forces : numpy.ndarray, shape (n,)
+            Generalized gravity forces τ_g(q), N·m (compensated by −τ_g).
+
+        Returns
+        -------
+        tau : numpy.ndarray, shape (n,)
+            N·m, within the effort limits.
+        integrals : numpy.ndarray, shape (6,)
+            After the period (see :func:`update_integrals`).
+        """
+        rot = command.arrays[3]
+        dt = self.dt
+        twist = J @ qdot
+        w_x, w_y, w_z, v_x, v_y, v_z = twist.tolist()
+        # Task-frame velocity and force (θ's force is its set-point), as _task_frame.
+        if rot is None:
+            v = (v_x, v_y, w_z)
+            F_x, F_y = force_W.tolist()
+        else:
+            v = (*(rot.T @ np.array([v_x, v_y])).tolist(), w_z)
+            F_x, F_y = (rot.T @ force_W).tolist()
+        F = (F_x, F_y, command.force[2])
+        held = integrals.tolist()
+        new = [0.0] * 6
+        planar = [0.0] * 3
+        for i in range(3):
+            k_v, k_p, v_lim, k_f, k_i, f_lim, d_f = self._axes[i]
+            s = command.selection[i]
+            v_d = command.velocity[i]
+            F_d = command.force[i]
+            e_v = v_d - v[i]
+            e_f = F_d - F[i]
+            i_v = min(max(held[i] + e_v * dt, -v_lim), v_lim) * s
+            i_f = min(max(held[3 + i] + e_f * dt, -f_lim), f_lim) * (1.0 - s)
+            new[i] = i_v
+            new[3 + i] = i_f
+            F_vel = k_v * e_v + k_p * i_v
+            F_frc = F_d + k_f * e_f + k_i * i_f - d_f * v[i]
+            planar[i] = s * F_vel + (1.0 - s) * F_frc
+        if rot is not None:
+            planar[:2] = (rot @ np.array(planar[:2])).tolist()
+        tilt_k, tilt_d, z_k, z_d = self._hold
+        W = np.array(
+            [
+                tilt_k * X_WS[1, 2] - tilt_d * w_x,
+                tilt_k * -X_WS[0, 2] - tilt_d * w_y,
+                planar[2],
+                planar[0],
+                planar[1],
+                z_k * (self.z_ref - X_WS[2, 3]) - z_d * v_z,
+            ]
+        )
+        tau_min, tau_max, d_q = self._tau
+        tau = J.T @ W - gravity_forces - d_q * qdot
+        return np.minimum(np.maximum(tau, tau_min), tau_max), np.array(new)

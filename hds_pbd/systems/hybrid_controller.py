@@ -10,25 +10,16 @@ discrete update per period computes the torques, which the output holds until th
 from __future__ import annotations
 
 import math
+from bisect import bisect_right
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.math import RigidTransform
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, EventStatus, LeafSystem
 
 from hds_pbd.control.command import TaskCommand
 from hds_pbd.control.controller_plant import MakeScorbotControllerPlant, effort_limits
-from hds_pbd.control.hybrid import (
-    HybridGains,
-    IntegralState,
-    hold_wrench,
-    joint_torques,
-    planar_command,
-    spatial_wrench,
-    tilt_error,
-    update_integrals,
-)
+from hds_pbd.control.hybrid import TASK_TWIST, HybridGains, HybridLaw
 from hds_pbd.plant.dimensions import DIMENSIONS, TaskDimensions
 
 __all__ = ["HybridForceVelocityController", "TaskCommandSchedule"]
@@ -101,8 +92,10 @@ class HybridForceVelocityController(LeafSystem):
         self._plant = MakeScorbotControllerPlant(dims)
         self._plant_context = self._plant.CreateDefaultContext()
         self._frame_S = self._plant.GetFrameByName("spindle")
+        self._world = self._plant.world_frame()
+        self._origin = np.zeros(3)  # the Jacobian's point: the spindle frame's origin
         self._limits = effort_limits(self._plant)
-        self._damping = np.asarray(self._gains.joint_damping)
+        self._law = HybridLaw(self._gains, self._limits, self._z_ref, self._period)
 
         self._state = self.DeclareVectorInputPort("scorbot_state", 10)
         self._left = self.DeclareVectorInputPort("left_support_force", 2)
@@ -132,66 +125,50 @@ class HybridForceVelocityController(LeafSystem):
         """Effort limits, base to roll, shape (5,), N·m."""
         return self._limits.copy()
 
-    def _kinematics(self, x: np.ndarray) -> tuple[np.ndarray, RigidTransform]:
-        """J (6, 5) of the spindle frame (ω then v, world) and X_WS, at the state x (10,)."""
+    def _kinematics(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """J (6, 5) of the spindle frame (ω then v, world) and X_WS as [R | p] (3, 4), at the
+        joint positions q (5,) (the scratch context's velocities are never read)."""
         plant, ctx = self._plant, self._plant_context
-        plant.SetPositionsAndVelocities(ctx, x)
+        plant.SetPositions(ctx, q)
         J = plant.CalcJacobianSpatialVelocity(
-            ctx,
-            JacobianWrtVariable.kV,
-            self._frame_S,
-            np.zeros(3),
-            plant.world_frame(),
-            plant.world_frame(),
+            ctx, JacobianWrtVariable.kV, self._frame_S, self._origin, self._world, self._world
         )
-        return J, self._frame_S.CalcPoseInWorld(ctx)
-
-    def _read(self, context: Context) -> tuple[np.ndarray, np.ndarray]:
-        x = np.asarray(self._state.Eval(context), dtype=float)
-        force = np.asarray(self._left.Eval(context)) + np.asarray(self._right.Eval(context))
-        # One float test each (a sum is finite only if every term is, barring overflow).
-        if not math.isfinite(x.sum()):
-            raise RuntimeError(f"HybridForceVelocityController: non-finite arm state {x}")
-        if not math.isfinite(force.sum()):
-            raise RuntimeError(f"HybridForceVelocityController: non-finite support force {force}")
-        return x, force
+        return J, self._frame_S.CalcPoseInWorld(ctx).GetAsMatrix34()
 
     def _update(self, context: Context, discrete_state: DiscreteValues) -> EventStatus:
-        x, force = self._read(context)
-        command: TaskCommand = self._command.Eval(context)
-        held = context.get_discrete_state(self._int_index).get_value()
-        J, X_WS = self._kinematics(x)
-        qdot = x[5:]
-        twist = J @ qdot  # (ω_x, ω_y, ω_z, v_x, v_y, v_z), world
-        v_task = np.array([twist[3], twist[4], twist[2]])
-        integrals = update_integrals(
-            command,
-            self._gains,
-            IntegralState(held[:3], held[3:]),
-            v_task,
+        x = self._state.Eval(context)
+        force = self._left.Eval(context) + self._right.Eval(context)
+        # One float test (a sum is finite only if every term is, barring overflow), on Python
+        # floats: a NumPy reduction costs ~10x more here.
+        if not math.isfinite(sum(x.tolist()) + sum(force.tolist())):
+            _check_finite(x, force)
+        J, X_WS = self._kinematics(x[:5])
+        tau, integrals = self._law.step(
+            self._command.Eval(context),
+            context.get_discrete_state(self._int_index).get_value(),
+            J,
+            x[5:],
             force,
-            self._period,
+            X_WS,
+            self._plant.CalcGravityGeneralizedForces(self._plant_context),
         )
-        planar = planar_command(command, self._gains, integrals, v_task, force)
-        z_error = self._z_ref - X_WS.translation()[2]
-        f_z, m_xy = hold_wrench(
-            self._gains, z_error, twist[5], tilt_error(X_WS.rotation().matrix()), twist[:2]
-        )
-        gravity = -self._plant.CalcGravityGeneralizedForces(self._plant_context)
-        tau = joint_torques(
-            J, spatial_wrench(planar, f_z, m_xy), gravity, qdot, self._damping, self._limits
-        )
-        discrete_state.get_mutable_vector(self._tau_index).SetFromVector(tau)
-        discrete_state.get_mutable_vector(self._int_index).SetFromVector(
-            np.concatenate([integrals.velocity, integrals.force])
-        )
+        discrete_state.set_value(self._tau_index, tau)
+        discrete_state.set_value(self._int_index, integrals)
         return EventStatus.Succeeded()
 
     def _calc_task_velocity(self, context: Context, output: BasicVector) -> None:
-        x = np.asarray(self._state.Eval(context), dtype=float)
-        J, _ = self._kinematics(x)
+        x = self._state.Eval(context)
+        J, _ = self._kinematics(x[:5])
         twist = J @ x[5:]
-        output.SetFromVector(np.array([twist[3], twist[4], twist[2]]))
+        output.SetFromVector(twist[TASK_TWIST])
+
+
+def _check_finite(x: np.ndarray, force: np.ndarray) -> None:
+    """Raise ``RuntimeError`` naming the non-finite input, if any."""
+    if not np.all(np.isfinite(x)):
+        raise RuntimeError(f"HybridForceVelocityController: non-finite arm state {x}")
+    if not np.all(np.isfinite(force)):
+        raise RuntimeError(f"HybridForceVelocityController: non-finite support force {force}")
 
 
 class TaskCommandSchedule(LeafSystem):
@@ -218,12 +195,11 @@ class TaskCommandSchedule(LeafSystem):
         for _, c in items:
             if not isinstance(c, TaskCommand):
                 raise TypeError(f"TaskCommandSchedule: expected TaskCommand, got {type(c)!r}")
-        self._times = np.array(times)
+        self._times = tuple(times)
         self._commands = tuple(c for _, c in items)
         self.DeclareAbstractOutputPort(
             "command", lambda: AbstractValue.Make(TaskCommand()), self._calc
         )
 
     def _calc(self, context: Context, output: AbstractValue) -> None:
-        k = int(np.searchsorted(self._times, context.get_time() + 1e-12, side="right")) - 1
-        output.set_value(self._commands[k])
+        output.set_value(self._commands[bisect_right(self._times, context.get_time() + 1e-12) - 1])
