@@ -191,3 +191,25 @@ def test_execute_command_line(tmp_path, capsys):
     assert "--path" in err and "999" in err
     assert main(["execute", "--demos", str(tmp_path / "missing.csv")]) == 2
     assert "missing.csv" in capsys.readouterr().err
+
+
+class _FailingMonitor(_LostMonitor):
+    """A monitor whose update raises after 0.2 s (a fault inside the simulation)."""
+
+    def step(self, state, t, pose, forces):
+        if t >= 0.2:
+            raise RuntimeError("monitor fault for the test")
+        return self._inner.step(state, t, pose, forces)
+
+
+def test_a_fault_inside_the_simulation_ends_the_run_with_its_reason(learned):
+    from hds_pbd.contact.monitors import make_monitor
+
+    planner = make_planner(learned, "time")
+    config = load_execution_config("quick", time_limit_s=1.0)
+    failing = _FailingMonitor(make_monitor("geometric"))
+    result = execute(planner, learned.commands, config, monitor=failing)
+    assert not result.success
+    assert result.reason.startswith("simulation fault: RuntimeError")
+    assert "monitor fault for the test" in result.reason
+    assert result.execution_time < 0.3
