@@ -482,22 +482,26 @@ class HybridLaw:
             F_x, F_y = (rot.T @ force_W).tolist()
         F = (F_x, F_y, command.force[2])
         held = integrals.tolist()
-        new = [0.0] * 6
-        planar = [0.0] * 3
-        for i in range(3):
-            k_v, k_p, v_lim, k_f, k_i, f_lim, d_f = self._axes[i]
-            s = command.selection[i]
-            v_d = command.velocity[i]
-            F_d = command.force[i]
-            e_v = v_d - v[i]
-            e_f = F_d - F[i]
-            i_v = min(max(held[i] + e_v * dt, -v_lim), v_lim) * s
-            i_f = min(max(held[3 + i] + e_f * dt, -f_lim), f_lim) * (1.0 - s)
-            new[i] = i_v
-            new[3 + i] = i_f
+        new_v, new_f, planar = [], [], []
+        for (k_v, k_p, v_lim, k_f, k_i, f_lim, d_f), s, v_d, F_d, v_i, F_i, h_v, h_f in zip(
+            self._axes,
+            command.selection,
+            command.velocity,
+            command.force,
+            v,
+            F,
+            held[:3],
+            held[3:],
+        ):
+            e_v = v_d - v_i
+            e_f = F_d - F_i
+            i_v = min(max(h_v + e_v * dt, -v_lim), v_lim) * s
+            i_f = min(max(h_f + e_f * dt, -f_lim), f_lim) * (1.0 - s)
+            new_v.append(i_v)
+            new_f.append(i_f)
             F_vel = k_v * e_v + k_p * i_v
-            F_frc = F_d + k_f * e_f + k_i * i_f - d_f * v[i]
-            planar[i] = s * F_vel + (1.0 - s) * F_frc
+            F_frc = F_d + k_f * e_f + k_i * i_f - d_f * v_i
+            planar.append(s * F_vel + (1.0 - s) * F_frc)
         if rot is not None:
             planar[:2] = (rot @ np.array(planar[:2])).tolist()
         tilt_k, tilt_d, z_k, z_d = self._hold
@@ -513,4 +517,4 @@ class HybridLaw:
         )
         tau_min, tau_max, d_q = self._tau
         tau = J.T @ W - gravity_forces - d_q * qdot
-        return np.minimum(np.maximum(tau, tau_min), tau_max), np.array(new)
+        return np.minimum(np.maximum(tau, tau_min), tau_max), np.array(new_v + new_f)

@@ -145,7 +145,8 @@ class HybridForceVelocityController(LeafSystem):
         J, X_WS = self._kinematics(x[:5])
         tau, integrals = self._law.step(
             self._command.Eval(context),
-            context.get_discrete_state(self._int_index).get_value(),
+            # Drake fills discrete_state with the current values before calling an update.
+            discrete_state.get_value(self._int_index),
             J,
             x[5:],
             force,
