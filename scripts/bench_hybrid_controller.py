@@ -13,13 +13,16 @@ pressed on the left support's inner face and slid back and forth along it (±20 
   in the diagram but nothing reads them.
 * ``uncontrolled + sensors``: the same, with the sensor outputs logged every step (the cost
   of the Python sensors alone).
+* the sensed and the controlled runs again with the scenario's ``sensors.noise_block`` set to
+  ``--noise-block`` (the noise of that many sensor periods drawn at once: an array index per
+  reading instead of a seeded generator), as the closed-loop execution runs them.
 
 RTF = simulated s / wall s of ``Simulator.AdvanceTo``, best of ``--repeats`` (the variants
-take turns in each repeat); the ratio is
-RTF(controlled) / RTF(uncontrolled).
+take turns in each repeat); every ratio is against RTF(uncontrolled) of the same run. The
+target (issue 6) is RTF >= 1.0 and a ratio >= 0.60 for the controlled run with block noise.
 
 Usage: ``python scripts/bench_hybrid_controller.py [--duration 3] [--repeats 2]
-[--period 0.001]``
+[--period 0.001] [--noise-block 1000]``
 """
 
 from __future__ import annotations
@@ -59,12 +62,24 @@ def _x_contact() -> float:
     return -0.5 * DIMENSIONS.supports.gap + DIMENSIONS.spindle.radius
 
 
-def _scenario(contact: str, x: float):
-    text = f"{{plant_config: {{time_step: 0.001, contact_model: {contact}}}}}"
+TARGET_RTF = 1.0
+TARGET_RATIO = 0.60
+
+
+def _scenario(contact: str, x: float, noise_block: int = 1):
+    text = (
+        f"{{plant_config: {{time_step: 0.001, contact_model: {contact}}}, "
+        f"sensors: {{noise_block: {noise_block}}}}}"
+    )
     return dc.replace(
         load_plant_scenario("scorbot_weld", scenario_text=text),
         initial_pose=[x, Y0, math.pi / 2, 0.0],
     )
+
+
+def _sensor_block(diagram) -> int:
+    """The noise block the diagram's load cells actually use (1 if they predate the option)."""
+    return int(getattr(diagram.GetSubsystemByName("support_force_sensor"), "noise_block", 1))
 
 
 def _slide_directions(duration: float) -> list[tuple[float, float]]:
@@ -86,16 +101,15 @@ def _timed(diagram, duration: float, context=None) -> tuple[float, object]:
     return duration / (time.perf_counter() - start), context
 
 
-def run_controlled(duration: float, period: float, contact: str) -> dict:
+def run_controlled(duration: float, period: float, contact: str, noise_block: int = 1) -> dict:
     """The hybrid controller pressing and sliding; RTF and what it achieved."""
     schedule = [
         (t, TaskCommand(selection=(0, 1, 1), velocity=(0.0, v, 0.0), force=(F_D, 0.0, 0.0)))
         for t, v in _slide_directions(duration)
     ]
     builder = DiagramBuilder()
-    diagram = builder.AddSystem(
-        MakeHybridControlDiagram(_scenario(contact, _x_contact() + 0.001), schedule, period=period)
-    )
+    scenario = _scenario(contact, _x_contact() + 0.001, noise_block)
+    diagram = builder.AddSystem(MakeHybridControlDiagram(scenario, schedule, period=period))
     force_log = LogVectorOutput(diagram.GetOutputPort("sensors.left_support_force"), builder, 0.01)
     vel_log = LogVectorOutput(diagram.GetOutputPort("controller.task_velocity"), builder, 0.01)
     root = builder.Build()
@@ -108,16 +122,19 @@ def run_controlled(duration: float, period: float, contact: str) -> dict:
     sliding = steady & (t >= PRESS)
     return {
         "rtf": rtf,
+        "block": _sensor_block(diagram),
         "force_mean": float(force[0, steady].mean()),
         "force_std": float(force[0, steady].std()),
         "speed": float(np.abs(vel[1, sliding]).mean()) if sliding.any() else float("nan"),
     }
 
 
-def run_uncontrolled(duration: float, contact: str, read_sensors: bool) -> dict:
+def run_uncontrolled(
+    duration: float, contact: str, read_sensors: bool, noise_block: int = 1
+) -> dict:
     """Joint PD along the IK of the same path; RTF."""
     x = _x_contact() - 0.0003
-    scenario = _scenario(contact, x)
+    scenario = _scenario(contact, x, noise_block)
     keys = _slide_directions(duration)
     times = [0.0]
     ys = [Y0]
@@ -134,7 +151,7 @@ def run_uncontrolled(duration: float, contact: str, read_sensors: bool) -> dict:
         for name in ("sensors.spindle_pose", "sensors.left_support_force"):
             LogVectorOutput(diagram.GetOutputPort(name), builder, 0.001)
     rtf, _ = _timed(builder.Build(), duration)
-    return {"rtf": rtf}
+    return {"rtf": rtf, "block": _sensor_block(diagram)}
 
 
 def main() -> None:
@@ -145,35 +162,65 @@ def main() -> None:
     parser.add_argument(
         "--contact", default="hydroelastic_with_fallback", help="plant contact model"
     )
+    parser.add_argument(
+        "--noise-block", type=int, default=1000, help="sensors.noise_block of the block rows"
+    )
     args = parser.parse_args()
     n = max(1, args.repeats)
+    B = args.noise_block
+    d, c = args.duration, args.contact
 
     # The variants take turns in every repeat, so that a change of machine load hits all.
-    runs: dict[str, list[dict]] = {"bare": [], "sensed": [], "ctrl": []}
+    variants = {
+        "bare": lambda: run_uncontrolled(d, c, False),
+        "sensed": lambda: run_uncontrolled(d, c, True),
+        "sensed_block": lambda: run_uncontrolled(d, c, True, B),
+        "ctrl": lambda: run_controlled(d, args.period, c),
+        "ctrl_block": lambda: run_controlled(d, args.period, c, B),
+    }
+    runs: dict[str, list[dict]] = {k: [] for k in variants}
     for _ in range(n):
-        runs["bare"].append(run_uncontrolled(args.duration, args.contact, False))
-        runs["sensed"].append(run_uncontrolled(args.duration, args.contact, True))
-        runs["ctrl"].append(run_controlled(args.duration, args.period, args.contact))
-    bare, sensed, ctrl = (max(runs[k], key=lambda r: r["rtf"]) for k in ("bare", "sensed", "ctrl"))
+        for key, run in variants.items():
+            runs[key].append(run())
+    best = {k: max(v, key=lambda r: r["rtf"]) for k, v in runs.items()}
+    bare, ctrl, ctrl_block = best["bare"], best["ctrl"], best["ctrl_block"]
     print(
-        f"Scorbot pressing and sliding the spindle on the left support, {args.duration:g} s "
-        f"simulated, 1 ms step, {args.contact}, best of {n}"
+        f"Scorbot pressing and sliding the spindle on the left support, {d:g} s simulated, "
+        f"1 ms step, {c}, best of {n}; ratio = RTF / RTF(uncontrolled), same run"
     )
-    head = f"{'variant':<34} {'RTF':>6} {'ratio':>6}"
+    head = f"{'variant':<44} {'RTF':>6} {'ratio':>6}"
     print(head)
     print("-" * len(head))
+    ms = f"{args.period * 1e3:g} ms"
     for label, r in (
         ("uncontrolled (joint PD)", bare),
-        ("uncontrolled + sensors read 1 kHz", sensed),
-        (f"controlled (hybrid, {args.period * 1e3:g} ms)", ctrl),
+        ("uncontrolled + sensors read 1 kHz", best["sensed"]),
+        (f"uncontrolled + sensors read 1 kHz, block {B}", best["sensed_block"]),
+        (f"controlled (hybrid, {ms})", ctrl),
+        (f"controlled (hybrid, {ms}), noise block {B}", ctrl_block),
     ):
-        print(f"{label:<34} {r['rtf']:>6.2f} {r['rtf'] / bare['rtf']:>6.2f}")
+        print(f"{label:<44} {r['rtf']:>6.2f} {r['rtf'] / bare['rtf']:>6.2f}")
+    if ctrl_block["block"] != B:
+        print(
+            f"note: the block rows ran with noise_block {ctrl_block['block']}: the scenario's "
+            "sensors.noise_block did not reach the sensors"
+        )
     print(
         f"controlled run: F_x on the left support {ctrl['force_mean']:.3f} N "
         f"(set-point {F_D:g} N, std {ctrl['force_std']:.3f} N), |v_y| {ctrl['speed']:.4f} m/s "
         f"(set-point {SPEED:g} m/s)"
     )
+    print(
+        f"block-noise run: F_x {ctrl_block['force_mean']:.3f} N "
+        f"(std {ctrl_block['force_std']:.3f} N), |v_y| {ctrl_block['speed']:.4f} m/s"
+    )
     print(f"ratio RTF(controlled) / RTF(uncontrolled) = {ctrl['rtf'] / bare['rtf']:.2f}")
+    ratio = ctrl_block["rtf"] / bare["rtf"]
+    met = ctrl_block["rtf"] >= TARGET_RTF and ratio >= TARGET_RATIO
+    print(
+        f"ratio RTF(controlled, block {B}) / RTF(uncontrolled) = {ratio:.2f}; target RTF >= "
+        f"{TARGET_RTF:g} and ratio >= {TARGET_RATIO:.2f}: {'met' if met else 'NOT met'}"
+    )
 
 
 if __name__ == "__main__":
