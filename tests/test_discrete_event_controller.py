@@ -41,8 +41,13 @@ def test_ports_and_commands_from_fixed_inputs():
     # No aim stored and the pose unconnected: the stored command as it is.
     assert dec.GetOutputPort("command").Eval(ctx) is PUSH
     assert dec.GetOutputPort("event").Eval(ctx) == (ID["a-4"], ID["a-4+d-4"])
-    # Off the plan (the planner has not replanned yet): hold.
+    # Off the plan (the planner has not replanned yet): the motion under way goes on.
     dec.GetInputPort("formation").FixValue(ctx, AbstractValue.Make(ID["no contact"]))
+    _update(dec, ctx)
+    assert dec.GetOutputPort("command").Eval(ctx) is PUSH
+    assert dec.GetOutputPort("event").Eval(ctx) == (ID["a-4"], ID["a-4+d-4"])
+    # No plan at all: hold.
+    dec.GetInputPort("event_path").FixValue(ctx, AbstractValue.Make(()))
     _update(dec, ctx)
     assert dec.GetOutputPort("command").Eval(ctx) == HOLD
     assert dec.GetOutputPort("event").Eval(ctx) == ()
@@ -185,3 +190,54 @@ def test_a_motion_done_without_its_event_goes_on_with_the_next_event():
         ctx2.SetTime(t)
         _update(dec2, ctx2)
         assert dec2.GetOutputPort("event").Eval(ctx2) == (a, b)
+
+
+def test_an_event_shown_only_elsewhere_lets_the_motion_under_way_carry_on():
+    near = np.array([[0.0, 0.0, 0.0], [0.01, 0.0, 0.0], [0.02, 0.0, 0.0]])
+    far = near + [0.0, 0.05, 0.0]  # demonstrated 50 mm away
+    a, b, c = ID["no contact"], ID["a-4"], ID["a-4+d-4"]
+    ab = EventCommand(
+        a,
+        b,
+        TaskCommand(),
+        True,
+        1,
+        aim=(0.02, 0.0, 0.0),
+        approach=(1.0, 0.0),
+        speed=0.01,
+        paths=(thin_path(near, 0.05),),
+    )
+    bc = EventCommand(
+        b,
+        c,
+        PUSH,
+        True,
+        1,
+        aim=(0.02, 0.05, 0.0),
+        approach=(1.0, 0.0),
+        speed=0.01,
+        paths=(thin_path(far, 0.05),),
+    )
+    dec = DiscreteEventController({(a, b): ab, (b, c): bc}, CAT, reach_m=0.01)
+    ctx = dec.CreateDefaultContext()
+    dec.GetInputPort("spindle_pose").FixValue(ctx, [0.005, 0.0, 0.0, 0.0])
+    dec.GetInputPort("event_path").FixValue(ctx, AbstractValue.Make((a, b, c)))
+    dec.GetInputPort("formation").FixValue(ctx, AbstractValue.Make(a))
+    _update(dec, ctx)
+    along = dec.GetOutputPort("command").Eval(ctx)
+    assert along.velocity[0] > 0.009  # following a -> b along +x
+    # b is entered; b -> c was only shown 50 mm away: keep moving as a -> b did.
+    dec.GetInputPort("event_path").FixValue(ctx, AbstractValue.Make((b, c)))
+    dec.GetInputPort("formation").FixValue(ctx, AbstractValue.Make(b))
+    _update(dec, ctx)
+    assert dec.GetOutputPort("event").Eval(ctx) == (b, c)
+    carried = dec.GetOutputPort("command").Eval(ctx)
+    assert carried.selection == along.selection and carried.velocity[0] > 0.009
+    # Near b -> c's demonstration, it is followed.
+    dec2 = DiscreteEventController({(a, b): ab, (b, c): bc}, CAT, reach_m=0.1)
+    ctx2 = dec2.CreateDefaultContext()
+    dec2.GetInputPort("spindle_pose").FixValue(ctx2, [0.005, 0.0, 0.0, 0.0])
+    dec2.GetInputPort("event_path").FixValue(ctx2, AbstractValue.Make((b, c)))
+    dec2.GetInputPort("formation").FixValue(ctx2, AbstractValue.Make(b))
+    _update(dec2, ctx2)
+    assert dec2.GetOutputPort("command").Eval(ctx2).selection == PUSH.selection

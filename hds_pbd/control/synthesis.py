@@ -302,6 +302,12 @@ class PathFollower:
         k = int(np.argmin(d))
         return start + k, float(d[k])
 
+    def distance(self, event: EventCommand, pose: np.ndarray) -> float:
+        """C-space distance (m) from ``pose`` to the nearest demonstrated path of the event
+        (infinite without paths)."""
+        pose = np.asarray(pose, float)[:3]
+        return min((self._nearest(p, pose)[1] for p in event.paths), default=math.inf)
+
     def target(
         self, event: EventCommand, pose: np.ndarray, state: FollowState
     ) -> tuple[np.ndarray, bool, FollowState]:

@@ -42,6 +42,10 @@ class DecState:
         motion was completed without the monitor seeing its event (assumed made).
     arrived_at
         When the commanded motion reached its end (NaN while under way), s.
+    acting
+        The event whose stored command is being executed: ``event``, or the one before it
+        when no demonstration of ``event`` passes near the robot (the motion under way
+        carries on).
     """
 
     command: TaskCommand = HOLD
@@ -49,6 +53,7 @@ class DecState:
     follow: FollowState = FollowState()
     step: int = 0
     arrived_at: float = math.nan
+    acting: tuple[str, str] | tuple[()] = ()
 
     def __copy__(self) -> DecState:
         return self
@@ -79,7 +84,8 @@ class DiscreteEventController(LeafSystem):
     command (output, abstract :class:`~hds_pbd.control.command.TaskCommand`)
         u(t): the command of the event ``formation -> next planned state``; for an event
         with no stored command, one from the two formations' geometry; :data:`HOLD` at the
-        goal, without a plan, or while the plan does not start at the current formation.
+        goal or without a plan. While the plan does not start at the current formation
+        yet (the planner is a period behind the monitor), the previous command.
     event (output, abstract ``tuple[str, str]``)
         The event being commanded, ``()`` when holding.
 
@@ -100,6 +106,11 @@ class DiscreteEventController(LeafSystem):
         long (s) with no event recognised, the event is taken as made but missed by the
         monitor, and the plan's next event is commanded (never the goal itself). The
         planner is not told: it replans when the monitor sees where the robot is.
+    reach_m
+        A demonstrated event is commanded from its demonstrations only when one of them
+        passes within this C-space distance (m) of the robot when the event comes up;
+        otherwise the motion under way carries on (an event shown only in another part of
+        the task says nothing about how to make it here).
 
     Attributes
     ----------
@@ -116,6 +127,7 @@ class DiscreteEventController(LeafSystem):
         period_s: float = 0.005,
         follower: PathFollower | None = None,
         assume_after_s: float = 1.0,
+        reach_m: float = 0.01,
     ) -> None:
         super().__init__()
         if not period_s > 0:
@@ -128,6 +140,9 @@ class DiscreteEventController(LeafSystem):
                 f"DiscreteEventController assume_after_s must be > 0, got {assume_after_s!r}"
             )
         self._assume_after_s = float(assume_after_s)
+        if not reach_m > 0:
+            raise ValueError(f"DiscreteEventController reach_m must be > 0, got {reach_m!r}")
+        self._reach_m = float(reach_m)
         self._fallback: dict[tuple[str, str], EventCommand] = {}
         self.compute_time_s = 0.0
         self._formation = self.DeclareAbstractInputPort("formation", AbstractValue.Make(""))
@@ -166,8 +181,12 @@ class DiscreteEventController(LeafSystem):
         path = self._path.Eval(context)
         held: DecState = context.get_abstract_state(0).get_value()
         t = context.get_time()
-        if len(path) < 2 or path[0] != current:
+        if len(path) < 2:
             value = DecState()
+        elif path[0] != current:
+            # The planner has not seen this formation yet (it updates at the same instants,
+            # so it is a period behind): the motion under way goes on until it has.
+            value = held
         else:
             # Still on the same plan from the same state: keep the step (an assumed event).
             same = bool(held.event) and held.step < len(path) - 1
@@ -175,10 +194,22 @@ class DiscreteEventController(LeafSystem):
             step = held.step if same else 0
             event = (path[step], path[step + 1])
             follow, arrived = (held.follow, held.arrived_at) if same else (FollowState(), math.nan)
-            stored = self.command_for(*event)
+            acting = held.acting if same else event
+            pose = np.asarray(self._pose.Eval(context)) if self._pose.HasValue(context) else None
+            if (
+                not same
+                and held.acting
+                and pose is not None
+                and np.all(np.isfinite(pose))
+                and self.command_for(*event).paths
+                and self._follower.distance(self.command_for(*event), pose) > self._reach_m
+            ):
+                # No demonstration of this event passes near here (it was shown elsewhere
+                # in the task): carry on with the motion under way.
+                acting, follow, arrived = held.acting, held.follow, held.arrived_at
+            stored = self.command_for(*acting)
             command = stored.command
-            if self._pose.HasValue(context) and stored.aim is not None:
-                pose = np.asarray(self._pose.Eval(context))
+            if pose is not None and stored.aim is not None:
                 if np.all(np.isfinite(pose)):
                     v, follow = self._follower.velocity(stored, pose, follow)
                     command = followed_command(stored, v)
@@ -196,10 +227,10 @@ class DiscreteEventController(LeafSystem):
                 # The motion that makes the event is done and nothing was seen: the monitor
                 # may have missed a change below its resolution. Go on with the next event.
                 step += 1
-                event = (path[step], path[step + 1])
+                event = acting = (path[step], path[step + 1])
                 follow, arrived = FollowState(), math.nan
                 command = self.command_for(*event).command
-            value = DecState(command, event, follow, step, arrived)
+            value = DecState(command, event, follow, step, arrived, acting)
         state.get_mutable_abstract_state(0).set_value(value)
         self.compute_time_s += time.perf_counter() - start
         return EventStatus.Succeeded()
