@@ -199,3 +199,25 @@ def test_cached_readings_follow_their_inputs(plant):
             )
             np.testing.assert_allclose(reading, expected + noise, atol=1e-15)
     assert force.HasDirectFeedthrough(0, 0) and pose.HasDirectFeedthrough(0, 0)
+
+
+def test_a_scenarios_noise_block_reaches_the_sensors():
+    from hds_pbd.plant.builders import MakeSpindlePlantDiagram
+    from hds_pbd.plant.sensors import noise_sample
+
+    readings = {}
+    for block in (1, 1000):
+        scenario = load_plant_scenario(
+            "free_spindle", scenario_text=f"{{sensors: {{noise_block: {block}}}}}"
+        )
+        diagram = MakeSpindlePlantDiagram(scenario)
+        context = diagram.CreateDefaultContext()
+        context.SetTime(0.0105)
+        measured = diagram.GetOutputPort("sensors.spindle_pose").Eval(context)
+        true = diagram.GetOutputPort("truth.spindle_pose").Eval(context)
+        readings[block] = np.asarray(measured) - np.asarray(true)
+    assert not np.allclose(readings[1], readings[1000])  # another stream
+    s = load_plant_scenario("free_spindle").sensors
+    np.testing.assert_allclose(
+        readings[1], noise_sample(s.seed, 0.0105, s.period, np.asarray(s.pose_std)), atol=1e-12
+    )

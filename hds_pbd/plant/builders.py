@@ -280,11 +280,19 @@ def AddSpindleSensors(
     s = scenario.sensors
     pose = builder.AddNamedSystem(
         "spindle_pose_sensor",
-        SpindlePoseSensor(plant, np.asarray(s.pose_std), seed=s.seed, period=s.period),
+        SpindlePoseSensor(
+            plant,
+            np.asarray(s.pose_std),
+            seed=s.seed,
+            period=s.period,
+            noise_block=s.noise_block,
+        ),
     )
     force = builder.AddNamedSystem(
         "support_force_sensor",
-        SupportForceSensor(plant, s.force_std, seed=s.seed, period=s.period),
+        SupportForceSensor(
+            plant, s.force_std, seed=s.seed, period=s.period, noise_block=s.noise_block
+        ),
     )
     builder.Connect(plant.get_body_poses_output_port(), pose.GetInputPort("body_poses"))
     builder.Connect(plant.get_state_output_port(), pose.GetInputPort("state"))
