@@ -100,6 +100,18 @@ def test_distances_stacked_is_distances_one():
         np.testing.assert_allclose(normals, edge_normals, atol=1e-12)
 
 
+def test_distances_linear_matches_distances_one():
+    rng = np.random.default_rng(5)
+    poses = rng.uniform([-0.1, -0.05, -np.pi, 0.0], [0.1, 0.08, np.pi, SP.cap_travel], (200, 4))
+    for q in [*poses, np.array(DIMENSIONS.goal_pose), np.array(DIMENSIONS.start_pose)]:
+        d, s, normals = G.distances_one(q)
+        ds, angles = G.distances_linear(q)
+        np.testing.assert_allclose(ds[0], d, rtol=0, atol=1e-14)
+        np.testing.assert_allclose(ds[1], s, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(np.cos(angles), normals[:, 0], atol=1e-14)
+        np.testing.assert_allclose(np.sin(angles), normals[:, 1], atol=1e-14)
+
+
 def test_shipped_catalogue_is_consistent():
     cat = load_spindle_catalogue()
     ids = [f.id for f in cat.formations]

@@ -39,6 +39,7 @@ negative when penetrating.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -253,6 +254,67 @@ class TaskGeometry:
         self._ve_scale = np.stack([np.ones(n_e), self._edge_inv_len2])[:, None, :]
         self._next_vertex = np.array([1, 2, 3, 0])
         self._normal_sign = np.array([[1.0], [-1.0]])
+        self._linear = self._linear_coefficients()
+
+    def _linear_coefficients(self) -> np.ndarray:
+        """The coefficients of :meth:`distances_linear`, shape (n_features, 2 n_primitives).
+
+        Features ``(c, s, x, y, 1, cδ, sδ, xc, yc, xs, ys, δ)`` (c = cos θ, s = sin θ),
+        then the same divided by the length of the edges that δ shortens.
+        """
+        c, s, x, y, one, cd, sd, xc, yc, xs, ys, de = range(12)
+        n_feat = 24
+        local = self._local_vertices  # at δ = 0
+        head = np.array([v in HEAD_VERTICES for v in SPINDLE_VERTICES], dtype=float)
+        coef = np.zeros((2, len(self.primitives), n_feat))
+        n_e = len(self.edges)
+        # VE (spindle vertex i on support edge e): w . v_i - w . p0_e for w the edge's normal
+        # (distance) or direction over its squared length (position), with
+        # v = (c lx - s ly + x, s lx + c ly + y) and lx growing with δ on the head.
+        for i, (lx, ly) in enumerate(local):
+            for e in range(n_e):
+                for row, (wx, wy), w_p0, scale in (
+                    (0, self._edge_n[e], self._edge_n_p0[e], 1.0),
+                    (1, self._edge_seg[e], self._edge_seg_p0[e], self._edge_inv_len2[e]),
+                ):
+                    k = coef[row, i * n_e + e]
+                    k[c], k[s] = wx * lx + wy * ly, wy * lx - wx * ly
+                    k[cd], k[sd] = wx * head[i], wy * head[i]
+                    k[x], k[y], k[one] = wx, wy, -w_p0
+                    k *= scale
+        # EV (support vertex p on spindle edge e, from vertex e to e + 1): the edge's
+        # local unit normal m and direction u are fixed (δ only shortens it); with R the
+        # rotation and t = (x, y): distance p . R m - l_e . m - t . R m, position
+        # (p . R u - l_e . u - t . R u) / length.
+        shrinking = None
+        self._local_normals = []
+        for e in range(4):
+            nxt = (e + 1) % 4
+            sigma = local[nxt] - local[e]
+            length = float(np.hypot(*sigma))
+            u = sigma / length
+            m = np.array([u[1], -u[0]])
+            self._local_normals.append((float(m[0]), float(m[1])))
+            rate = (head[nxt] - head[e]) * u[0]  # d(length)/dδ
+            if rate != 0.0:
+                if abs(rate + 1.0) > 1e-12 or (shrinking is not None and shrinking != length):
+                    raise AssertionError("distances_linear: the head edges must shrink alike")
+                shrinking = length
+            for w, (px, py) in enumerate(self._vert_p):
+                col = 4 * n_e + 4 * w + e
+                for row, vec in ((0, m), (1, u)):
+                    k = np.zeros(12)
+                    k[c], k[s] = px * vec[0] + py * vec[1], py * vec[0] - px * vec[1]
+                    k[one], k[de] = -(local[e] @ vec), -head[e] * vec[0]
+                    k[xc], k[yc], k[ys], k[xs] = -vec[0], -vec[1], -vec[0], vec[1]
+                    if row == 0:
+                        coef[0, col, :12] = k
+                    elif rate == 0.0:
+                        coef[1, col, :12] = k / length
+                    else:
+                        coef[1, col, 12:] = k
+        self._shrinking_length = 0.0 if shrinking is None else shrinking
+        return np.ascontiguousarray(coef.reshape(2 * len(self.primitives), n_feat).T)
 
     def _check_normals(self) -> None:
         su = self.dims.supports
@@ -392,6 +454,34 @@ class TaskGeometry:
         ev[1] /= length2
         lead = (2, -1)
         return np.concatenate([ve.reshape(lead), ev.reshape(lead)], axis=1), ns[0]
+
+    def distances_linear(self, q: Sequence[float]) -> tuple[np.ndarray, list[float]]:
+        """:meth:`distances_stacked` from one product: the same up to rounding (~1e-15 m).
+
+        Every distance and contact-point parameter is linear in a few features of the pose
+        (cos θ and sin θ, their products with x, y and δ, and these over the length of the
+        edges δ shortens), so one matrix product gives them all.
+
+        Parameters
+        ----------
+        q
+            One pose (x m, y m, θ rad, δ m).
+
+        Returns
+        -------
+        ds
+            Signed distance (row 0, m) and contact-point parameter (row 1) of every
+            primitive, shape (2, n_primitives).
+        normal_angles
+            Directions of the spindle edges' outward normals ab, bc, cd, da, rad.
+        """
+        x, y, th, de = float(q[0]), float(q[1]), float(q[2]), float(q[3])
+        c, s = math.cos(th), math.sin(th)
+        f = [c, s, x, y, 1.0, c * de, s * de, x * c, y * c, x * s, y * s, de]
+        inv = 1.0 / (self._shrinking_length - de) if self._shrinking_length else 0.0
+        ds = np.array(f + [v * inv for v in f]).dot(self._linear).reshape(2, -1)
+        atan2 = math.atan2
+        return ds, [atan2(s * mx + c * my, c * mx - s * my) for mx, my in self._local_normals]
 
     def active(self, q: np.ndarray, tol: float = 5e-4, s_margin: float = 0.0) -> np.ndarray:
         """Which primitives are in contact: ``|distance| <= tol`` with the point on the edge.
