@@ -13,8 +13,10 @@ from hds_pbd.contact.geometry import TaskGeometry
 from hds_pbd.contact.labelling import FormationLabeller
 from hds_pbd.contact.monitor_api import MonitorState, run_monitor
 from hds_pbd.contact.monitors import GeometricMonitor, NoiseModel, make_monitor
+from hds_pbd.demonstrator import default_demonstrations_dir
 from hds_pbd.errors import InputError
 from hds_pbd.plant.dimensions import DIMENSIONS
+from hds_pbd.recording import load_recording
 from hds_pbd.systems.process_monitor import ProcessMonitor
 
 G = TaskGeometry()
@@ -96,6 +98,26 @@ def test_step_keeps_state_immutable_and_filtered():
     s2 = MONITOR.step(s1, 0.001, np.array(DIMENSIONS.start_pose) + [0.01, 0, 0, 0], np.zeros(4))
     a = 1 - math.exp(-0.001 / MONITOR.config.filter_tau)
     assert s2.filtered[0] == pytest.approx(DIMENSIONS.start_pose[0] + a * 0.01)
+
+
+def test_recognised_path_on_a_default_demonstration():
+    """Regression: demo2 of the default set, the monitor expecting its header's noise."""
+    rec = load_recording(default_demonstrations_dir() / "demo2.csv")
+    labels = run_monitor(make_monitor("geometric", rec.header["noise"]), *_signals(rec))
+    changes = [k for k in range(1, len(labels)) if labels[k] != labels[k - 1]]
+    path = [CAT.by_id(labels[k]).label for k in [0, *changes]]
+    assert path == ["no contact", "a-4+d-5", "a-4", "seated"]
+    assert changes == [643, 1126, 1331]
+    assert np.mean(np.array(labels) == rec.truth) == pytest.approx(0.8581, abs=1e-4)
+    # The feasible member sets it keeps per set of candidate primitives change no answer.
+    uncached = make_monitor("geometric", rec.header["noise"])
+    uncached.feasible_cache_size = 1
+    assert run_monitor(uncached, *_signals(rec)) == labels
+    assert len(uncached._feasible) == 1
+
+
+def _signals(rec):
+    return rec.times, rec.poses, rec.forces
 
 
 def test_labeller_on_known_poses():

@@ -11,13 +11,17 @@ is accepted by a cumulative-sum test: its score advantage over the current forma
 summed over samples (each capped, negative ones too), must reach ``threshold`` (twice that
 when it is not a neighbour of the current formation), so that strong evidence switches in
 a few samples, weak evidence in more, and noise does not chatter.
+
+Per sample the scores are computed for all feasible formations at once; what depends only
+on which primitives are candidates (the feasible member sets, their primitives, supports
+and Occam rows) is built the first time a set of candidates is seen and kept.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
-from dataclasses import dataclass, replace
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -27,7 +31,7 @@ from hds_pbd.contact.formations import (
     FormationCatalogue,
     load_spindle_catalogue,
 )
-from hds_pbd.contact.geometry import TaskGeometry
+from hds_pbd.contact.geometry import SPINDLE_EDGES, TaskGeometry
 from hds_pbd.contact.monitor_api import ContactMonitor, MonitorState
 from hds_pbd.errors import InputError
 
@@ -127,6 +131,99 @@ class GeometricMonitorConfig:
     evidence_cap: float = 12.0
 
 
+class _Feasible:
+    """The member sets feasible for one set of candidate primitives, and their arrays.
+
+    Built once per set of candidate primitives (the set changes every few samples). The
+    force test works on the angles of the used angle-table rows relative to each
+    support's force, and on their negatives: the minimum of both over a group of rows
+    gives the group's ``lo`` and ``-hi`` at once.
+
+    Attributes
+    ----------
+    members
+        Indices of the feasible member sets, shape (m,).
+    ids
+        Their formations' ids.
+    at
+        Formation id -> its position in ``members`` (an int), or positions (an array)
+        when several of its member sets are feasible.
+    near
+        The candidate primitives, shape (n,).
+    mask, left_out
+        Which of them each member set includes, and which it leaves out, shape (m, n),
+        0/1.
+    has
+        Whether each member set touches each support, shape (m, 2).
+    angles
+        Rows of the used force directions relative to their support's force, plus π, as
+        a linear map of the sample's angles ``(1, normals ab..da, force left, right)``,
+        shape (u, 7); ``None`` when no member set has a primitive (then ``groups`` and
+        the Occam rows are ``None`` too).
+    groups
+        Per member set and support, then per Occam row (the other primitives on its
+        support): its relative angles and their negatives, as indices into the flattened
+        (2, u) signed angles, padded by repeating one, shape (width, 2, 2 m + r).
+    gaps
+        Per Occam row (a primitive on a support with two or more): the angle between its
+        force direction and each partner's, plus π, as a linear map of the sample's
+        angles, shape (width r, 7) (partner-major, padded by repeating one).
+    occam_owner
+        Occam rows per member set, shape (m, r), 0/1 times the config's ``occam``;
+        ``None`` when there are none.
+    """
+
+    __slots__ = (
+        "members",
+        "ids",
+        "at",
+        "near",
+        "mask",
+        "left_out",
+        "has",
+        "angles",
+        "groups",
+        "gaps",
+        "occam_owner",
+    )
+
+    def __init__(self, monitor: GeometricMonitor, candidate: np.ndarray) -> None:
+        members = np.flatnonzero(monitor._maskf @ (~candidate) == 0)
+        self.members = members
+        self.ids = [monitor._ids[k] for k in members]
+        where: dict[str, list[int]] = {}
+        for pos, fid in enumerate(self.ids):
+            where.setdefault(fid, []).append(pos)
+        self.at = {fid: (p[0] if len(p) == 1 else np.array(p)) for fid, p in where.items()}
+        self.near = np.flatnonzero(candidate)
+        self.mask = np.ascontiguousarray(monitor._maskf[np.ix_(members, self.near)])
+        self.left_out = 1.0 - self.mask
+        self.has = monitor._side_has[members]
+        self.angles = self.groups = self.gaps = self.occam_owner = None
+        if not self.has.any():
+            return
+        sides = monitor._side_angles[members]
+        groups = [sides.reshape(-1, sides.shape[-1])]
+        rows = np.flatnonzero(np.isin(monitor._occam_member, members))
+        if len(rows):
+            position = np.full(len(monitor._ids), -1)
+            position[members] = np.arange(len(members))
+            owner = np.zeros((len(members), len(rows)))
+            owner[position[monitor._occam_member[rows]], np.arange(len(rows))] = 1.0
+            self.occam_owner = monitor.config.occam * owner
+            groups.append(monitor._occam_partners[rows])
+        flat = np.concatenate(groups)
+        used = np.unique(flat)
+        self.angles = monitor._relative[used]
+        local = np.searchsorted(used, flat).T  # (width, groups)
+        self.groups = np.ascontiguousarray(np.stack([local, local + len(used)], 1))
+        if len(rows):
+            partners = monitor._relative[monitor._occam_partners[rows].T]  # (width, r, 7)
+            gaps = monitor._relative[monitor._occam_angle[rows]] - partners
+            gaps[..., 0] += np.pi
+            self.gaps = np.ascontiguousarray(gaps.reshape(-1, gaps.shape[-1]))
+
+
 class GeometricMonitor:
     """The geometric Process Monitor (a :class:`~hds_pbd.contact.monitor_api.ContactMonitor`).
 
@@ -143,6 +240,10 @@ class GeometricMonitor:
     """
 
     name = "geometric"
+
+    #: How many sets of candidate primitives the monitor keeps the feasible member sets
+    #: of (a recorded insertion shows a few hundred).
+    feasible_cache_size = 4096
 
     def __init__(
         self,
@@ -169,20 +270,19 @@ class GeometricMonitor:
                 members.append([g.index[label] for label in m])
         self._ids = ids
         n_prim = len(g.primitives)
-        self._mask = np.zeros((len(ids), n_prim), dtype=bool)
+        mask = np.zeros((len(ids), n_prim), dtype=bool)
         for k, rows in enumerate(members):
-            self._mask[k, rows] = True
-        self._rows = [np.array(r, dtype=int) for r in members]
-        self._right = np.array([p.side == "right" for p in g.primitives])
+            mask[k, rows] = True
+        self._maskf = mask.astype(float)
+        right = [p.side == "right" for p in g.primitives]
         self._neighbours = {f.id: set() for f in self.catalogue.formations}
         for a, b in self.catalogue.events:
             self._neighbours[a].add(b)
-        self._maskf = self._mask.astype(float)
-        self._id_index = {fid: n for n, fid in enumerate(dict.fromkeys(ids))}
-        self._fidx = np.array([self._id_index[fid] for fid in ids])
         self._half_cone = math.atan(g.friction)
-        # Direction of the force a VE contact puts on its support (into the support edge);
-        # an EV contact's follows the spindle edge's outward normal (set per sample).
+        # The direction of the force a contact puts on its support, as a row of an angle
+        # table: a VE contact's is fixed (into the support edge), rows 0..n_prim-1; an EV
+        # contact's follows the spindle edge's outward normal, row n_prim + edge, set per
+        # sample.
         self._phi_ve = np.array(
             [
                 math.atan2(-g.edges[p.edge].normal[1], -g.edges[p.edge].normal[0])
@@ -191,19 +291,46 @@ class GeometricMonitor:
                 for p in g.primitives
             ]
         )
-        self._ev_rows = np.array([i for i, p in enumerate(g.primitives) if p.kind == "EV"])
-        self._ev_edge = np.array([p.edge for p in g.primitives if p.kind == "EV"])
+        n_rows = n_prim + len(SPINDLE_EDGES)
+        row = [i if p.kind == "VE" else n_prim + p.edge for i, p in enumerate(g.primitives)]
         width = max(1, max(len(r) for r in members))
-        self._side_rows = np.full((len(members), 2, width), -1, dtype=int)
+        # Per member set and support: its primitives' rows as indices into the flattened
+        # (2 supports, n_rows) relative angles, padded by repeating the first (a repeat
+        # changes no minimum or maximum); per primitive on a support with two or more
+        # (Occam), its index and its partners'.
+        self._side_angles = np.zeros((len(members), 2, width), dtype=int)
+        self._side_has = np.zeros((len(members), 2), dtype=bool)
+        occam_member, occam_angle, occam_partners = [], [], []
         for k, rows in enumerate(members):
             for side in (0, 1):
-                sel = [r for r in rows if self._right[r] == bool(side)]
-                self._side_rows[k, side, : len(sel)] = sel
-        # Static per member: which padded slots hold a primitive, which supports it touches.
-        self._side_valid = self._side_rows >= 0
-        self._side_has = self._side_valid.any(-1)
-        self._side_multi = self._side_valid.sum(-1) >= 2
-        self._not_eye = ~np.eye(width, dtype=bool)
+                sel = [side * n_rows + row[r] for r in rows if right[r] == bool(side)]
+                if not sel:
+                    continue
+                self._side_has[k, side] = True
+                self._side_angles[k, side] = sel + [sel[0]] * (width - len(sel))
+                for i in range(len(sel) if len(sel) >= 2 else 0):
+                    others = sel[:i] + sel[i + 1 :]
+                    occam_member.append(k)
+                    occam_angle.append(sel[i])
+                    occam_partners.append(others + [others[0]] * (width - len(others)))
+        self._occam_member = np.array(occam_member, dtype=int)
+        self._occam_angle = np.array(occam_angle, dtype=int)
+        self._occam_partners = np.array(occam_partners, dtype=int).reshape(-1, width)
+        # Each (support, row) pair's force direction relative to the support's force,
+        # plus π, as a linear map of (1, normal angles ab..da, force angles left, right).
+        self._relative = np.zeros((2 * n_rows, 7))
+        for side in (0, 1):
+            at = side * n_rows
+            self._relative[at : at + n_prim, 0] = self._phi_ve + np.pi
+            self._relative[at + n_prim : at + n_rows, 0] = np.pi
+            self._relative[at + n_prim : at + n_rows, 1:5] = np.eye(len(SPINDLE_EDGES))
+            self._relative[at : at + n_rows, 5 + side] = -1.0
+        self._signs = np.array([[1.0], [-1.0]])
+        # Kept results of functions of their keys alone (no state: answers do not depend
+        # on what they hold): feasible member sets per set of candidates, candidate
+        # bounds per distance sigma.
+        self._feasible: dict[bytes, _Feasible] = {}
+        self._bounds: dict[float, tuple[np.ndarray, np.ndarray]] = {}
 
     def initial_state(self) -> MonitorState:
         """Start in the task's start formation (no contact)."""
@@ -218,63 +345,91 @@ class GeometricMonitor:
             raw *= math.sqrt(a / (2.0 - a))
         return raw + 1e-4
 
+    def _bounds_for(self, sig: float) -> tuple[np.ndarray, np.ndarray]:
+        """Open bounds on (distance, s) of a candidate primitive at distance sigma ``sig``."""
+        found = self._bounds.get(sig)
+        if found is None:
+            cfg = self.config
+            # Near contact, with the contact point near the edge. Compliant contact sinks
+            # in: up to max_overlap below zero is still contact.
+            reach = cfg.position_sigmas * sig + cfg.contact_tol
+            found = (
+                np.array([[-(reach + cfg.max_overlap)], [-reach / 0.1]]),
+                np.array([[reach], [1.0 + reach / 0.1]]),
+            )
+            if len(self._bounds) >= 64:
+                self._bounds.clear()
+            self._bounds[sig] = found
+        return found
+
+    def _feasible_for(self, candidate: np.ndarray) -> _Feasible:
+        """The feasible member sets for these candidate primitives (kept for reuse)."""
+        key = candidate.tobytes()
+        found = self._feasible.get(key)
+        if found is None:
+            if len(self._feasible) >= self.feasible_cache_size:
+                self._feasible.clear()
+            found = self._feasible[key] = _Feasible(self, candidate)
+        return found
+
+    def _evaluate(
+        self, pose: Sequence[float], forces: Any, sig: float
+    ) -> tuple[_Feasible, np.ndarray]:
+        """The position-feasible member sets and their scores, at distance sigma ``sig``."""
+        cfg = self.config
+        ds, normal_angles = self.geometry.distances_linear(pose)
+        lo, hi = self._bounds_for(sig)
+        near = (ds > lo) & (ds < hi)
+        candidate = near[0] & near[1]
+        feasible = self._feasible.get(candidate.tobytes()) or self._feasible_for(candidate)
+        # Position misfit, in noise standard deviations: a formation's primitives should be
+        # in contact (distance 0); a nearby primitive it leaves out should be apart: the
+        # two costs cross at ``contact_gap``.
+        z = ds[0, feasible.near] / sig
+        exc = np.maximum(2.0 * cfg.contact_gap / sig - z, 0.0)
+        exc *= exc
+        left_out = np.minimum(feasible.left_out.dot(exc), cfg.exclusion_cap)
+        fx_l, fy_l, fx_r, fy_r = np.asarray(forces, dtype=float).reshape(4).tolist()
+        mag_l, mag_r = math.hypot(fx_l, fy_l), math.hypot(fx_r, fy_r)
+        inv_var = 1.0 / self._sigma_f**2
+        if feasible.angles is None:  # no member set touches: all force is misfit
+            return feasible, left_out + (mag_l * mag_l + mag_r * mag_r) * inv_var
+        # An included primitive costs its gap, or its overlap beyond the compliant band.
+        zin = z - np.maximum(np.minimum(z, 0.0), -cfg.max_overlap / sig)
+        pos = feasible.mask.dot(zin * zin) + left_out
+        # Force misfit per support: inside the hull of the friction cones of the
+        # formation's primitives there and at least min_force; none on an untouched support.
+        angles = np.array([1.0, *normal_angles, math.atan2(fy_l, fx_l), math.atan2(fy_r, fx_r)])
+        off = feasible.angles.dot(angles) % (2 * np.pi) - np.pi  # wrapped to [-π, π)
+        h = self._half_cone
+        # Per group, max(lo - h, -(hi + h)): how far the force is outside the cones' hull.
+        lo_signed = (off * self._signs).ravel()[feasible.groups].min(0) - h  # (2, groups)
+        outside = np.maximum(lo_signed[0], lo_signed[1])
+        m = len(feasible.members)
+        short_l, short_r = max(cfg.min_force - mag_l, 0.0), max(cfg.min_force - mag_r, 0.0)
+        per = np.array(
+            [[mag_l, mag_r], [short_l * short_l, short_r * short_r], [mag_l**2, mag_r**2]]
+        )
+        excess = np.minimum(np.maximum(outside[: 2 * m].reshape(m, 2), 0.0), np.pi / 2)
+        dist = per[0] * np.sin(excess)
+        per_side = np.where(feasible.has, dist * dist + per[1], per[2])
+        score = pos + per_side.dot(np.array([inv_var, inv_var]))
+        if feasible.gaps is None:
+            return feasible, score
+        # Occam: a primitive whose friction cone is apart from the others' on its support,
+        # and without which the force is still explained, carries no load: not a contact.
+        gap = np.abs(feasible.gaps.dot(angles) % (2 * np.pi) - np.pi)
+        apart = gap.reshape(-1, len(outside) - 2 * m).min(0) > 2 * h
+        return feasible, score + feasible.occam_owner.dot((outside[2 * m :] <= 0.0) & apart)
+
     def _member_scores(
         self, pose: np.ndarray, forces: np.ndarray, sigma_d: float | None = None
     ) -> tuple[np.ndarray, np.ndarray]:
         """Indices of the position-feasible member sets and their scores (vectorised)."""
-        cfg = self.config
         pose = np.asarray(pose, dtype=float).reshape(4)
-        forces = np.asarray(forces, dtype=float).reshape(4)
-        d, s, spindle_n = self.geometry.distances_one(pose)
         sig = self._sigma_d if sigma_d is None else sigma_d
-        z = d / sig
-        reach = cfg.position_sigmas * sig + cfg.contact_tol
-        on_edge = (s > -reach / 0.1) & (s < 1.0 + reach / 0.1)
-        # Compliant contact sinks in: up to max_overlap below zero is still contact.
-        candidate = (d < reach) & (d > -(reach + cfg.max_overlap)) & on_edge
-        feasible = np.flatnonzero(self._maskf @ (~candidate) == 0)
-        # Position misfit, in noise standard deviations: a formation's primitives should be
-        # in contact (distance 0); a nearby primitive it leaves out should be apart: the
-        # two costs cross at ``contact_gap``.
-        c = 2.0 * cfg.contact_gap / sig
-        exc = np.where(candidate, np.maximum(c - z, 0.0) ** 2, 0.0)
-        sunk = np.minimum(np.maximum(-d, 0.0), cfg.max_overlap) / sig  # overlap allowed
-        zin = z + sunk  # an included primitive costs its gap, or its overlap beyond the band
-        mask = self._maskf[feasible]
-        left_out = np.minimum(exc.sum() - mask @ exc, cfg.exclusion_cap)
-        pos = mask @ (zin * zin) + left_out
-        # Force misfit per support: inside the hull of the friction cones of the
-        # formation's primitives there and at least min_force; none on an untouched support.
-        phi = self._phi_ve.copy()
-        phi[self._ev_rows] = np.arctan2(spindle_n[self._ev_edge, 1], spindle_n[self._ev_edge, 0])
-        f = forces.reshape(2, 2)
-        mag = np.hypot(f[:, 0], f[:, 1])
-        alpha = np.arctan2(f[:, 1], f[:, 0])
-        rows = self._side_rows[feasible]  # (m, 2, k), -1 padded
-        valid = self._side_valid[feasible]
-        off = (phi[rows] - alpha[None, :, None] + np.pi) % (2 * np.pi) - np.pi
-        lo = np.where(valid, off, np.inf).min(-1)
-        hi = np.where(valid, off, -np.inf).max(-1)
-        h = self._half_cone
-        excess = np.maximum(np.maximum(lo - h, -(hi + h)), 0.0)
-        dist = mag * np.sin(np.minimum(excess, np.pi / 2))
-        short = np.maximum(cfg.min_force - mag, 0.0)
-        misfit = np.where(self._side_has[feasible], dist**2 + short**2, mag**2).sum(-1)
-        # Occam: a primitive whose friction cone is apart from the others' on its support,
-        # and without which the force is still explained, carries no load: not a contact.
-        unneeded = np.zeros(rows.shape[:2])
-        multi = self._side_multi[feasible]  # (m, 2): supports with two or more primitives
-        if multi.any():
-            v, o = valid[multi], off[multi]  # (r, k)
-            others = v[:, None, :] & self._not_eye  # (r, i, j): j != i
-            lo_o = np.where(others, o[:, None, :], np.inf).min(-1)
-            hi_o = np.where(others, o[:, None, :], -np.inf).max(-1)
-            explained = (lo_o - h <= 0.0) & (hi_o + h >= 0.0)
-            gap = np.abs((o[:, :, None] - o[:, None, :] + np.pi) % (2 * np.pi) - np.pi)
-            apart = np.where(others, gap, np.inf).min(-1) > 2 * h
-            unneeded[multi] = (v & explained & apart).sum(-1)
-        occam = cfg.occam * unneeded.sum(-1)
-        return feasible, pos + misfit / self._sigma_f**2 + occam
+        feasible, score = self._evaluate(pose, forces, sig)
+        return feasible.members, score
 
     def scores(self, pose: np.ndarray, forces: np.ndarray) -> dict[str, float]:
         """Score (lower is better) of every candidate formation at one sample, by id."""
@@ -298,7 +453,12 @@ class GeometricMonitor:
         cap = self.config.evidence_cap
         if math.isinf(s_current) and math.isinf(s_other):
             return 0.0
-        return float(np.clip(s_current - s_other, -cap, cap))
+        gain = s_current - s_other
+        if gain > cap:
+            return cap
+        if gain < -cap:
+            return -cap
+        return gain  # NaN stays NaN
 
     def step(
         self, state: MonitorState, t: float, pose: np.ndarray, forces: np.ndarray
@@ -312,40 +472,49 @@ class GeometricMonitor:
         neighbour of the current formation). With no evidence left, the best challenger
         of the sample becomes the candidate.
         """
-        pose = np.asarray(pose, dtype=float).reshape(4)
-        tau = self.config.filter_tau
-        if state.filtered and tau > 0 and t > state.last_t:
-            a = 1.0 - math.exp(-(t - state.last_t) / tau)
-            pose = np.asarray(state.filtered) + a * (pose - np.asarray(state.filtered))
-        filtered = tuple(float(v) for v in pose)
-        period = self.config.sample_period
-        dt = t - state.last_t if t > state.last_t else period  # NaN compares False
-        members, score = self._member_scores(pose, forces, self._sigma_for(dt))
-        owner = self._fidx[members]
+        cfg = self.config
+        q = np.asarray(pose, dtype=float).reshape(4).tolist()
+        tau = cfg.filter_tau
+        last_t = state.last_t
+        if state.filtered and tau > 0 and t > last_t:
+            a = 1.0 - math.exp(-(t - last_t) / tau)
+            q = [old + a * (new - old) for new, old in zip(q, state.filtered)]
+        filtered = tuple(q)
+        dt = t - last_t if t > last_t else cfg.sample_period  # NaN compares False
+        feasible, score = self._evaluate(filtered, forces, self._sigma_for(dt))
+        values = score.tolist()
+        at = feasible.at
 
         def score_of(fid: str) -> float:
-            mine = score[owner == self._id_index.get(fid, -1)]
-            return float(mine.min()) if mine.size else math.inf
+            pos = at.get(fid)
+            if pos is None:
+                return math.inf
+            return values[pos] if isinstance(pos, int) else float(score[pos].min())
 
         s_current = score_of(state.current)
-        k = int(np.argmin(score)) if members.size else -1
-        s_best = float(score[k]) if members.size else math.inf
+        if values:
+            total = sum(values)
+            # As numpy's argmin: the first minimum, or the first NaN.
+            k = values.index(min(values)) if total == total else int(np.argmin(score))
+            s_best = values[k]
+        else:
+            k, s_best = -1, math.inf
         candidate, evidence = state.candidate, state.evidence
         if candidate:
             s_candidate = score_of(candidate)
-            if math.isinf(s_candidate) or s_candidate - s_best > self.config.evidence_cap:
+            if math.isinf(s_candidate) or s_candidate - s_best > cfg.evidence_cap:
                 evidence = 0.0  # the candidate is no longer possible, or clearly beaten
             else:
                 gain = self._advantage(s_current, s_candidate)
                 evidence = max(0.0, evidence + gain)
         if evidence <= 0.0:
             candidate, evidence = "", 0.0
-            if members.size:
-                best = self._ids[int(members[k])]
+            if values:
+                best = feasible.ids[k]
                 gain = self._advantage(s_current, s_best)
-                if best != state.current and gain > self.config.margin:
+                if best != state.current and gain > cfg.margin:
                     candidate, evidence = best, gain
-        needed = self.config.threshold
+        needed = cfg.threshold
         if candidate and candidate not in self._neighbours.get(state.current, ()):
             needed *= 2
         if candidate and evidence >= needed:
@@ -353,8 +522,14 @@ class GeometricMonitor:
         count = (
             state.count + 1 if candidate and candidate == state.candidate else int(bool(candidate))
         )
-        return replace(
-            state, candidate=candidate, count=count, evidence=evidence, filtered=filtered, last_t=t
+        return MonitorState(
+            current=state.current,
+            candidate=candidate,
+            count=count,
+            since=state.since,
+            filtered=filtered,
+            last_t=t,
+            evidence=evidence,
         )
 
 
