@@ -7,21 +7,28 @@ spindle held seated for 2 s; records the sensors at 1 kHz with the given noise (
 command line (e.g. the shipped demonstrations); then runs each monitor offline and prints
 per-sample accuracy, event-detection delay, missed and spurious events, and compute time
 per sample, as a ratio to the plant's own simulation time per sample measured in the
-same run.
+same run. With ``--compare`` it also runs the monitors of another copy of
+``hds_pbd/contact/monitors.py`` (say, an earlier version saved elsewhere) on the same
+motions, in alternating rounds, and prints their time per sample as a ratio and whether
+they recognise the same formation at every sample.
 
 Usage::
 
     python scripts/bench_monitor.py [--monitors geometric,learned] [--motions 4] [REC.csv ...]
+    python scripts/bench_monitor.py --monitors geometric --compare /tmp/old/monitors.py
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses as dc
+import importlib.util
 import math
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from pydrake.systems.analysis import Simulator
@@ -102,6 +109,10 @@ def score(rec: Recording, kind: str) -> dict:
     t0 = time.perf_counter()
     labels = run_monitor(monitor, rec.times, rec.poses, rec.forces)
     per_sample = (time.perf_counter() - t0) / len(rec)
+    return _scores(rec, labels, per_sample)
+
+
+def _scores(rec: Recording, labels: list[str], per_sample: float) -> dict:
     match = match_events(events(rec.times, rec.truth), events(rec.times, labels))
     return {
         "accuracy": accuracy(rec.truth, labels),
@@ -114,12 +125,50 @@ def score(rec: Recording, kind: str) -> dict:
     }
 
 
+def load_monitors_module(path: str) -> Callable[..., Any]:
+    """``make_monitor`` of another copy of the monitors module (its folder on the path)."""
+    file = Path(path).resolve()
+    sys.path.insert(0, str(file.parent))
+    spec = importlib.util.spec_from_file_location(f"compared_{file.stem}", file)
+    if spec is None or spec.loader is None:
+        raise SystemExit(f"--compare: cannot load {file}")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    return module.make_monitor
+
+
+def compare(recs: list[Recording], kind: str, other: Callable[..., Any], rounds: int) -> dict:
+    """Time per sample of this and the other ``make_monitor``'s monitor, best of alternating
+    rounds per recording; and the recordings where their formations differ somewhere."""
+    best = {"this": [math.inf] * len(recs), "other": [math.inf] * len(recs)}
+    differ = []
+    for _ in range(rounds):
+        for i, rec in enumerate(recs):
+            labels = {}
+            for name, make in (("this", make_monitor), ("other", other)):
+                monitor = make(kind, NOISE)
+                t0 = time.perf_counter()
+                labels[name] = run_monitor(monitor, rec.times, rec.poses, rec.forces)
+                best[name][i] = min(best[name][i], (time.perf_counter() - t0) / len(rec))
+            if labels["this"] != labels["other"] and rec.source not in differ:
+                differ.append(rec.source)
+    n = sum(len(rec) for rec in recs)
+    mean = {k: sum(t * len(rec) for t, rec in zip(v, recs)) / n for k, v in best.items()}
+    return {"this_s": mean["this"], "other_s": mean["other"], "differ": differ}
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("recordings", nargs="*", help="more recordings (with truth) to score")
     parser.add_argument("--monitors", default="geometric,learned")
     parser.add_argument("--motions", type=int, default=4, help="simulated insertions")
+    parser.add_argument(
+        "--compare", metavar="MONITORS.py", help="another copy of the monitors module to time"
+    )
+    parser.add_argument("--rounds", type=int, default=3, help="alternating rounds (--compare)")
     args = parser.parse_args(argv)
+    other = load_monitors_module(args.compare) if args.compare else None
     kinds = [k for k in args.monitors.split(",") if k]
     variants = [
         (-0.25, 0.030, 10.0),
@@ -179,6 +228,14 @@ def main(argv: list[str] | None = None) -> int:
             f"spurious events {still_score['spurious']}; monitor cost per sample = "
             f"{cost / base:.2f} × the plant's"
         )
+        if other is not None:
+            c = compare([*recs, still], kind, other, args.rounds)
+            same = "yes" if not c["differ"] else "no: " + ", ".join(c["differ"])
+            print(
+                f"vs {args.compare}: {c['this_s'] * 1e6:.1f} µs/sample against "
+                f"{c['other_s'] * 1e6:.1f} (best of {args.rounds} alternating rounds), "
+                f"ratio {c['this_s'] / c['other_s']:.3f}; same formation at every sample: {same}"
+            )
     return 0
 
 
