@@ -110,7 +110,9 @@ class DiscreteEventController(LeafSystem):
         A demonstrated event is commanded from its demonstrations only when one of them
         passes within this C-space distance (m) of the robot when the event comes up;
         otherwise the motion under way carries on (an event shown only in another part of
-        the task says nothing about how to make it here).
+        the task says nothing about how to make it here). Off by default: with 10 mm, 3 of
+        6 perturbed runs of the reliability path pushed on into an excessive force, against
+        none without it.
 
     Attributes
     ----------
@@ -127,7 +129,7 @@ class DiscreteEventController(LeafSystem):
         period_s: float = 0.005,
         follower: PathFollower | None = None,
         assume_after_s: float = 1.0,
-        reach_m: float = 0.01,
+        reach_m: float = math.inf,
     ) -> None:
         super().__init__()
         if not period_s > 0:
