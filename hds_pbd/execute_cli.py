@@ -112,8 +112,14 @@ def run_execute_command(args: argparse.Namespace) -> str:
     perturbation = sample_perturbation(dist, args.seed)
     meshcat = None
     if args.meshcat_html:
+        import os
+
         from pydrake.geometry import Meshcat
 
+        # Meshcat is a local web server (loopback), which DRAKE_ALLOW_NETWORK=none refuses;
+        # allow it, and only it, for the replay.
+        if os.environ.get("DRAKE_ALLOW_NETWORK") == "none":
+            os.environ["DRAKE_ALLOW_NETWORK"] = "meshcat"
         meshcat = Meshcat()
         meshcat.StartRecording()
 

@@ -213,3 +213,15 @@ def test_a_fault_inside_the_simulation_ends_the_run_with_its_reason(learned):
     assert result.reason.startswith("simulation fault: RuntimeError")
     assert "monitor fault for the test" in result.reason
     assert result.execution_time < 0.3
+
+
+def test_execute_writes_a_meshcat_replay(tmp_path, capsys):
+    from hds_pbd.cli import main
+
+    out = tmp_path / "replay.html"
+    argv = ["execute", "--time-limit", "0.2", "--quiet", "--meshcat-html", str(out)]
+    assert main(argv) == 0
+    assert "time limit" in capsys.readouterr().out
+    text = out.read_text()
+    assert text.startswith("<!DOCTYPE html>") or "<html" in text[:200].lower()
+    assert len(text) > 100_000  # the scene and its animation are inlined
