@@ -47,8 +47,10 @@ from hds_pbd.plant import DIMENSIONS, MakeSpindlePlantDiagram, load_plant_scenar
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def run_execution(learned, disposition: str, duration: float, render: bool) -> dict:
-    config = load_execution_config()
+def run_execution(
+    learned, disposition: str, duration: float, render: bool, controller_period: float
+) -> dict:
+    config = load_execution_config(controller_period_s=controller_period)
     planner = make_planner(learned, disposition)
     diagram, h = MakeExecutionDiagram(config, planner, learned.commands)
     if render:
@@ -110,19 +112,28 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=2, help="runs per variant (best kept)")
     parser.add_argument("--disposition", default="time", help="whose path is executed")
     parser.add_argument("--render", action="store_true", help="write diagrams/execution.svg")
+    parser.add_argument(
+        "--controller-period", type=float, default=0.001, help="hybrid controller period, s"
+    )
     args = parser.parse_args()
     learned = learn_from_recordings()
     runs: dict[str, list[dict]] = {"execution": [], "bare": []}
     for k in range(max(1, args.repeats)):
-        ex = run_execution(learned, args.disposition, args.duration, args.render and k == 0)
+        ex = run_execution(
+            learned,
+            args.disposition,
+            args.duration,
+            args.render and k == 0,
+            args.controller_period,
+        )
         runs["execution"].append(ex)
         runs["bare"].append(run_bare(ex["times"], ex["q"], args.duration))
     ex = max(runs["execution"], key=lambda r: r["rtf"])
     bare = max(runs["bare"], key=lambda r: r["rtf"])
     print(
         f"Execution of the {args.disposition} path, {args.duration:g} s simulated from the "
-        f"start (reached formation {ex['formation']}), 1 ms step, hydroelastic, best of "
-        f"{max(1, args.repeats)}"
+        f"start (reached formation {ex['formation']}), 1 ms step, hydroelastic, controller "
+        f"every {args.controller_period * 1e3:g} ms, best of {max(1, args.repeats)}"
     )
     print(f"{'variant':<44} {'RTF':>6} {'ratio':>6}")
     print(f"{'bare plant (joint PD replaying the same motion)':<44} {bare['rtf']:6.2f} {1:6.2f}")

@@ -296,6 +296,8 @@ class PathFollower:
         self.slow_m = slow_m
         self.max_omega = max_omega
         self._w = np.array([1.0, 1.0, half_length])
+        # Points searched ahead per update (paths hold ~1 point per mm of travel).
+        self._window = max(8, int(math.ceil(4.0 * lookahead_m / 0.001)))
 
     def _nearest(self, path: np.ndarray, pose: np.ndarray, start: int = 0) -> tuple[int, float]:
         d = np.linalg.norm((path[start:] - pose) * self._w, axis=1)
@@ -324,11 +326,15 @@ class PathFollower:
             )
             state = FollowState(best, self._nearest(event.paths[best], pose)[0])
         path = event.paths[state.path]
-        k, _ = self._nearest(path, pose, state.index)
+        # The paths are thinned to ~1 mm a point: a window of points ahead is enough.
+        window = self._window
+        k, _ = self._nearest(path[: state.index + window], pose, state.index)
         state = FollowState(state.path, k)
-        ahead = np.linalg.norm(np.diff(path[k:] * self._w, axis=0), axis=1).cumsum()
+        ahead = np.linalg.norm(np.diff(path[k : k + window] * self._w, axis=0), axis=1).cumsum()
         j = int(np.searchsorted(ahead, self.lookahead_m))
         if j >= len(ahead):
+            if k + window < len(path):  # more path beyond the window than the lookahead
+                return path[min(k + window, len(path) - 1)], False, state
             return self._beyond(path, event), True, state
         return path[k + 1 + j], False, state
 
