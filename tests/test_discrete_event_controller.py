@@ -10,7 +10,7 @@ from hds_pbd.contact.formations import load_spindle_catalogue
 from hds_pbd.control.command import TaskCommand
 from hds_pbd.control.synthesis import EventCommand, PathFollower, thin_path
 from hds_pbd.systems import ContactStateReplay
-from hds_pbd.systems.discrete_event_controller import HOLD, DiscreteEventController
+from hds_pbd.systems.discrete_event_controller import HOLD, RELEASE, DiscreteEventController
 
 CAT = load_spindle_catalogue()
 ID = {f.label: f.id for f in CAT.formations}
@@ -51,11 +51,12 @@ def test_ports_and_commands_from_fixed_inputs():
     _update(dec, ctx)
     assert dec.GetOutputPort("command").Eval(ctx) == HOLD
     assert dec.GetOutputPort("event").Eval(ctx) == ()
-    # At the goal: hold.
+    # At the goal: give way in x and y (zero force), hold the yaw.
     dec.GetInputPort("event_path").FixValue(ctx, AbstractValue.Make((ID["seated"],)))
     dec.GetInputPort("formation").FixValue(ctx, AbstractValue.Make(ID["seated"]))
     _update(dec, ctx)
-    assert dec.GetOutputPort("command").Eval(ctx) == HOLD
+    assert dec.GetOutputPort("command").Eval(ctx) == RELEASE
+    assert RELEASE.selection == (0, 0, 1) and RELEASE.force == (0.0, 0.0, 0.0)
     assert dec.compute_time_s > 0.0
 
 

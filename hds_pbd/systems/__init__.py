@@ -9,7 +9,7 @@
 - :class:`HybridForceVelocityController`: joint torques for a velocity/force command.
 """
 
-from hds_pbd.systems.discrete_event_controller import HOLD, DiscreteEventController
+from hds_pbd.systems.discrete_event_controller import HOLD, RELEASE, DiscreteEventController
 from hds_pbd.systems.event_log import (
     ContactEventLogger,
     EventLogState,
@@ -29,6 +29,7 @@ from hds_pbd.systems.replay import ContactStateReplay
 
 __all__ = [
     "HOLD",
+    "RELEASE",
     "NO_PLAN",
     "DiscreteEventController",
     "HybridForceVelocityController",

@@ -22,7 +22,11 @@ from hds_pbd.control.synthesis import (
 )
 
 HOLD = TaskCommand()
-"""The command at the goal, or without a plan: every axis velocity-controlled at rest."""
+"""The command without a plan: every axis velocity-controlled at rest."""
+
+RELEASE = TaskCommand(selection=(0, 0, 1))
+"""The command at the goal: x and y force-controlled at zero force, yaw held (the gripper
+gives way, as if letting go, so the spring and the contacts settle the spindle)."""
 
 
 @dataclass(frozen=True)
@@ -83,9 +87,10 @@ class DiscreteEventController(LeafSystem):
         are issued unsteered.
     command (output, abstract :class:`~hds_pbd.control.command.TaskCommand`)
         u(t): the command of the event ``formation -> next planned state``; for an event
-        with no stored command, one from the two formations' geometry; :data:`HOLD` at the
-        goal or without a plan. While the plan does not start at the current formation
-        yet (the planner is a period behind the monitor), the previous command.
+        with no stored command, one from the two formations' geometry; :data:`RELEASE` at
+        the goal; :data:`HOLD` without a plan. While the plan does not start at the
+        current formation yet (the planner is a period behind the monitor), the previous
+        command.
     event (output, abstract ``tuple[str, str]``)
         The event being commanded, ``()`` when holding.
 
@@ -183,7 +188,9 @@ class DiscreteEventController(LeafSystem):
         path = self._path.Eval(context)
         held: DecState = context.get_abstract_state(0).get_value()
         t = context.get_time()
-        if len(path) < 2:
+        if len(path) == 1 and path[0] == current:
+            value = DecState(command=RELEASE)
+        elif len(path) < 2:
             value = DecState()
         elif path[0] != current:
             # The planner has not seen this formation yet (it updates at the same instants,
