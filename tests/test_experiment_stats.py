@@ -83,3 +83,11 @@ def test_summary_keeps_the_order_asked_for_and_paths_without_rows():
     assert list(s["path_name"]) == ["even", "copy", "time"]
     copy = s.set_index("path_name").loc["copy"]
     assert copy["n"] == 0 and math.isnan(copy["success_rate"]) and math.isnan(copy["ci_low"])
+
+
+def test_wilson_interval_ends_are_exact():
+    from hds_pbd.experiment.stats import wilson_interval
+
+    for n in range(1, 60):
+        assert wilson_interval(n, n)[1] == 1.0
+        assert wilson_interval(0, n)[0] == 0.0

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 
 from hds_pbd.experiment.stats import summarise
@@ -208,8 +209,8 @@ def plot_success_rates(
     plt = _pyplot()
     names = list(summary["path_name"])
     rate = summary["success_rate"].to_numpy(dtype=float)
-    low = rate - summary["ci_low"].to_numpy(dtype=float)
-    high = summary["ci_high"].to_numpy(dtype=float) - rate
+    low = np.clip(rate - summary["ci_low"].to_numpy(dtype=float), 0.0, None)
+    high = np.clip(summary["ci_high"].to_numpy(dtype=float) - rate, 0.0, None)
     fig, ax = plt.subplots(figsize=(1.2 * len(names) + 2.5, 3.6), dpi=130)
     x = range(len(names))
     ax.bar(x, rate, color="#9ecae1", edgecolor="0.3", label="simulation")
