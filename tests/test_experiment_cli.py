@@ -142,3 +142,12 @@ def test_copy_cuts_loops_as_the_execution_does():
 def test_trial_seeds_are_fixed_and_distinct():
     assert trial_seed(0, 3) == trial_seed(0, 3)
     assert len({trial_seed(b, k) for b in range(3) for k in range(50)}) == 150
+
+
+def test_no_copy_leaves_the_baseline_out(example, tmp_path):
+    out = tmp_path / "exp"
+    argv = _argv(example, out, "--no-copy")
+    argv[argv.index("--trials") + 1] = "1"
+    run_experiment_command(_parse(argv))
+    results = pd.read_csv(out / "results.csv")
+    assert sorted(set(results["path_name"])) == ["effort", "time"]

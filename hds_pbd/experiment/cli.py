@@ -120,6 +120,9 @@ def add_experiment_parser(subparsers: Any) -> argparse.ArgumentParser:
         help=f"the trial function, spec -> row (default: {DEFAULT_TRIAL_FN})",
     )
     p.add_argument("--no-progress", action="store_true", help="no progress line on stderr")
+    p.add_argument(
+        "--no-copy", action="store_true", help="leave out the copy-a-demonstration baseline"
+    )
     p.set_defaults(run=run_experiment_command)
     return p
 
@@ -458,7 +461,13 @@ def run_experiment_command(args: argparse.Namespace) -> str:
     task = load_task(task_path)
     demos_path = str(Path(args.demos).resolve()) if args.demos else _default_demos(out)
     demos = load_demonstrations(demos_path, task)
-    paths = experiment_paths(demos, task, dispositions=names, cost_model=args.cost_model)
+    paths = experiment_paths(
+        demos,
+        task,
+        dispositions=names,
+        cost_model=args.cost_model,
+        copy=not getattr(args, "no_copy", False),
+    )
     settings = {
         "seed": seed,
         "perturb": perturb,
