@@ -228,3 +228,31 @@ def test_execute_writes_a_meshcat_replay(tmp_path, capsys):
     text = out.read_text()
     assert text.startswith("<!DOCTYPE html>") or "<html" in text[:200].lower()
     assert len(text) > 100_000  # the scene and its animation are inlined
+
+
+def test_compose_execution_script_runs(tmp_path):
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parent.parent
+    done = subprocess.run(
+        [
+            sys.executable,
+            str(root / "scripts" / "compose_execution.py"),
+            "--duration",
+            "0.5",
+            "--render",
+            str(tmp_path / "loop.svg"),
+        ],
+        capture_output=True,
+        text=True,
+        env=dict(os.environ, DRAKE_ALLOW_NETWORK="none"),
+        timeout=300,
+    )
+    assert done.returncode == 0, done.stderr
+    lines = done.stdout.splitlines()
+    assert lines[1] == "plan: 2-62-20-1"
+    assert lines[-1].startswith("0.5 s simulated") and lines[-1].endswith("now in no contact")
+    assert any((tmp_path / name).exists() for name in ("loop.svg", "loop.dot"))
