@@ -117,10 +117,15 @@ def run_execute_command(args: argparse.Namespace) -> str:
         from pydrake.geometry import Meshcat
 
         # Meshcat is a local web server (loopback), which DRAKE_ALLOW_NETWORK=none refuses;
-        # allow it, and only it, for the replay.
-        if os.environ.get("DRAKE_ALLOW_NETWORK") == "none":
+        # allow it, and only it, while the server starts (the setting is read then).
+        before = os.environ.get("DRAKE_ALLOW_NETWORK")
+        if before == "none":
             os.environ["DRAKE_ALLOW_NETWORK"] = "meshcat"
-        meshcat = Meshcat()
+        try:
+            meshcat = Meshcat()
+        finally:
+            if before == "none":
+                os.environ["DRAKE_ALLOW_NETWORK"] = before
         meshcat.StartRecording()
 
     def progress(t: float, label: str) -> None:

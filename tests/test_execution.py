@@ -219,6 +219,8 @@ def test_a_fault_inside_the_simulation_ends_the_run_with_its_reason(learned):
 
 
 def test_execute_writes_a_meshcat_replay(tmp_path, capsys):
+    import os
+
     from hds_pbd.cli import main
 
     out = tmp_path / "replay.html"
@@ -228,6 +230,7 @@ def test_execute_writes_a_meshcat_replay(tmp_path, capsys):
     text = out.read_text()
     assert text.startswith("<!DOCTYPE html>") or "<html" in text[:200].lower()
     assert len(text) > 100_000  # the scene and its animation are inlined
+    assert os.environ["DRAKE_ALLOW_NETWORK"] == "none"  # lifted for Meshcat only, restored
 
 
 def test_compose_execution_script_runs(tmp_path):
