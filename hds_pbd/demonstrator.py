@@ -50,7 +50,13 @@ from typing import Any
 import numpy as np
 
 from hds_pbd.errors import InputError
-from hds_pbd.recording import UNITS, Recording, make_recording, save_recording
+from hds_pbd.recording import (
+    UNITS,
+    Recording,
+    dimensions_header,
+    make_recording,
+    save_recording,
+)
 
 __all__ = [
     "BODY_STRATEGIES",
@@ -805,7 +811,6 @@ def _to_recording(
 ) -> Recording:
     from hds_pbd.contact.labelling import FormationLabeller
     from hds_pbd.plant import load_plant_scenario
-    from hds_pbd.plant.dimensions import DIMENSIONS
 
     idx = np.arange(0, len(run.times), step)
     loaded = np.linalg.norm(run.true_forces.reshape(-1, 2, 2), axis=2) > LOADED_FORCE
@@ -819,7 +824,6 @@ def _to_recording(
         "pose_std": list((noise or {}).get("pose_std", sensors.pose_std)),
         "force_std": float((noise or {}).get("force_std", sensors.force_std)),
     }
-    sp, su = DIMENSIONS.spindle, DIMENSIONS.supports
     header = {
         "task": TASK_NAME,
         "source": "hds_pbd.demonstrator (simulated human, free_spindle plant, hydroelastic)",
@@ -829,18 +833,7 @@ def _to_recording(
         "sensor_period_s": 0.001,
         "record_period_s": 0.001 * step,
         "time_step_s": 0.001,
-        "dimensions": {
-            "spindle_free_length_m": sp.free_length,
-            "spindle_radius_m": sp.radius,
-            "cap_travel_m": sp.cap_travel,
-            "spring_N_per_m": sp.spring_stiffness,
-            "support_gap_m": su.gap,
-            "rebate_depth_m": su.rebate_depth,
-            "rebate_width_m": su.rebate_width,
-            "lip_m": su.lip,
-            "start_pose": list(DIMENSIONS.start_pose),
-            "goal_pose": list(DIMENSIONS.goal_pose),
-        },
+        "dimensions": dimensions_header(),
         "style": {
             "speed": style.speed,
             "wiggle": list(style.wiggle),

@@ -425,3 +425,26 @@ def save_recording(recording: Recording, path: str | Path) -> None:
             [repr(float(col[k])) if num else str(col[k]) for col, num in zip(columns, numeric)]
         )
     Path(path).write_text(out.getvalue(), encoding="utf-8")
+
+
+def dimensions_header() -> dict[str, Any]:
+    """The task dimensions a recording's header states (m, N/m; poses x m, y m, θ rad, δ m).
+
+    One definition for every writer of recordings (the simulated demonstrator and the
+    teleoperation), so that their headers agree.
+    """
+    from hds_pbd.plant.dimensions import DIMENSIONS
+
+    sp, su = DIMENSIONS.spindle, DIMENSIONS.supports
+    return {
+        "spindle_free_length_m": sp.free_length,
+        "spindle_radius_m": sp.radius,
+        "cap_travel_m": sp.cap_travel,
+        "spring_N_per_m": sp.spring_stiffness,
+        "support_gap_m": su.gap,
+        "rebate_depth_m": su.rebate_depth,
+        "rebate_width_m": su.rebate_width,
+        "lip_m": su.lip,
+        "start_pose": list(DIMENSIONS.start_pose),
+        "goal_pose": list(DIMENSIONS.goal_pose),
+    }

@@ -98,7 +98,7 @@ from hds_pbd.demonstrator import (
 )
 from hds_pbd.errors import InputError, read_text
 from hds_pbd.plant.config import PlantScenario, load_plant_scenario
-from hds_pbd.recording import UNITS, Recording, make_recording
+from hds_pbd.recording import UNITS, Recording, dimensions_header, make_recording
 
 __all__ = [
     "DEFAULT_POLL_PERIOD",
@@ -1003,24 +1003,6 @@ def run_teleop(
     return TeleopSession(rec, reason, float(context.get_time()), wall)
 
 
-def _dimensions_header() -> dict[str, Any]:
-    from hds_pbd.plant.dimensions import DIMENSIONS
-
-    sp, su = DIMENSIONS.spindle, DIMENSIONS.supports
-    return {
-        "spindle_free_length_m": sp.free_length,
-        "spindle_radius_m": sp.radius,
-        "cap_travel_m": sp.cap_travel,
-        "spring_N_per_m": sp.spring_stiffness,
-        "support_gap_m": su.gap,
-        "rebate_depth_m": su.rebate_depth,
-        "rebate_width_m": su.rebate_width,
-        "lip_m": su.lip,
-        "start_pose": list(DIMENSIONS.start_pose),
-        "goal_pose": list(DIMENSIONS.goal_pose),
-    }
-
-
 def _to_recording(
     diagram: Diagram,
     context: Context,
@@ -1069,7 +1051,7 @@ def _to_recording(
         "sensor_period_s": s.period,
         "record_period_s": round(float(times[1] - times[0]), 6),
         "time_step_s": scenario.plant_config.time_step,
-        "dimensions": _dimensions_header(),
+        "dimensions": dimensions_header(),
         **session,
         "truth_formations": {
             fid: labeller.catalogue.by_id(fid).label for fid in dict.fromkeys(truth)
