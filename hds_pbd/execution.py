@@ -317,24 +317,6 @@ class ExecutionHandles:
     """The system whose output 0 (or ``sensors.spindle_pose``) is the pose the loop sees."""
 
 
-def _timed_controller_class():
-    from hds_pbd.systems.hybrid_controller import HybridForceVelocityController
-
-    class TimedHybridController(HybridForceVelocityController):
-        """The hybrid controller, with the wall time of its updates summed (diagnostics)."""
-
-        compute_time_s = 0.0
-
-        def _update(self, context, discrete_state):
-            start = time.perf_counter()
-            try:
-                return super()._update(context, discrete_state)
-            finally:
-                self.compute_time_s += time.perf_counter() - start
-
-    return TimedHybridController
-
-
 def _SensorFault(t_fault: float):
     """A pass-through of a 4-vector that reads NaN from ``t_fault`` on."""
     from pydrake.systems.framework import BasicVector, LeafSystem
@@ -394,7 +376,7 @@ def MakeExecutionDiagram(
 
     from hds_pbd.contact.formations import load_spindle_catalogue
     from hds_pbd.contact.monitors import make_monitor
-    from hds_pbd.control import diagram as control_diagram
+    from hds_pbd.control.diagram import MakeHybridControlDiagram
     from hds_pbd.plant.config import load_plant_scenario
     from hds_pbd.plant.dimensions import DIMENSIONS
     from hds_pbd.systems import (
@@ -418,19 +400,14 @@ def MakeExecutionDiagram(
         sensors = dc.replace(sensors, noise_block=1000)
     scenario = dc.replace(scenario, sensors=sensors, initial_pose=list(DIMENSIONS.start_pose))
     builder = DiagramBuilder()
-    original = control_diagram.HybridForceVelocityController
-    control_diagram.HybridForceVelocityController = _timed_controller_class()
-    try:
-        robot_diagram = control_diagram.MakeHybridControlDiagram(
-            scenario,
-            None,
-            period=config.controller_period_s,
-            plant_dims=_perturbed_dims(p),
-            pose_bias=(*p.support_offset, 0.0, 0.0) if any(p.support_offset) else None,
-            meshcat=meshcat,
-        )
-    finally:
-        control_diagram.HybridForceVelocityController = original
+    robot_diagram = MakeHybridControlDiagram(
+        scenario,
+        None,
+        period=config.controller_period_s,
+        plant_dims=_perturbed_dims(p),
+        pose_bias=(*p.support_offset, 0.0, 0.0) if any(p.support_offset) else None,
+        meshcat=meshcat,
+    )
     robot = builder.AddNamedSystem("robot", robot_diagram)
     noise = {"pose_std": list(sensors.pose_std), "force_std": float(sensors.force_std)}
     algorithm = monitor if monitor is not None else make_monitor(config.monitor, noise)
@@ -731,7 +708,7 @@ def execute(
         "monitor": h.monitor.compute_time_s,
         "planner": h.planner.compute_time_s,
         "dec": h.dec.compute_time_s,
-        "controller": float(getattr(ctrl, "compute_time_s", 0.0)),
+        "controller": ctrl.compute_time_s,
     }
     lc = h.logger.GetMyContextFromRoot(root)
     try:

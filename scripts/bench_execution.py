@@ -82,9 +82,7 @@ def run_execution(
             "monitor": h.monitor.compute_time_s,
             "planner": h.planner.compute_time_s,
             "dec": h.dec.compute_time_s,
-            "controller": getattr(
-                h.robot.GetSubsystemByName("controller"), "compute_time_s", float("nan")
-            ),
+            "controller": h.robot.GetSubsystemByName("controller").compute_time_s,
         },
         "wall": wall,
     }

@@ -424,3 +424,14 @@ def test_bench_script_runs_and_prints_the_ratio():
     assert 0.0 < ratio < 5.0
     force = float(re.search(r"F_x on the left support (-?[0-9.]+) N", out).group(1))
     assert force == pytest.approx(-3.0, rel=0.1)
+
+
+def test_the_controller_sums_the_wall_time_of_its_updates():
+    from hds_pbd.systems.hybrid_controller import HybridForceVelocityController
+
+    controller = HybridForceVelocityController()
+    assert controller.compute_time_s == 0.0
+    context = controller.CreateDefaultContext()
+    _fixed_inputs(controller, context, np.zeros(10))
+    _update(controller, context)
+    assert controller.compute_time_s > 0.0

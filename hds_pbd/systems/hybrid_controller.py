@@ -10,6 +10,7 @@ discrete update per period computes the torques, which the output holds until th
 from __future__ import annotations
 
 import math
+import time
 from bisect import bisect_right
 
 import numpy as np
@@ -71,6 +72,12 @@ class HybridForceVelocityController(LeafSystem):
         Height of the spindle axis to hold, m; default the task plane.
     dims : TaskDimensions
         The arm and spindle the controller models.
+
+    Attributes
+    ----------
+    compute_time_s
+        Wall time spent in this system's updates since construction, s (diagnostics, not
+        state: it does not roll back with a context).
     """
 
     def __init__(
@@ -82,6 +89,7 @@ class HybridForceVelocityController(LeafSystem):
         dims: TaskDimensions = DIMENSIONS,
     ) -> None:
         super().__init__()
+        self.compute_time_s = 0.0
         if not period > 0:
             raise ValueError(f"period must be > 0, got {period!r}")
         self._gains = gains if gains is not None else HybridGains()
@@ -136,6 +144,13 @@ class HybridForceVelocityController(LeafSystem):
         return J, self._frame_S.CalcPoseInWorld(ctx).GetAsMatrix34()
 
     def _update(self, context: Context, discrete_state: DiscreteValues) -> EventStatus:
+        start = time.perf_counter()
+        try:
+            return self._step(context, discrete_state)
+        finally:
+            self.compute_time_s += time.perf_counter() - start
+
+    def _step(self, context: Context, discrete_state: DiscreteValues) -> EventStatus:
         x = self._state.Eval(context)
         force = self._left.Eval(context) + self._right.Eval(context)
         # One float test (a sum is finite only if every term is, barring overflow), on Python
