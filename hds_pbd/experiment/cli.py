@@ -27,6 +27,7 @@ from typing import Any
 from hds_pbd.costs import DISPOSITIONS, EXPLORATION_OFF_WU, CostModel
 from hds_pbd.demos import Demonstrations
 from hds_pbd.errors import InputError
+from hds_pbd.execution import without_loops
 from hds_pbd.task import TaskModel
 
 COPY = "copy"
@@ -130,26 +131,11 @@ def add_experiment_parser(subparsers: Any) -> argparse.ArgumentParser:
 # --------------------------------------------------------------------------- paths
 
 
-def without_loops(path: Sequence[str]) -> tuple[str, ...]:
-    """The path with every revisit's loop cut out (``2-12-2-12-153`` -> ``2-12-153``).
-
-    The same as :func:`hds_pbd.execution.without_loops`: what a copied demonstration
-    executes is its own events in order, without the back-and-forth made on the way.
-    """
-    out: list[str] = []
-    for s in path:
-        if s in out:
-            del out[out.index(s) + 1 :]
-        else:
-            out.append(s)
-    return tuple(out)
-
-
 def most_frequent_demonstration(demos: Demonstrations) -> tuple[str, ...]:
     """The demonstrated state path (loops cut out) shown most often; on a tie, the first."""
     if not demos.demos:
         raise InputError("no demonstrations", source=demos.source)
-    paths = [without_loops(d.path) for d in demos.demos]
+    paths = [tuple(without_loops(d.path)) for d in demos.demos]
     counts = Counter(paths)
     top = max(counts.values())
     return next(p for p in paths if counts[p] == top)
