@@ -524,22 +524,11 @@ class ExecutionResult:
     compute: dict
 
     def summary(self) -> dict[str, Any]:
-        """JSON-ready fields (without the log and timeline)."""
+        """JSON-ready fields (the log as rows of time, from, to, label; no timeline)."""
         out = {
-            k: getattr(self, k)
-            for k in (
-                "success",
-                "reason",
-                "execution_time",
-                "events",
-                "replans",
-                "compute_time",
-                "wall_time",
-                "path",
-                "realised_path",
-                "truth_path",
-                "max_force",
-            )
+            f.name: getattr(self, f.name)
+            for f in dc.fields(self)
+            if f.name not in ("event_log", "timeline", "compute")
         }
         out["compute"] = dict(self.compute)
         out["event_log"] = [
