@@ -28,9 +28,8 @@ from hds_pbd.costs import (
     EXPLORATION_ON_WU,
     CostModel,
     Weights,
-    cost_graph,
     disposition,
-    event_costs,
+    plan_from_demonstrations,
     task_graph,
 )
 from hds_pbd.demonstrator import add_demonstrate_parser
@@ -162,9 +161,7 @@ def _weights(args: argparse.Namespace) -> Weights:
 
 
 def _planner(inputs: _Inputs, weights: Weights) -> tuple[Planner, pd.DataFrame]:
-    graph = task_graph(inputs.task, inputs.demos)
-    db = event_costs(graph, inputs.task, weights, inputs.model, inputs.demos)
-    return Planner(cost_graph(db, graph), inputs.task.goal, inputs.model.terms), db
+    return plan_from_demonstrations(inputs.task, inputs.demos, weights, inputs.model)
 
 
 def _plan_from(planner: Planner, inputs: _Inputs, state: str, field: str) -> Plan:

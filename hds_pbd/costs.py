@@ -32,6 +32,7 @@ import pandas as pd
 
 from hds_pbd.demos import Demonstrations
 from hds_pbd.errors import InputError
+from hds_pbd.planner import Planner
 from hds_pbd.task import TaskModel
 
 MIN_LENGTH = 1e-6
@@ -397,3 +398,45 @@ def cost_graph(db: pd.DataFrame, graph: nx.DiGraph | None = None) -> nx.DiGraph:
             row["from"], row["to"], **{k: v for k, v in row.items() if k not in ("from", "to")}
         )
     return out
+
+
+def plan_from_demonstrations(
+    task: TaskModel,
+    demos: Demonstrations,
+    weights: Weights,
+    model: CostModel | str = CostModel.PATH_LENGTH,
+    *,
+    graph: nx.DiGraph | None = None,
+    demonstrated_only: bool = False,
+) -> tuple[Planner, pd.DataFrame]:
+    """The whole pipeline: task graph -> database -> cost graph -> planner.
+
+    Parameters
+    ----------
+    task
+        The task model (its start, goal and feasible events).
+    demos
+        The demonstrations that weight the events.
+    weights
+        The disposition (its ``u`` scales undemonstrated events).
+    model
+        ``"path-length"`` or ``"measured-time"``.
+    graph
+        The task graph of ``task`` and ``demos`` when already built (:func:`task_graph`);
+        built here otherwise.
+    demonstrated_only
+        Keep only the demonstrated events (a planner that can follow no other event).
+
+    Returns
+    -------
+    tuple of (Planner, pandas.DataFrame)
+        The planner to ``task.goal`` and the database it was built on (after the
+        ``demonstrated_only`` cut).
+    """
+    model = CostModel.parse(model)
+    if graph is None:
+        graph = task_graph(task, demos)
+    db = event_costs(graph, task, weights, model, demos)
+    if demonstrated_only:
+        db = db[db["N"] > 0]
+    return Planner(cost_graph(db, graph), task.goal, model.terms), db

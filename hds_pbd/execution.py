@@ -813,17 +813,12 @@ def make_planner(
     from hds_pbd.costs import (
         EXPLORATION_OFF_WU,
         EXPLORATION_ON_WU,
-        CostModel,
-        cost_graph,
-        event_costs,
-        task_graph,
+        plan_from_demonstrations,
     )
     from hds_pbd.costs import disposition as weights_of
     from hds_pbd.demos import parse_demonstrations
-    from hds_pbd.planner import Planner
 
     task = learned.task
-    model = CostModel.parse(cost_model)
     weights = weights_of(disposition).with_u(
         EXPLORATION_ON_WU if exploration else EXPLORATION_OFF_WU
     )
@@ -834,11 +829,10 @@ def make_planner(
         rows += [f"copy,{k},{s},{k}.0,{'' if k == 0 else 0.01}" for k, s in enumerate(states)]
         demos = parse_demonstrations("\n".join(rows) + "\n", "path", task)
         weights = weights.with_u(EXPLORATION_OFF_WU)
-    graph = task_graph(task, demos)
-    db = event_costs(graph, task, weights, model, demos)
-    if path is not None:
-        db = db[db["N"] > 0]
-    return Planner(cost_graph(db, graph), task.goal, model.terms)
+    planner, _ = plan_from_demonstrations(
+        task, demos, weights, cost_model, demonstrated_only=path is not None
+    )
+    return planner
 
 
 def without_loops(path: Sequence[str]) -> list[str]:

@@ -11,6 +11,7 @@ from hds_pbd.costs import (
     Weights,
     cost_graph,
     event_costs,
+    plan_from_demonstrations,
     task_graph,
     transition_statistics,
 )
@@ -123,6 +124,22 @@ def test_plans_by_hand(example, model, wu, path, cost):
     assert plan.cost == pytest.approx(cost)
     assert sum(e.cost for e in plan.events) == pytest.approx(cost)
     assert set(plan.events[0].terms) == set(model.terms)
+
+
+def test_pipeline_in_one_call_plans_as_the_steps_do(example):
+    task, demos, graph = example
+    model, wu = "path-length", 1
+    planner, db = plan_from_demonstrations(task, demos, EVEN.with_u(wu), model)
+    steps = event_costs(graph, task, EVEN.with_u(wu), model, demos)
+    assert db.equals(steps) and len(db) == 5
+    assert planner.plan(task.start).path == ("A", "G")  # as test_plans_by_hand
+    # Only demonstrated events: the undemonstrated shortcut A -> G is gone.
+    only, db_only = plan_from_demonstrations(
+        task, demos, EVEN.with_u(wu), model, graph=graph, demonstrated_only=True
+    )
+    assert ("A", "G") not in set(zip(db_only["from"], db_only["to"]))
+    assert len(db_only) == 4
+    assert only.plan(task.start).path in {("A", "B", "G"), ("A", "C", "G")}
 
 
 def test_zero_weight_ignores_missing_data(example):

@@ -175,16 +175,15 @@ def experiment_paths(
     InputError
         On an unknown disposition, or when no path reaches the goal.
     """
-    from hds_pbd.costs import cost_graph, disposition, event_costs, task_graph
-    from hds_pbd.planner import NoPathError, Planner
+    from hds_pbd.costs import disposition, plan_from_demonstrations, task_graph
+    from hds_pbd.planner import NoPathError
 
     model = CostModel.parse(cost_model)
     graph = task_graph(task, demos)
     out: dict[str, str] = {}
     for name in dispositions:
         weights = disposition(name).with_u(w_u)
-        db = event_costs(graph, task, weights, model, demos)
-        planner = Planner(cost_graph(db, graph), task.goal, model.terms)
+        planner, _ = plan_from_demonstrations(task, demos, weights, model, graph=graph)
         try:
             out[name] = planner.plan(task.start).as_text()
         except NoPathError:

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import Context, EventStatus, LeafSystem, State
 
-from hds_pbd.costs import CostModel, Weights, cost_graph, event_costs, task_graph
+from hds_pbd.costs import CostModel, Weights, plan_from_demonstrations
 from hds_pbd.demos import Demonstrations
 from hds_pbd.planner import NoPathError, Plan, Planner
 from hds_pbd.task import TaskModel
@@ -138,10 +138,8 @@ class EventPathPlanner(LeafSystem):
         period_s: float = 0.01,
     ) -> EventPathPlanner:
         """Build the planner for a disposition from a task model and demonstrations."""
-        model = CostModel.parse(cost_model)
-        graph = task_graph(task, demos)
-        db = event_costs(graph, task, weights, model, demos)
-        return cls(Planner(cost_graph(db, graph), task.goal, model.terms), period_s=period_s)
+        planner, _ = plan_from_demonstrations(task, demos, weights, cost_model)
+        return cls(planner, period_s=period_s)
 
     @property
     def planner(self) -> Planner:
