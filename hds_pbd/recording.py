@@ -20,6 +20,11 @@ in any order; any other column is kept, as text. An optional first line ``# {...
 JSON object, the header (for instance ``{"units": {"t": "s", "x": "m"}, "task": "spindle",
 "seed": 3}``); a ``units`` entry that disagrees with the table above is refused, so that a
 file in millimetres is never read as metres.
+
+Where pyarrow is installed, a recording can also be a Parquet file (a path ending in
+``.parquet``): the same columns (the required ones float64, the others text) and the
+header as JSON in the file's schema metadata under ``hds_pbd.header``. It is checked as the
+CSV is, its errors naming the 1-based data row.
 """
 
 from __future__ import annotations
@@ -63,6 +68,9 @@ UNITS: Mapping[str, str] = {
 """The unit of every required column; a header's ``units`` must agree with these."""
 
 HEADER_PREFIX = "# "
+
+PARQUET_HEADER_KEY = b"hds_pbd.header"
+"""The Parquet schema-metadata key that holds a recording's JSON header."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -252,12 +260,12 @@ def _check_header(header: Any, *, source: str | None, line: int | None = None) -
 
 
 def load_recording(path: str | Path) -> Recording:
-    """Load a recording from a CSV file (see the module docstring for its columns).
+    """Load a recording from a CSV (or Parquet) file; the module docstring gives its columns.
 
     Parameters
     ----------
     path
-        The CSV file.
+        The CSV file, or a ``.parquet`` file (needs pyarrow).
 
     Returns
     -------
@@ -270,9 +278,12 @@ def load_recording(path: str | Path) -> Recording:
         On a missing, empty or binary file, a bad header, a missing or repeated column, a
         row with too many fields, an empty, non-numeric or non-finite value, time not
         strictly increasing, or fewer than 2 samples, naming the file, the 1-based line of
-        the file, the column and the value.
+        the file, the column and the value (in a Parquet file, the 1-based data row); on
+        a ``.parquet`` file without pyarrow.
     """
     source = str(path)
+    if _is_parquet(source):
+        return _load_parquet(source)
     text = read_text(source, "recording")
     return parse_recording(text, source=source)
 
@@ -377,7 +388,7 @@ def _parse_header(line: str, source: str) -> dict[str, Any]:
     return header
 
 
-def _check_columns(columns: list[str], source: str, line: int) -> None:
+def _check_columns(columns: list[str], source: str, line: int | None) -> None:
     for name in columns:
         if not name:
             raise InputError("empty column name", source=source, line=line)
@@ -398,20 +409,125 @@ def _number(text: str, *, source: str, line: int, column: str) -> float:
     return parse_number(text, source=source, line=line, field=column)
 
 
-def save_recording(recording: Recording, path: str | Path) -> None:
-    """Write a recording as CSV so that :func:`load_recording` reads it back equal.
+def _is_parquet(path: str | Path) -> bool:
+    return str(path).lower().endswith(".parquet")
 
-    The header, when not empty, goes on the first line as ``# {json}``; the columns in the
-    order of ``recording.frame``; numbers with ``repr`` (the shortest text that reads back
-    to the same float64), text columns as they are.
+
+def _pyarrow(source: str) -> Any:
+    try:
+        import pyarrow
+        import pyarrow.parquet
+    except ImportError:
+        raise InputError(
+            "a .parquet recording needs the pyarrow package (pip install pyarrow); "
+            "use a .csv file otherwise",
+            source=source,
+        ) from None
+    return pyarrow
+
+
+def _load_parquet(source: str) -> Recording:
+    pa = _pyarrow(source)
+    try:
+        table = pa.parquet.read_table(source)
+    except FileNotFoundError:
+        raise InputError("no such recording", source=source) from None
+    except (OSError, pa.ArrowException) as e:
+        raise InputError(f"not a readable Parquet file ({e})", source=source) from None
+    meta = table.schema.metadata or {}
+    header: dict[str, Any] = {}
+    if PARQUET_HEADER_KEY in meta:
+        try:
+            header = json.loads(meta[PARQUET_HEADER_KEY])
+        except (json.JSONDecodeError, UnicodeDecodeError) as e:
+            raise InputError(f"broken JSON header: {e}", source=source, field="header") from None
+        _check_header(header, source=source)
+    columns = list(table.column_names)
+    _check_columns(columns, source, line=None)
+    frame = table.to_pandas()
+    data: dict[str, Any] = {}
+    for name in columns:
+        if name in NUMERIC_COLUMNS:
+            try:
+                values = frame[name].to_numpy(dtype=float)
+            except (TypeError, ValueError):
+                raise InputError(
+                    f"column type {table.schema.field(name).type} is not numeric",
+                    source=source,
+                    field=name,
+                ) from None
+            bad = np.flatnonzero(~np.isfinite(values))
+            if bad.size:
+                row = int(bad[0])
+                raise InputError(
+                    f"data row {row + 1}: must be finite",
+                    source=source,
+                    field=name,
+                    value=values[row],
+                )
+            data[name] = values
+        else:
+            cells = frame[name]
+            if cells.isna().any():
+                row = int(np.flatnonzero(cells.isna().to_numpy())[0])
+                raise InputError(f"data row {row + 1}: empty value", source=source, field=name)
+            data[name] = pd.Series([str(c) for c in cells], dtype=object)
+    times = data[TIME_COLUMN]
+    if len(times) < 2:
+        raise InputError(f"a recording needs at least 2 samples, found {len(times)}", source=source)
+    back = np.flatnonzero(~(np.diff(times) > 0))
+    if back.size:
+        row = int(back[0]) + 1
+        raise InputError(
+            f"data row {row + 1}: time not strictly increasing (previous sample at "
+            f"{times[row - 1]!r} s)",
+            source=source,
+            field=TIME_COLUMN,
+            value=times[row],
+        )
+    truth = None
+    if TRUTH_COLUMN in data:
+        truth = [state_id(label) for label in data[TRUTH_COLUMN]]
+        data[TRUTH_COLUMN] = pd.Series(truth, dtype=object)
+    return _build(pd.DataFrame(data), truth, header, source)
+
+
+def _save_parquet(recording: Recording, path: str | Path) -> None:
+    pa = _pyarrow(str(path))
+    frame = recording.frame
+    arrays = [
+        pa.array(frame[name].to_numpy(dtype=float), type=pa.float64())
+        if name in NUMERIC_COLUMNS
+        else pa.array([str(c) for c in frame[name]], type=pa.string())
+        for name in frame.columns
+    ]
+    table = pa.Table.from_arrays(arrays, names=list(frame.columns))
+    if recording.header:
+        table = table.replace_schema_metadata(
+            {PARQUET_HEADER_KEY: json.dumps(recording.header).encode()}
+        )
+    pa.parquet.write_table(table, str(path))
+
+
+def save_recording(recording: Recording, path: str | Path) -> None:
+    """Write a recording so that :func:`load_recording` reads it back equal.
+
+    A path ending in ``.parquet`` is written as Parquet (needs pyarrow; the header in the
+    schema metadata); any other as CSV. In the CSV the header, when not empty, goes on the
+    first line as ``# {json}``; the columns in the order of ``recording.frame``; numbers
+    with ``repr`` (the shortest text that reads back to the same float64), text columns as
+    they are.
 
     Parameters
     ----------
     recording
         What to write.
     path
-        The CSV file (overwritten).
+        The CSV or ``.parquet`` file (overwritten).
     """
+    if _is_parquet(path):
+        _save_parquet(recording, path)
+        return
     frame = recording.frame
     out = io.StringIO()
     if recording.header:

@@ -243,3 +243,76 @@ def test_recording_is_frozen():
         rec.times = np.zeros(2)  # type: ignore[misc]
     with pytest.raises(ValueError, match="read-only"):
         rec.poses[0, 0] = 1.0
+
+
+# --- Parquet (where pyarrow is present) --------------------------------------------------
+
+
+def test_parquet_round_trip_equals_the_csv(tmp_path):
+    pytest.importorskip("pyarrow")
+    rec = load_recording(write(tmp_path, GOOD))
+    out = tmp_path / "rec.parquet"
+    save_recording(rec, out)
+    back = load_recording(out)
+    assert back == rec and back.source == str(out)
+    assert back.truth == rec.truth and back.header["seed"] == 3
+    assert back.frame["note"].tolist() == ["start", "", "x, y"]
+
+
+def _parquet(tmp_path, columns: dict, metadata: dict | None = None) -> str:
+    pa = pytest.importorskip("pyarrow")
+    import pyarrow.parquet as pq
+
+    table = pa.table(columns)
+    if metadata is not None:
+        table = table.replace_schema_metadata(metadata)
+    path = tmp_path / "bad.parquet"
+    pq.write_table(table, path)
+    return str(path)
+
+
+def _columns(n: int = 3) -> dict:
+    return {name: [0.01 * k for k in range(n)] for name in NUMERIC_COLUMNS}
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        (lambda c: c.pop("fr_y"), "fr_y: missing column"),
+        (lambda c: c["fl_x"].__setitem__(1, np.nan), "fl_x = nan: data row 2: must be finite"),
+        (lambda c: c["t"].__setitem__(2, 0.0), "t = 0.0: data row 3: time not strictly"),
+        (lambda c: c.__setitem__("truth", ["2", None, "2"]), "truth: data row 2: empty value"),
+    ],
+)
+def test_bad_parquet_recordings_name_file_row_and_column(tmp_path, change, message):
+    columns = _columns()
+    change(columns)
+    path = _parquet(tmp_path, columns)
+    with pytest.raises(InputError) as e:
+        load_recording(path)
+    assert str(e.value).startswith(path) and message in str(e.value)
+
+
+def test_parquet_header_units_are_checked(tmp_path):
+    path = _parquet(tmp_path, _columns(), {b"hds_pbd.header": b'{"units": {"x": "mm"}}'})
+    with pytest.raises(InputError, match="units.x"):
+        load_recording(path)
+
+
+def test_parquet_without_pyarrow_says_what_to_install(tmp_path, monkeypatch):
+    import builtins
+
+    real = builtins.__import__
+
+    def no_pyarrow(name, *args, **kwargs):
+        if name.startswith("pyarrow"):
+            raise ImportError(name)
+        return real(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", no_pyarrow)
+    with pytest.raises(InputError, match="pip install pyarrow"):
+        load_recording(tmp_path / "r.parquet")
+    rec = make_recording([0, 1], [[0.1, 0, 0, 0]] * 2, [[0, 0, 0, 0]] * 2)
+    with pytest.raises(InputError, match="pip install pyarrow"):
+        save_recording(rec, tmp_path / "r.parquet")
+    assert not (tmp_path / "r.parquet").exists()
