@@ -12,6 +12,7 @@ default:
   time_limit_s: 40.0
   goal_hold_s: 1.0
   stuck_s: 12.0
+  stall_s: 2.0
   max_force_n: 40.0
   exploration: false
   cost_model: path-length

@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from hds_pbd.errors import InputError, read_text
+from hds_pbd.planner import NoPathError
 
 __all__ = [
     "EXECUTION_SCENARIOS",
@@ -74,8 +75,13 @@ class ExecutionConfig:
         How long the goal formation must be held for success, s.
     stuck_s : float
         A run in which no event is recognised for this long fails with ``stuck``, and
-        one whose plan's remaining cost has not come below its lowest yet for this long
-        (going round between formations) fails with ``no progress``, s.
+        one that has not reached a formation nearer the goal than any before for this long
+        (going round between formations) fails with ``no progress``, s. Nearer: a lower
+        cost-to-go in the disposition's own plan, before any failure penalties.
+    stall_s : float
+        The Discrete Event Controller's ``stall_after_s``: a commanded motion completed
+        and held this long with no event counts as a failure of the planned event, and the
+        planner replans with it penalised (``failure_factor``), s.
     max_force_n : float
         A sensed support force above this ends the run with ``excessive force``, N.
     exploration : bool
@@ -85,8 +91,8 @@ class ExecutionConfig:
     check_s : float
         Interval at which the outcome conditions are checked and the timeline logged, s.
     failure_factor : float
-        The planner multiplies the cost of a planned event by this each time another
-        event pre-empts it (>= 1; 1: no learning during the run).
+        The planner multiplies the cost of a planned event by this each time it fails:
+        another event pre-empts it, or it stalls (>= 1; 1: no learning during the run).
     """
 
     plant: str = "scorbot_weld"
@@ -99,6 +105,7 @@ class ExecutionConfig:
     time_limit_s: float = 40.0
     goal_hold_s: float = 1.0
     stuck_s: float = 12.0
+    stall_s: float = 2.0
     max_force_n: float = 40.0
     exploration: bool = False
     cost_model: str = "path-length"
@@ -434,8 +441,12 @@ def MakeExecutionDiagram(
     )
     builder.Connect(monitor.GetOutputPort("formation"), epp.GetInputPort("contact_state"))
     dec = builder.AddNamedSystem(
-        "dec", DiscreteEventController(commands, catalogue, period_s=config.dec_period_s)
+        "dec",
+        DiscreteEventController(
+            commands, catalogue, period_s=config.dec_period_s, stall_after_s=config.stall_s
+        ),
     )
+    builder.Connect(dec.GetOutputPort("stalls"), epp.GetInputPort("stalls"))
     builder.Connect(monitor.GetOutputPort("formation"), dec.GetInputPort("formation"))
     builder.Connect(epp.GetOutputPort("event_path"), dec.GetInputPort("event_path"))
     builder.Connect(pose, dec.GetInputPort("spindle_pose"))
@@ -616,6 +627,18 @@ def execute(
     best_cost, last_progress = math.inf, 0.0
     visited_since: list[str] = []
     last_form = None
+    to_go: dict[str, float] = {}
+
+    def cost_to_go(state: str) -> float:
+        # Progress is measured on the disposition's own costs: failure penalties raise
+        # the plan's cost without the robot being any farther from the goal.
+        if state not in to_go:
+            try:
+                to_go[state] = planner.plan(state).cost
+            except (KeyError, NoPathError):
+                to_go[state] = math.inf
+        return to_go[state]
+
     max_force = 0.0
     initial_plan = ""
     try:
@@ -661,7 +684,7 @@ def execute(
             elif t - last_change > config.stuck_s:
                 reason = f"stuck in {labels.get(form, form)}"
                 break
-            cost = h.planner.GetOutputPort("plan").Eval(pc).cost
+            cost = cost_to_go(form)
             if cost < best_cost - 1e-9:
                 best_cost, last_progress, visited_since = cost, t, [form]
             elif t - last_progress > config.stuck_s:

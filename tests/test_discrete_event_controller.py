@@ -31,7 +31,8 @@ def test_ports_and_commands_from_fixed_inputs():
         "event_path",
         "spindle_pose",
     ]
-    assert [dec.get_output_port(i).get_name() for i in range(2)] == ["command", "event"]
+    names = [dec.get_output_port(i).get_name() for i in range(dec.num_output_ports())]
+    assert names == ["command", "event", "stalls"] and dec.GetOutputPort("stalls").size() == 1
     ctx = dec.CreateDefaultContext()
     plan = (ID["a-4"], ID["a-4+d-4"], ID["seated"])
     dec.GetInputPort("event_path").FixValue(ctx, AbstractValue.Make(plan))
@@ -191,6 +192,47 @@ def test_a_motion_done_without_its_event_goes_on_with_the_next_event():
         ctx2.SetTime(t)
         _update(dec2, ctx2)
         assert dec2.GetOutputPort("event").Eval(ctx2) == (a, b)
+
+
+def _stalls(dec, ctx, poses):
+    """Update at each (time, x) and return the stall count after each."""
+    out = []
+    for t, x in poses:
+        ctx.SetTime(t)
+        dec.GetInputPort("spindle_pose").FixValue(ctx, [x, 0.0, 0.0, 0.0])
+        _update(dec, ctx)
+        out.append(int(dec.GetOutputPort("stalls").Eval(ctx)[0]))
+    return out
+
+
+def test_a_motion_that_gets_no_further_is_a_stall_counted_once_per_period():
+    path = np.array([[0.0, 0.0, 0.0], [0.01, 0.0, 0.0], [0.02, 0.0, 0.0]])
+    a, b = ID["no contact"], ID["a-4"]
+    ab = EventCommand(
+        a, b, TaskCommand(), True, 1, aim=(0.02, 0.0, 0.0), approach=(1.0, 0.0), speed=0.01,
+        paths=(thin_path(path, 0.001),),
+    )  # fmt: skip
+
+    def make():
+        dec = DiscreteEventController({(a, b): ab}, CAT, stall_after_s=2.0)
+        ctx = dec.CreateDefaultContext()
+        dec.GetInputPort("event_path").FixValue(ctx, AbstractValue.Make((a, b)))
+        dec.GetInputPort("formation").FixValue(ctx, AbstractValue.Make(a))
+        return dec, ctx
+
+    # Blocked 5 mm along: one stall after 2 s, the next 2 s later.
+    dec, ctx = make()
+    times = (0.0, 1.9, 2.0, 3.9, 4.0)
+    assert _stalls(dec, ctx, [(t, 0.005) for t in times]) == [0, 0, 1, 1, 2]
+    # Getting on (5 mm further at 1.5 s) restarts the clock.
+    dec, ctx = make()
+    poses = [(0.0, 0.005), (1.5, 0.010), (3.4, 0.010), (3.5, 0.010)]
+    assert _stalls(dec, ctx, poses) == [0, 0, 0, 1]
+    # The count is held at the goal and without a plan.
+    dec.GetInputPort("event_path").FixValue(ctx, AbstractValue.Make(()))
+    assert _stalls(dec, ctx, [(3.6, 0.010)]) == [1]
+    with pytest.raises(ValueError, match="stall_after_s"):
+        DiscreteEventController({}, CAT, stall_after_s=0.0)
 
 
 def test_an_event_shown_only_elsewhere_lets_the_motion_under_way_carry_on():

@@ -28,6 +28,17 @@ class ScriptedStates(LeafSystem):
         output.set_value(self._states[max(k, 0)])
 
 
+class _ToVector(LeafSystem):
+    """A scripted abstract number as a vector of size 1."""
+
+    def __init__(self):
+        super().__init__()
+        self.DeclareAbstractInputPort("count", AbstractValue.Make(""))
+        self.DeclareVectorOutputPort(
+            "count", 1, lambda c, out: out.SetFromVector([float(self.get_input_port().Eval(c))])
+        )
+
+
 @pytest.fixture
 def planner_system(tmp_path):
     demos_path, task_path = write_example(tmp_path)
@@ -39,11 +50,16 @@ def planner_system(tmp_path):
     )
 
 
-def _diagram(system, times, states):
+def _diagram(system, times, states, stalls=None):
     builder = DiagramBuilder()
     source = builder.AddNamedSystem("monitor", ScriptedStates(times, states))
     planner = builder.AddNamedSystem("planner", system)
     builder.Connect(source.get_output_port(), planner.GetInputPort("contact_state"))
+    if stalls is not None:  # (times, counts): a stand-in controller's stall count
+        counts = builder.AddNamedSystem("stalls", ScriptedStates(*stalls))
+        to_vector = builder.AddSystem(_ToVector())
+        builder.Connect(counts.get_output_port(), to_vector.get_input_port())
+        builder.Connect(to_vector.get_output_port(), planner.GetInputPort("stalls"))
     builder.ExportOutput(planner.GetOutputPort("event_path"), "planner.event_path")
     builder.ExportOutput(planner.GetOutputPort("replans"), "planner.replans")
     builder.ExportOutput(planner.GetOutputPort("next_state"), "planner.next_state")
@@ -65,7 +81,11 @@ def _read(diagram, simulator):
 
 def test_ports(planner_system):
     s = planner_system
-    assert s.num_input_ports() == 1 and s.get_input_port(0).get_name() == "contact_state"
+    assert [s.get_input_port(i).get_name() for i in range(s.num_input_ports())] == [
+        "contact_state",
+        "stalls",
+    ]
+    assert s.GetInputPort("stalls").size() == 1
     names = [s.get_output_port(i).get_name() for i in range(s.num_output_ports())]
     assert names == ["event_path", "plan", "next_state", "replans"]
     assert s.GetOutputPort("replans").size() == 1
@@ -141,6 +161,30 @@ def test_events_that_keep_failing_get_costlier(planner_system):
     assert dict(held.get_value().failures) == {("A", "C"): 1, ("B", "G"): 1}
     with pytest.raises(ValueError, match="failure_factor"):
         EventPathPlanner(planner_system.planner, failure_factor=0.5)
+
+
+def test_stalls_count_as_failures_of_the_planned_event(planner_system):
+    # The monitor stays in A; the controller reports a stall at 0.1 s and at 0.2 s.
+    stalls = ([0.0, 0.1, 0.2], ["0", "1", "2"])
+    plain = EventPathPlanner(planner_system.planner, period_s=0.01)
+    diagram, simulator = _diagram(plain, [0.0], ["A"], stalls)
+    simulator.AdvanceTo(0.25)
+    assert _read(diagram, simulator) == (("A", "C", "G"), 2, "C")  # replanned, same way
+    learning = EventPathPlanner(planner_system.planner, period_s=0.01, failure_factor=100.0)
+    diagram, simulator = _diagram(learning, [0.0], ["A"], stalls)
+    simulator.AdvanceTo(0.15)
+    path, replans, _ = _read(diagram, simulator)
+    assert replans == 1 and path[:2] != ("A", "C")  # A -> C failed once: 100 x dearer
+    simulator.AdvanceTo(0.25)
+    held = learning.GetMyContextFromRoot(simulator.get_context()).get_abstract_state(0)
+    value = held.get_value()
+    assert value.stalls == 2 and value.current == "A"
+    assert dict(value.failures)[("A", "C")] == 1 and len(dict(value.failures)) == 2
+    # A count that does not rise is no stall: nothing happens.
+    fresh = EventPathPlanner(planner_system.planner, period_s=0.01, failure_factor=100.0)
+    diagram, simulator = _diagram(fresh, [0.0], ["A"], ([0.0], ["3"]))
+    simulator.AdvanceTo(0.2)
+    assert _read(diagram, simulator) == (("A", "C", "G"), 0, "C")
 
 
 def test_planner_with_factors(planner_system):

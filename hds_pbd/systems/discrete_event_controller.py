@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import Context, EventStatus, LeafSystem, State
+from pydrake.systems.framework import BasicVector, Context, EventStatus, LeafSystem, State
 
 from hds_pbd.contact.formations import FormationCatalogue
 from hds_pbd.control.command import TaskCommand
@@ -50,6 +50,13 @@ class DecState:
         The event whose stored command is being executed: ``event``, or the one before it
         when no demonstration of ``event`` passes near the robot (the motion under way
         carries on).
+    stalls
+        How many times a commanded motion made no headway for ``stall_after_s`` with no
+        event recognised and no further event to take as made.
+    headway
+        The furthest the follower has come on the current event: (path index, distance to
+        the pursued end once past the path, m); and ``headway_at``, when it last got
+        further (1 mm or more), s.
     """
 
     command: TaskCommand = HOLD
@@ -58,6 +65,9 @@ class DecState:
     step: int = 0
     arrived_at: float = math.nan
     acting: tuple[str, str] | tuple[()] = ()
+    stalls: int = 0
+    headway: tuple[int, float] = (-1, math.inf)
+    headway_at: float = math.nan
 
     def __copy__(self) -> DecState:
         return self
@@ -93,6 +103,13 @@ class DiscreteEventController(LeafSystem):
         command.
     event (output, abstract ``tuple[str, str]``)
         The event being commanded, ``()`` when holding.
+    stalls (output, vector, shape (1,))
+        The running count of stalls: a commanded motion that made no headway along its
+        trajectory (nor past its end, towards the pursued point) for ``stall_after_s``
+        without its event (nor one to take as made): blocked, or done and waiting.
+        Connected to the
+        Event Path Planner's ``stalls`` input, each one counts as a failure of the planned
+        event, so that the planner penalises it and replans.
 
     Parameters
     ----------
@@ -118,6 +135,10 @@ class DiscreteEventController(LeafSystem):
         the task says nothing about how to make it here). Off by default: with 10 mm, 3 of
         6 perturbed runs of the reliability path pushed on into an excessive force, against
         none without it.
+    stall_after_s
+        When the steered motion has got no further for this long (s) with no event
+        recognised and none left to take as made, it is a stall (see the ``stalls``
+        output); the clock then starts again.
 
     Attributes
     ----------
@@ -135,6 +156,7 @@ class DiscreteEventController(LeafSystem):
         follower: PathFollower | None = None,
         assume_after_s: float = 1.0,
         reach_m: float = math.inf,
+        stall_after_s: float = 2.0,
     ) -> None:
         super().__init__()
         if not period_s > 0:
@@ -150,6 +172,11 @@ class DiscreteEventController(LeafSystem):
         if not reach_m > 0:
             raise ValueError(f"DiscreteEventController reach_m must be > 0, got {reach_m!r}")
         self._reach_m = float(reach_m)
+        if not stall_after_s > 0:
+            raise ValueError(
+                f"DiscreteEventController stall_after_s must be > 0, got {stall_after_s!r}"
+            )
+        self._stall_after_s = float(stall_after_s)
         self._fallback: dict[tuple[str, str], EventCommand] = {}
         self.compute_time_s = 0.0
         self._formation = self.DeclareAbstractInputPort("formation", AbstractValue.Make(""))
@@ -171,6 +198,12 @@ class DiscreteEventController(LeafSystem):
             self._calc_event,
             prerequisites_of_calc={self.abstract_state_ticket(self._state)},
         )
+        self.DeclareVectorOutputPort(
+            "stalls",
+            1,
+            self._calc_stalls,
+            prerequisites_of_calc={self.abstract_state_ticket(self._state)},
+        )
 
     def command_for(self, source: str, target: str) -> EventCommand:
         """The stored command of ``source -> target``, or a geometric one (memoised)."""
@@ -189,9 +222,9 @@ class DiscreteEventController(LeafSystem):
         held: DecState = context.get_abstract_state(0).get_value()
         t = context.get_time()
         if len(path) == 1 and path[0] == current:
-            value = DecState(command=RELEASE)
+            value = DecState(command=RELEASE, stalls=held.stalls)
         elif len(path) < 2:
-            value = DecState()
+            value = DecState(stalls=held.stalls)
         elif path[0] != current:
             # The planner has not seen this formation yet (it updates at the same instants,
             # so it is a period behind): the motion under way goes on until it has.
@@ -218,8 +251,10 @@ class DiscreteEventController(LeafSystem):
                 acting, follow, arrived = held.acting, held.follow, held.arrived_at
             stored = self.command_for(*acting)
             command = stored.command
+            steered = False
             if pose is not None and stored.aim is not None:
                 if np.all(np.isfinite(pose)):
+                    steered = True
                     v, follow = self._follower.velocity(stored, pose, follow)
                     command = followed_command(stored, v)
                     if follow.final and follow.remaining < self._follower.slow_m:
@@ -238,14 +273,30 @@ class DiscreteEventController(LeafSystem):
                 step += 1
                 event = acting = (path[step], path[step + 1])
                 follow, arrived = FollowState(), math.nan
+                same = False  # a new motion: its headway starts afresh
                 command = self.command_for(*event).command
-            value = DecState(command, event, follow, step, arrived, acting)
+            stalls = held.stalls
+            headway, headway_at = (held.headway, held.headway_at) if same else ((-1, math.inf), t)
+            if steered:
+                if follow.index > headway[0] or follow.remaining < headway[1] - 1e-3:
+                    headway, headway_at = (follow.index, follow.remaining), t
+                elif t - headway_at >= self._stall_after_s:
+                    # Blocked, or done and waiting, and nothing came: the planned event failed
+                    # here. Count it once (the clock restarts) for the planner to penalise.
+                    stalls += 1
+                    headway_at = t
+            value = DecState(
+                command, event, follow, step, arrived, acting, stalls, headway, headway_at
+            )
         state.get_mutable_abstract_state(0).set_value(value)
         self.compute_time_s += time.perf_counter() - start
         return EventStatus.Succeeded()
 
     def _calc_command(self, context: Context, output: AbstractValue) -> None:
         output.set_value(context.get_abstract_state(0).get_value().command)
+
+    def _calc_stalls(self, context: Context, output: BasicVector) -> None:
+        output.SetFromVector([float(context.get_abstract_state(0).get_value().stalls)])
 
     def _calc_event(self, context: Context, output: AbstractValue) -> None:
         output.set_value(context.get_abstract_state(0).get_value().event)

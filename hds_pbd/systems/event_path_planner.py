@@ -36,13 +36,16 @@ class PlannerState:
     plan
         The plan from ``current`` (:data:`NO_PLAN` when the goal is unreachable from it).
     failures
-        How often each planned event ``(from, to)`` was pre-empted by another event, in
-        first-failure order.
+        How often each planned event ``(from, to)`` failed (pre-empted by another event, or
+        stalled), in first-failure order.
+    stalls
+        The last value of the ``stalls`` input acted on.
     """
 
     current: str = ""
     plan: Plan = NO_PLAN
     failures: tuple[tuple[tuple[str, str], int], ...] = ()
+    stalls: int = 0
 
     def __copy__(self) -> PlannerState:
         return self
@@ -60,6 +63,7 @@ class EventPathPlanner(LeafSystem):
         name: EventPathPlanner
         input_ports:
         - contact_state
+        - stalls (optional)
         output_ports:
         - event_path
         - plan
@@ -70,6 +74,11 @@ class EventPathPlanner(LeafSystem):
     -----
     contact_state (input, abstract ``str``)
         The current contact state γ(k), e.g. from the Process Monitor.
+    stalls (input, vector, shape (1,), optional)
+        A running count of stalls from the controller (e.g. the Discrete Event
+        Controller's ``stalls``): each increase means the planned next event was commanded
+        and did not happen. It counts as a failure of that event and the planner replans
+        from the current state. Left unconnected, only unexpected events make replans.
     event_path (output, abstract ``tuple[str, ...]``)
         The planned states from the current one to the goal; ``()`` when no plan exists.
     plan (output, abstract :class:`~hds_pbd.planner.Plan`)
@@ -77,7 +86,8 @@ class EventPathPlanner(LeafSystem):
     next_state (output, abstract ``str``)
         The state the next event should reach; ``""`` at the goal or without a plan.
     replans (output, vector, shape (1,))
-        Number of replans after the first plan (unexpected events, and states off the graph).
+        Number of replans after the first plan (unexpected events, stalls, and states off
+        the graph).
 
     Parameters
     ----------
@@ -86,9 +96,9 @@ class EventPathPlanner(LeafSystem):
     period_s
         Update period, seconds (the Process Monitor's rate).
     failure_factor
-        Each time a planned event is pre-empted by another one, its cost is multiplied by
-        this in every later plan (1: plans never change with experience), so that a robot
-        that keeps failing one event tries another way.
+        Each time a planned event fails (is pre-empted by another one, or stalls), its cost
+        is multiplied by this in every later plan (1: plans never change with experience),
+        so that a robot that keeps failing one event tries another way.
     """
 
     def __init__(
@@ -104,6 +114,7 @@ class EventPathPlanner(LeafSystem):
         self._failure_factor = float(failure_factor)
         self._penalised: dict[tuple, Planner] = {}  # a cache: a pure function of the key
         self._contact_state = self.DeclareAbstractInputPort("contact_state", AbstractValue.Make(""))
+        self._stalls = self.DeclareVectorInputPort("stalls", 1)
         self._plan_index = self.DeclareAbstractState(AbstractValue.Make(PlannerState()))
         self._replans_index = self.DeclareDiscreteState(1)
         self.DeclareAbstractOutputPort(
@@ -165,7 +176,8 @@ class EventPathPlanner(LeafSystem):
 
     def _initialize(self, context: Context, state: State) -> EventStatus:
         current = self._contact_state.Eval(context)
-        held = PlannerState(current=current, plan=self._plan_from(current))
+        stalls = int(self._stalls.Eval(context)[0]) if self._stalls.HasValue(context) else 0
+        held = PlannerState(current=current, plan=self._plan_from(current), stalls=stalls)
         state.get_mutable_abstract_state(self._plan_index).set_value(held)
         state.get_mutable_discrete_state(self._replans_index).set_value([0.0])
         return EventStatus.Succeeded()
@@ -180,15 +192,19 @@ class EventPathPlanner(LeafSystem):
     def _step(self, context: Context, state: State) -> EventStatus:
         current = self._contact_state.Eval(context)
         held = self._held(context)
-        if current == held.current:
+        stalls = held.stalls
+        if self._stalls.HasValue(context):
+            stalls = int(self._stalls.Eval(context)[0])
+        stalled = stalls > held.stalls
+        if current == held.current and not stalled:
             return EventStatus.DidNothing()
         plan = held.plan
-        if len(plan.path) > 1 and current == plan.path[1]:
+        if current != held.current and len(plan.path) > 1 and current == plan.path[1]:
             advanced = Plan(
                 path=plan.path[1:], cost=plan.cost - plan.events[0].cost, events=plan.events[1:]
             )
             state.get_mutable_abstract_state(self._plan_index).set_value(
-                PlannerState(current=current, plan=advanced, failures=held.failures)
+                PlannerState(current=current, plan=advanced, failures=held.failures, stalls=stalls)
             )
             return EventStatus.Succeeded()
         failures = held.failures
@@ -198,7 +214,10 @@ class EventPathPlanner(LeafSystem):
             counts[failed] = counts.get(failed, 0) + 1
             failures = tuple(counts.items())
         replanned = PlannerState(
-            current=current, plan=self._plan_from(current, failures), failures=failures
+            current=current,
+            plan=self._plan_from(current, failures),
+            failures=failures,
+            stalls=stalls,
         )
         state.get_mutable_abstract_state(self._plan_index).set_value(replanned)
         replans = context.get_discrete_state(self._replans_index).get_value()[0]
