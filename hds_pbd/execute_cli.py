@@ -79,6 +79,8 @@ def run_execute_command(args: argparse.Namespace) -> str:
         load_perturbation_distribution,
         make_planner,
         sample_perturbation,
+        save_meshcat_recording,
+        start_meshcat_recording,
         write_run_logs,
     )
 
@@ -110,23 +112,7 @@ def run_execute_command(args: argparse.Namespace) -> str:
     )
     dist = load_perturbation_distribution(args.perturb) if args.perturb else None
     perturbation = sample_perturbation(dist, args.seed)
-    meshcat = None
-    if args.meshcat_html:
-        import os
-
-        from pydrake.geometry import Meshcat
-
-        # Meshcat is a local web server (loopback), which DRAKE_ALLOW_NETWORK=none refuses;
-        # allow it, and only it, while the server starts (the setting is read then).
-        before = os.environ.get("DRAKE_ALLOW_NETWORK")
-        if before == "none":
-            os.environ["DRAKE_ALLOW_NETWORK"] = "meshcat"
-        try:
-            meshcat = Meshcat()
-        finally:
-            if before == "none":
-                os.environ["DRAKE_ALLOW_NETWORK"] = before
-        meshcat.StartRecording()
+    meshcat = start_meshcat_recording() if args.meshcat_html else None
 
     def progress(t: float, label: str) -> None:
         print(f"\r  t = {t:5.1f} s  {label:<24}", end="", file=sys.stderr, flush=True)
@@ -144,9 +130,7 @@ def run_execute_command(args: argparse.Namespace) -> str:
     if args.log_dir:
         write_run_logs(result, args.log_dir)
     if meshcat is not None:
-        meshcat.StopRecording()
-        meshcat.PublishRecording()
-        Path(args.meshcat_html).write_text(meshcat.StaticHtml(), encoding="utf-8")
+        save_meshcat_recording(meshcat, args.meshcat_html)
     summary = result.summary()
     summary["disposition"] = args.disposition
     summary["seed"] = args.seed

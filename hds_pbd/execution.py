@@ -893,6 +893,43 @@ def _cached_learned(recordings, task, monitor, speed_scale) -> Learned:
     return _LEARNED_CACHE[key]
 
 
+def start_meshcat_recording(frames_per_second: float = 32.0) -> Any:
+    """A Meshcat visualiser that records, for a replay of the run (see
+    :func:`save_meshcat_recording`); pass it to :func:`execute` as ``meshcat``.
+
+    ``frames_per_second`` is the replay's frame rate, Hz (a page's size grows with it).
+
+    Meshcat is a local web server (loopback), which ``DRAKE_ALLOW_NETWORK=none`` refuses:
+    it is allowed, and only it, while the server starts (the setting is read then).
+    """
+    import os
+
+    from pydrake.geometry import Meshcat
+
+    before = os.environ.get("DRAKE_ALLOW_NETWORK")
+    if before == "none":
+        os.environ["DRAKE_ALLOW_NETWORK"] = "meshcat"
+    try:
+        meshcat = Meshcat()
+    finally:
+        if before == "none":
+            os.environ["DRAKE_ALLOW_NETWORK"] = before
+    meshcat.StartRecording(
+        frames_per_second=frames_per_second, set_visualizations_while_recording=False
+    )
+    return meshcat
+
+
+def save_meshcat_recording(meshcat: Any, path: str | Path) -> Path:
+    """Stop the recording and write it as one self-contained HTML page; returns the path."""
+    meshcat.StopRecording()
+    meshcat.PublishRecording()
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(meshcat.StaticHtml(), encoding="utf-8")
+    return out
+
+
 def run_trial(spec: Mapping[str, Any]) -> dict[str, Any]:
     """One trial from a picklable dict; returns a JSON-ready row (a Monte Carlo task).
 
@@ -900,7 +937,8 @@ def run_trial(spec: Mapping[str, Any]) -> dict[str, Any]:
     (default ``path_name``), ``path`` (follow only this state path, e.g. copying a
     demonstration), ``perturb`` (a distribution file or ``"default"``), ``recordings``,
     ``task``, ``scenario`` and ``config`` (overrides of :class:`ExecutionConfig`),
-    ``log_dir`` (writes ``events.csv`` and ``timeline.csv`` there).
+    ``log_dir`` (writes ``events.csv`` and ``timeline.csv`` there), ``replay`` (with
+    ``log_dir``: also a Meshcat replay, ``replay.html``).
     """
     config = load_execution_config(
         spec.get("scenario", "default"), **dict(spec.get("config") or {})
@@ -918,7 +956,9 @@ def run_trial(spec: Mapping[str, Any]) -> dict[str, Any]:
     )
     dist = load_perturbation_distribution(spec["perturb"]) if spec.get("perturb") else None
     perturbation = sample_perturbation(dist, int(spec.get("seed", 0)))
-    result = execute(planner, learned.commands, config, perturbation=perturbation)
+    replay = bool(spec.get("replay")) and bool(spec.get("log_dir"))
+    meshcat = start_meshcat_recording() if replay else None
+    result = execute(planner, learned.commands, config, perturbation=perturbation, meshcat=meshcat)
     row = {
         "path_name": name,
         "trial": int(spec.get("trial", 0)),
@@ -929,6 +969,8 @@ def run_trial(spec: Mapping[str, Any]) -> dict[str, Any]:
     }
     if spec.get("log_dir"):
         write_run_logs(result, spec["log_dir"])
+    if meshcat is not None:
+        save_meshcat_recording(meshcat, Path(spec["log_dir"]) / "replay.html")
     return row
 
 

@@ -18,6 +18,9 @@ def fake_trial(spec):
     events = 3 + rng.randrange(3)
     if spec.get("log_dir"):
         _write_logs(spec["log_dir"], spec.get("planned_path", "2-21-1").split("-"))
+        if spec.get("replay"):  # as run_trial's Meshcat replay, in miniature
+            with open(os.path.join(spec["log_dir"], "replay.html"), "w") as f:
+                f.write(f"<html><body>{spec['path_name']}</body></html>\n")
     return {
         "path_name": spec["path_name"],
         "trial": spec["trial"],

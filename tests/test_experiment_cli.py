@@ -63,9 +63,12 @@ def test_a_small_experiment_end_to_end(example, tmp_path):
     assert len(results) == 9 and not results["infra_failure"].any()
     for name in ("report.md", "report.html", "graph_a.png", "summary.csv", "experiment.json"):
         assert (out / name).is_file(), name
-    for name in ("time", "effort", "copy"):  # trial 0 of each path is logged
+    report = (out / "report.md").read_text()
+    for name in ("time", "effort", "copy"):  # trial 0 of each path is logged, replay too
         assert (out / "logs" / name / "trial000" / "timeline.csv").is_file()
         assert (out / "timelines" / f"{name}.png").is_file()
+        assert (out / "replays" / f"{name}.html").read_text().count(name) == 1
+        assert f"(replays/{name}.html)" in report
     lines = text.splitlines()
     assert lines[0].split()[:2] == ["path", "name"]
     assert [ln.split()[0] for ln in lines[1:4]] == ["time", "effort", "copy"]
@@ -146,8 +149,10 @@ def test_trial_seeds_are_fixed_and_distinct():
 
 def test_no_copy_leaves_the_baseline_out(example, tmp_path):
     out = tmp_path / "exp"
-    argv = _argv(example, out, "--no-copy")
+    argv = _argv(example, out, "--no-copy", "--no-replays")
     argv[argv.index("--trials") + 1] = "1"
     run_experiment_command(_parse(argv))
     results = pd.read_csv(out / "results.csv")
     assert sorted(set(results["path_name"])) == ["effort", "time"]
+    assert not (out / "replays").exists()
+    assert "Meshcat replay" not in (out / "report.md").read_text()

@@ -124,6 +124,11 @@ def add_experiment_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument(
         "--no-copy", action="store_true", help="leave out the copy-a-demonstration baseline"
     )
+    p.add_argument(
+        "--no-replays",
+        action="store_true",
+        help="no Meshcat replay of trial 0 of each path (a few MB each)",
+    )
     p.set_defaults(run=run_experiment_command)
     return p
 
@@ -216,6 +221,7 @@ def experiment_specs(
     seed: int,
     settings: dict[str, Any],
     log_root: Path | None = None,
+    replays: bool = False,
 ) -> list[dict[str, Any]]:
     """One spec per (path, trial) for :func:`hds_pbd.execution.run_trial`.
 
@@ -225,7 +231,8 @@ def experiment_specs(
     ``planned_path``, ``config`` (the execution's overrides: ``time_limit_s``,
     ``cost_model``, exploration off), the ``settings`` other than ``seed`` and ``trial_fn``
     (``demos``, ``task``, ``perturb``, ``time_limit``, ``cost_model``), and ``log_dir``
-    (trial 0 of each path, under ``log_root``; ``None`` otherwise).
+    (trial 0 of each path, under ``log_root``; ``None`` otherwise), and ``replay``
+    (``replays`` and a ``log_dir``: the trial also writes a Meshcat replay there).
     """
     specs = []
     for name, path in paths.items():
@@ -251,6 +258,7 @@ def experiment_specs(
                         "exploration": False,
                     },
                     "log_dir": log_dir,
+                    "replay": replays and log_dir is not None,
                 }
             )
     return specs
@@ -464,7 +472,12 @@ def run_experiment_command(args: argparse.Namespace) -> str:
     }
     _check_settings(out, settings, paths)
     specs = experiment_specs(
-        paths, trials=trials, seed=seed, settings=settings, log_root=out / "logs"
+        paths,
+        trials=trials,
+        seed=seed,
+        settings=settings,
+        log_root=out / "logs",
+        replays=not getattr(args, "no_replays", False),
     )
     try:
         results = run_trials(
