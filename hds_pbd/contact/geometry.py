@@ -483,6 +483,32 @@ class TaskGeometry:
         atan2 = math.atan2
         return ds, [atan2(s * mx + c * my, c * mx - s * my) for mx, my in self._local_normals]
 
+    @property
+    def distance_coefficients(self) -> np.ndarray:
+        """The signed distances of :meth:`distances_linear` as a linear map of the first 12
+        pose features ``(c, s, x, y, 1, cδ, sδ, xc, yc, xs, ys, δ)``, shape (12, n_primitives).
+        """
+        return self._linear[:12, : len(self.primitives)]
+
+    @staticmethod
+    def feature_jacobian(q: Sequence[float]) -> np.ndarray:
+        """d(feature)/dq of the 12 features of :attr:`distance_coefficients`, shape (4, 12).
+
+        ``feature_jacobian(q) @ distance_coefficients`` is the Jacobian of every
+        primitive's signed distance with respect to (x m, y m, θ rad, δ m), transposed:
+        shape (4, n_primitives), m per unit of each pose coordinate.
+        """
+        x, y, th, de = float(q[0]), float(q[1]), float(q[2]), float(q[3])
+        c, s = math.cos(th), math.sin(th)
+        return np.array(
+            [
+                [0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, c, 0.0, s, 0.0, 0.0],
+                [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, c, 0.0, s, 0.0],
+                [-s, c, 0.0, 0.0, 0.0, -s * de, c * de, -x * s, -y * s, x * c, y * c, 0.0],
+                [0.0, 0.0, 0.0, 0.0, 0.0, c, s, 0.0, 0.0, 0.0, 0.0, 1.0],
+            ]
+        )
+
     def active(self, q: np.ndarray, tol: float = 5e-4, s_margin: float = 0.0) -> np.ndarray:
         """Which primitives are in contact: ``|distance| <= tol`` with the point on the edge.
 
