@@ -232,3 +232,21 @@ def test_compose_monitor_script_writes_the_event_log(tmp_path):
     assert frame["from"].iloc[0] == ID["no contact"] and len(frame) >= 1
     assert (frame["time"].diff().dropna() > 0).all()
     assert "recognised: 2-" in done.stdout and "ground truth: 2-" in done.stdout
+
+
+def test_correlated_position_test_reads_a_default_demonstration_better():
+    """The Gaussian test on correlated distances tells a face pressed flat (a-4+d-4) from
+    one of its vertices, which the test of each primitive alone reads as a-4 or d-4."""
+    rec = load_recording(default_demonstrations_dir() / "demo1.csv")
+    truth = np.array(rec.truth)
+    plain = np.array(run_monitor(make_monitor("geometric", rec.header["noise"]), *_signals(rec)))
+    monitor = make_monitor("correlated", rec.header["noise"])
+    assert monitor.name == "correlated"
+    labels = np.array(run_monitor(monitor, *_signals(rec)))
+    flat = truth == ID["a-4+d-4"]
+    assert np.mean(labels[flat] == truth[flat]) > 0.8 > np.mean(plain[flat] == truth[flat])
+    assert np.mean(labels == truth) > np.mean(plain == truth) + 0.05
+    # The matrices kept per pose cell change no answer.
+    uncached = make_monitor("correlated", rec.header["noise"])
+    uncached.feasible_cache_size = 1
+    assert run_monitor(uncached, *_signals(rec)) == labels.tolist()

@@ -1,16 +1,18 @@
 """Process Monitor algorithms: which contact formation the sensed signals show.
 
 The geometric monitor follows seed 000: the sensed pose narrows the choice to the few
-formations whose primitives are all near contact, and the sensed support forces pick one:
-a formation predicts, for each support, a force inside the friction cones of its primitives
-there (and none on a support it does not touch). Each candidate's score adds the squared,
-noise-normalised position misfit of its primitives, a cost for nearby primitives it leaves
-out (they should be apart), and the force misfit. The pose is low-passed first
-(``filter_tau``), which shrinks its noise by about ``sqrt(dt / 2 tau)``. A new formation
-is accepted by a cumulative-sum test: its score advantage over the current formation,
-summed over samples (each capped, negative ones too), must reach ``threshold`` (twice that
-when it is not a neighbour of the current formation), so that strong evidence switches in
-a few samples, weak evidence in more, and noise does not chatter.
+formations whose primitives are all near contact, and the sensed support forces pick one: a
+formation predicts, for each support, a force inside the friction cones of its primitives
+there (and none on a support it does not touch). Each candidate's score adds its position
+misfit and the force misfit. The position misfit is a Gaussian test that knows the
+primitives' distances share the pose's errors (two vertices of one face are told apart by
+the yaw alone, far better than either is placed): its primitives should sit in contact,
+sunk in a little, and the nearby primitives it leaves out should then be apart. The pose is
+low- passed first (``filter_tau``), which shrinks its noise by about ``sqrt(dt / 2 tau)``.
+A new formation is accepted by a cumulative-sum test: its score advantage over the current
+formation, summed over samples (each capped, negative ones too), must reach ``threshold``
+(twice that when it is not a neighbour of the current formation), so that strong evidence
+switches in a few samples, weak evidence in more, and noise does not chatter.
 
 Per sample the scores are computed for all feasible formations at once; what depends only
 on which primitives are candidates (the feasible member sets, their primitives, supports
@@ -85,21 +87,43 @@ class GeometricMonitorConfig:
 
     Attributes
     ----------
+    correlated
+        Whether the position misfit is the Gaussian test on the candidates' distances
+        whose errors share the pose's (``contact_depth`` ... ``pose_cell``; see the
+        module), rather than each primitive's distance alone in distance sigmas
+        (:data:`CORRELATED` is that test's tuning).
     position_sigmas
         A primitive is a candidate while its signed distance is within this many position
         standard deviations of contact.
-    min_force
-        Smallest support force (N) that counts as contact on that support.
+    min_force, min_force_sigmas
+        Smallest support force that counts as contact on that support: the lesser of
+        ``min_force`` (N) and ``min_force_sigmas`` force standard deviations (a light
+        contact is seen once it stands out of the noise).
     contact_tol
         Geometric contact tolerance added to the noise, m.
     contact_gap
-        The distance below which a primitive is taken as touching, m.
+        The distance below which a primitive is taken as touching, m (as the ground
+        truth's labeller).
+    contact_depth, shared_depth, sink_spread, contact_spread
+        Mean of a touching primitive's signed distance below zero at a point and over a
+        face, m (compliant contact sinks in by
+        a few tenths of a millimetre, less over a face (two vertices on one edge) than at
+        a point); its standard
+        deviation shared by the primitives on one support, m, and its further standard
+        deviation per primitive, m.
+    model_std
+        Standard deviation added to a left-out primitive's predicted distance (the model's
+        own error), m.
+    pose_cell
+        Size of the pose cells (x m, y m, θ rad, δ m) over which the distance Jacobian of
+        the position test is taken as constant.
     exclusion_cap
         Most the left-out primitives that seem to overlap can cost together (they are
         often one contact seen by several primitives, and position noise has heavier
         tails than the force evidence).
     max_overlap
-        How deep a compliant contact may sink in and still cost nothing in position, m.
+        How deep a compliant contact may sink in and still be a candidate, m (and, in
+        the test of each primitive alone, cost nothing in position).
     filter_tau
         Time constant of the low-pass filter on the sensed pose, s (0: none).
     sample_period
@@ -119,16 +143,29 @@ class GeometricMonitorConfig:
 
     position_sigmas: float = 4.0
     min_force: float = 0.8
+    min_force_sigmas: float = math.inf
+    correlated: bool = False
     contact_tol: float = 6e-4
     occam: float = 0.5
     contact_gap: float = 1e-4
+    contact_depth: float = 4e-4
+    shared_depth: float = 1e-4
+    sink_spread: float = 2e-4
+    contact_spread: float = 7e-5
+    model_std: float = 1e-4
     max_overlap: float = 2.5e-3
     exclusion_cap: float = 3.0
+    pose_cell: tuple[float, float, float, float] = (5e-3, 5e-3, 0.02, 2e-3)
     filter_tau: float = 0.01
     sample_period: float = 0.001
     margin: float = 0.0
     threshold: float = 20.0
     evidence_cap: float = 12.0
+
+
+CORRELATED = GeometricMonitorConfig(correlated=True, exclusion_cap=12.0, min_force_sigmas=4.0)
+"""The geometric monitor with the Gaussian position test on correlated distances
+(``make_monitor("correlated")``)."""
 
 
 class _Feasible:
@@ -150,6 +187,17 @@ class _Feasible:
         when several of its member sets are feasible.
     near
         The candidate primitives, shape (n,).
+    coef
+        Their signed distances as a linear map of the pose features of
+        :meth:`~hds_pbd.contact.geometry.TaskGeometry.feature_jacobian`, shape (12, n).
+    depth
+        The expected overlap (m) of each member set's included candidates, 0 for the
+        others, shape (m, n).
+    gauss
+        The position test's matrices per cell of poses (see ``GeometricMonitor._gaussian``).
+    sink
+        How each candidate's distance follows its support's sinking in (left, right), in
+        the config's ``sink_spread``, m, shape (2, n).
     mask, left_out
         Which of them each member set includes, and which it leaves out, shape (m, n),
         0/1.
@@ -178,6 +226,10 @@ class _Feasible:
         "ids",
         "at",
         "near",
+        "coef",
+        "sink",
+        "depth",
+        "gauss",
         "mask",
         "left_out",
         "has",
@@ -196,8 +248,18 @@ class _Feasible:
             where.setdefault(fid, []).append(pos)
         self.at = {fid: (p[0] if len(p) == 1 else np.array(p)) for fid, p in where.items()}
         self.near = np.flatnonzero(candidate)
+        self.coef = np.ascontiguousarray(monitor.geometry.distance_coefficients[:, self.near])
+        right = monitor._right[self.near]
+        self.sink = -monitor.config.sink_spread * np.stack([~right, right]).astype(float)
         self.mask = np.ascontiguousarray(monitor._maskf[np.ix_(members, self.near)])
         self.left_out = 1.0 - self.mask
+        # Expected sinking in of each included primitive: less when it shares a face with
+        # another included one (two vertices on one edge: a face pressed flat) than at a
+        # point (a vertex of the spindle's rim or a support's corner carries its load).
+        cfg = monitor.config
+        face = (self.mask @ monitor._face_partner[np.ix_(self.near, self.near)]) > 0
+        self.depth = self.mask * np.where(face, cfg.shared_depth, cfg.contact_depth)
+        self.gauss: dict[tuple, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self.has = monitor._side_has[members]
         self.angles = self.groups = self.gaps = self.occam_owner = None
         if not self.has.any():
@@ -261,8 +323,8 @@ class GeometricMonitor:
         lever = g.half_length
         # One distance sigma for every primitive: position, lever arm of θ, compression.
         self._sigma_raw = math.sqrt(sx**2 + sy**2 + (lever * sth) ** 2 + sde**2)
-        self._sigma_d = self._sigma_for(self.config.sample_period)
         self._sigma_f = max(self.noise.force_std, 0.05)
+        self._min_force = min(self.config.min_force, self.config.min_force_sigmas * self._sigma_f)
         ids, members = [], []
         for f in self.catalogue.formations:
             for m in f.members or (f.primitives,):
@@ -331,10 +393,34 @@ class GeometricMonitor:
         # bounds per distance sigma.
         self._feasible: dict[bytes, _Feasible] = {}
         self._bounds: dict[float, tuple[np.ndarray, np.ndarray]] = {}
+        self._sigma_at: dict[float, float] = {}
+        self._pose_sd: dict[float, np.ndarray] = {}
+        self._inv_spread2 = 1.0 / self.config.contact_spread**2
+        self._model_var = self.config.model_std**2
+        self._eye36 = np.eye(6).reshape(36)
+        self._right = np.array([p.side == "right" for p in self.geometry.primitives])
+        prims = self.geometry.primitives
+        self._face_partner = np.array(
+            [[p is not o and (p.kind, p.edge) == (o.kind, o.edge) for o in prims] for p in prims],
+            dtype=float,
+        )
 
     def initial_state(self) -> MonitorState:
         """Start in the task's start formation (no contact)."""
         return MonitorState(current=NO_CONTACT_ID)
+
+    def _noise_for(self, dt: float) -> None:
+        """Keep the filtered pose's distance sigma and per-coordinate deviations at ``dt``."""
+        if len(self._pose_sd) >= 64:
+            self._pose_sd.clear()
+            self._sigma_at.clear()
+        self._sigma_at[dt] = self._sigma_for(dt)
+        factor = 1.0
+        tau = self.config.filter_tau
+        if tau > 0:
+            a = 1.0 - math.exp(-dt / tau)
+            factor = math.sqrt(a / (2.0 - a))
+        self._pose_sd[dt] = (factor * np.asarray(self.noise.pose_std, dtype=float))[:, None]
 
     def _sigma_for(self, dt: float) -> float:
         """Distance sigma of the filtered pose at sample spacing ``dt`` (s), m."""
@@ -362,6 +448,51 @@ class GeometricMonitor:
             self._bounds[sig] = found
         return found
 
+    def _gaussian(
+        self, feasible: _Feasible, pose: Sequence[float], dt: float
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The linear algebra of the position test for these member sets near ``pose``.
+
+        With G the candidates' distance Jacobian times the filtered pose deviations and
+        the sink columns (``aug``, shape (6, n)), per member set H = I + aug_P aug_Pᵀ / t²
+        (t = contact_spread, P its primitives): the position cost is rᵀ quad r (r the
+        included residuals), the left-out distances move by gain r, and their variance is
+        var. The Jacobian changes slowly with the pose, so these are computed at the
+        centre of a cell of ``pose_cell`` and kept per cell (the same numbers whether kept
+        or not).
+
+        Returns
+        -------
+        quad, gain
+            Shape (m, n, n), 1/m² and 1.
+        var
+            Shape (m, n), m².
+        """
+        cell = self.config.pose_cell
+        key = (dt, *(round(float(v) / c) for v, c in zip(pose, cell)))
+        found = feasible.gauss.get(key)
+        if found is not None:
+            return found
+        centre = [k * c for k, c in zip(key[1:], cell)]
+        gt = self._pose_sd[dt] * (self.geometry.feature_jacobian(centre) @ feasible.coef)
+        aug = np.concatenate([gt, feasible.sink])  # (6, n)
+        n = aug.shape[1]
+        inv_t2 = self._inv_spread2
+        mask = feasible.mask
+        ap = aug[None, :, :] * mask[:, None, :]  # (m, 6, n): the included columns
+        h = np.eye(6) + np.einsum("min,mjn->mij", ap, ap) * inv_t2
+        h_inv = np.linalg.inv(h)
+        # w = -h_inv ap r / t²; cost = |r|²/t² + (ap r / t²) . w
+        k = np.einsum("mij,mjn->min", h_inv, ap) * inv_t2  # (m, 6, n)
+        quad = mask[:, :, None] * np.eye(n) * inv_t2 - np.einsum("min,mio->mno", ap, k) * inv_t2
+        gain = -np.einsum("in,mio->mno", gt, k[:, :4, :])
+        var = np.einsum("in,mij,jn->mn", gt, h_inv[:, :4, :4], gt) + self._model_var
+        found = (np.ascontiguousarray(quad), np.ascontiguousarray(gain), var)
+        if len(feasible.gauss) >= 512:
+            feasible.gauss.clear()
+        feasible.gauss[key] = found
+        return found
+
     def _feasible_for(self, candidate: np.ndarray) -> _Feasible:
         """The feasible member sets for these candidate primitives (kept for reuse)."""
         key = candidate.tobytes()
@@ -373,30 +504,53 @@ class GeometricMonitor:
         return found
 
     def _evaluate(
-        self, pose: Sequence[float], forces: Any, sig: float
+        self, pose: Sequence[float], forces: Any, dt: float
     ) -> tuple[_Feasible, np.ndarray]:
-        """The position-feasible member sets and their scores, at distance sigma ``sig``."""
+        """The position-feasible member sets and their scores, at sample spacing ``dt`` (s)."""
         cfg = self.config
+        if dt not in self._pose_sd:
+            self._noise_for(dt)
+        sig = self._sigma_at[dt]
         ds, normal_angles = self.geometry.distances_linear(pose)
         lo, hi = self._bounds_for(sig)
         near = (ds > lo) & (ds < hi)
         candidate = near[0] & near[1]
         feasible = self._feasible.get(candidate.tobytes()) or self._feasible_for(candidate)
-        # Position misfit, in noise standard deviations: a formation's primitives should be
-        # in contact (distance 0); a nearby primitive it leaves out should be apart: the
-        # two costs cross at ``contact_gap``.
-        z = ds[0, feasible.near] / sig
-        exc = np.maximum(2.0 * cfg.contact_gap / sig - z, 0.0)
-        exc *= exc
-        left_out = np.minimum(feasible.left_out.dot(exc), cfg.exclusion_cap)
+        # Position misfit, as a Gaussian test on the candidates' signed distances d, whose
+        # errors share the pose's: d = d_true + G e with e ~ N(0, I), G the distance
+        # Jacobian times the (filtered) pose standard deviations. A formation's primitives
+        # sit at d_true = -contact_depth - sink_spread u_side + contact_spread ε, where
+        # u_left, u_right ~ N(0, 1) are how far compliant contact sinks in on each support
+        # (alike for all of a support's primitives) and ε ~ N(0, 1) per primitive. Given
+        # that, the latent w = (e, u) is estimated (posterior mean w, covariance H^-1), and
+        # each primitive the formation leaves out should then be apart: beyond
+        # contact_gap, with the predicted distance's own spread (H^-1 and model_std). Both
+        # are twice a negative log-likelihood, as the force misfit below.
+        # Without ``correlated``: each primitive alone, in distance sigmas: a formation's
+        # primitives should be in contact (distance 0, or sunk in by up to max_overlap); a
+        # nearby primitive it leaves out should be apart: the two costs cross at
+        # ``contact_gap``.
+        d = ds[0, feasible.near]
+        if cfg.correlated:
+            quad, gain, var = self._gaussian(feasible, pose, dt)
+            r = d * feasible.mask + feasible.depth  # (m, n), 0 where left out
+            pos = np.einsum("mi,mij,mj->m", r, quad, r)
+            predicted = d + np.einsum("mij,mj->mi", gain, r)
+            short = np.maximum(cfg.contact_gap - predicted, 0.0)
+            pos += np.minimum((feasible.left_out * short * short / var).sum(1), cfg.exclusion_cap)
+        else:
+            z = d / sig
+            exc = np.maximum(2.0 * cfg.contact_gap / sig - z, 0.0)
+            exc *= exc
+            zin = z - np.maximum(np.minimum(z, 0.0), -cfg.max_overlap / sig)
+            pos = feasible.mask.dot(zin * zin) + np.minimum(
+                feasible.left_out.dot(exc), cfg.exclusion_cap
+            )
         fx_l, fy_l, fx_r, fy_r = np.asarray(forces, dtype=float).reshape(4).tolist()
         mag_l, mag_r = math.hypot(fx_l, fy_l), math.hypot(fx_r, fy_r)
         inv_var = 1.0 / self._sigma_f**2
         if feasible.angles is None:  # no member set touches: all force is misfit
-            return feasible, left_out + (mag_l * mag_l + mag_r * mag_r) * inv_var
-        # An included primitive costs its gap, or its overlap beyond the compliant band.
-        zin = z - np.maximum(np.minimum(z, 0.0), -cfg.max_overlap / sig)
-        pos = feasible.mask.dot(zin * zin) + left_out
+            return feasible, pos + (mag_l * mag_l + mag_r * mag_r) * inv_var
         # Force misfit per support: inside the hull of the friction cones of the
         # formation's primitives there and at least min_force; none on an untouched support.
         angles = np.array([1.0, *normal_angles, math.atan2(fy_l, fx_l), math.atan2(fy_r, fx_r)])
@@ -406,7 +560,8 @@ class GeometricMonitor:
         lo_signed = (off * self._signs).ravel()[feasible.groups].min(0) - h  # (2, groups)
         outside = np.maximum(lo_signed[0], lo_signed[1])
         m = len(feasible.members)
-        short_l, short_r = max(cfg.min_force - mag_l, 0.0), max(cfg.min_force - mag_r, 0.0)
+        least = self._min_force
+        short_l, short_r = max(least - mag_l, 0.0), max(least - mag_r, 0.0)
         per = np.array(
             [[mag_l, mag_r], [short_l * short_l, short_r * short_r], [mag_l**2, mag_r**2]]
         )
@@ -423,12 +578,13 @@ class GeometricMonitor:
         return feasible, score + feasible.occam_owner.dot((outside[2 * m :] <= 0.0) & apart)
 
     def _member_scores(
-        self, pose: np.ndarray, forces: np.ndarray, sigma_d: float | None = None
+        self, pose: np.ndarray, forces: np.ndarray, dt: float | None = None
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Indices of the position-feasible member sets and their scores (vectorised)."""
+        """Indices of the position-feasible member sets and their scores (vectorised), for
+        a pose filtered at sample spacing ``dt`` (s; default ``sample_period``)."""
         pose = np.asarray(pose, dtype=float).reshape(4)
-        sig = self._sigma_d if sigma_d is None else sigma_d
-        feasible, score = self._evaluate(pose, forces, sig)
+        dt = self.config.sample_period if dt is None else float(dt)
+        feasible, score = self._evaluate(pose, forces, dt)
         return feasible.members, score
 
     def scores(self, pose: np.ndarray, forces: np.ndarray) -> dict[str, float]:
@@ -481,7 +637,7 @@ class GeometricMonitor:
             q = [old + a * (new - old) for new, old in zip(q, state.filtered)]
         filtered = tuple(q)
         dt = t - last_t if t > last_t else cfg.sample_period  # NaN compares False
-        feasible, score = self._evaluate(filtered, forces, self._sigma_for(dt))
+        feasible, score = self._evaluate(filtered, forces, dt)
         values = score.tolist()
         at = feasible.at
 
@@ -536,7 +692,8 @@ class GeometricMonitor:
 def make_monitor(
     kind: str = "geometric", noise: Mapping[str, Any] | None = None, **options: Any
 ) -> ContactMonitor:
-    """A Process Monitor by name: ``"geometric"`` or ``"learned"``.
+    """A Process Monitor by name: ``"geometric"``, ``"correlated"`` (the geometric one with
+    the position test of correlated distances, :data:`CORRELATED`) or ``"learned"``.
 
     Parameters
     ----------
@@ -551,8 +708,15 @@ def make_monitor(
     model = NoiseModel.from_dict(noise)
     if kind == "geometric":
         return GeometricMonitor(noise=model, **options)
+    if kind == "correlated":
+        options.setdefault("config", CORRELATED)
+        monitor = GeometricMonitor(noise=model, **options)
+        monitor.name = "correlated"
+        return monitor
     if kind == "learned":
         from hds_pbd.contact.learned import load_learned_monitor
 
         return load_learned_monitor(noise=model, **options)
-    raise InputError("unknown monitor (choose geometric or learned)", field="--monitor", value=kind)
+    raise InputError(
+        "unknown monitor (choose geometric, correlated or learned)", field="--monitor", value=kind
+    )
