@@ -6,11 +6,13 @@ import numpy as np
 import pytest
 
 from hds_pbd.contact.formations import load_spindle_catalogue
+from hds_pbd.contact.geometry import TaskGeometry
 from hds_pbd.control.synthesis import (
     command_table,
     constraint_frame,
     event_segments,
     geometric_command,
+    local_geometric_command,
     synthesise_commands,
 )
 from hds_pbd.recording import make_recording
@@ -100,3 +102,47 @@ def test_undemonstrated_event_from_geometry():
     assert float(v @ d) > 0 and np.linalg.norm(v) <= 0.01 + 1e-12
     pressing = geometric_command(CAT, ID["a-4"], ID["a-4+d-4"], press=2.0).command
     assert pressing.selection[0] == 0 and pressing.force[0] == pytest.approx(2.0)
+
+
+def _world_velocity(cmd):
+    """The command's velocity in the world frame (x, y m/s, θ rad/s); force axes zero."""
+    c, s = math.cos(cmd.frame_yaw), math.sin(cmd.frame_yaw)
+    vf = [cmd.velocity[i] if cmd.selection[i] else 0.0 for i in (0, 1)]
+    return np.array([c * vf[0] - s * vf[1], s * vf[0] + c * vf[1], cmd.velocity[2]])
+
+
+@pytest.mark.parametrize(
+    ("source", "target", "pose"),
+    [
+        # The head's end face on the left corner B, its corner a on edge 4: let go of B.
+        ("B-ab+a-4", "a-4", (-0.0047, -0.0129, -0.3259, 0.0058)),
+        # The spindle side on d-5 only: bring the head's corner a onto edge 4.
+        ("d-5", "a-4+d-5", (0.0065, -0.0051, -0.2449, 0.0)),
+    ],
+)
+def test_local_geometric_command_opens_and_closes_the_right_gaps(source, target, pose):
+    g = TaskGeometry()
+    src, dst = ID[source], ID[target]
+    cmd = local_geometric_command(CAT, src, dst, pose, geometry=g, speed=0.005, press=2.0)
+    a, b = set(CAT.by_id(src).primitives), set(CAT.by_id(dst).primitives)
+    q = np.asarray(pose, float)
+    v = _world_velocity(cmd)
+    assert np.hypot(v[0], v[1]) <= 0.005 + 1e-12
+    moved = q + 0.01 * np.array([*v, 0.0])  # 10 ms of the commanded motion
+    d0, _ = g.distances(q[None])
+    d1, _ = g.distances(moved[None])
+    change = {p: float(d1[0, g.index[p]] - d0[0, g.index[p]]) for p in a | b}
+    for p in b - a:
+        assert change[p] < 0, p  # an added contact's gap closes
+    for p in a - b:
+        assert change[p] > 0, p  # a removed one's opens
+    # Kept contacts are pressed along their normal, force-controlled.
+    kept = a & b
+    assert (cmd.selection[0] == 0) == bool(kept)
+    if kept:
+        assert math.hypot(*cmd.force[:2]) == pytest.approx(2.0)
+
+
+def test_local_geometric_command_without_a_change_is_none():
+    q = (0.0, -0.08, 0.0, 0.0)
+    assert local_geometric_command(CAT, ID["a-4"], ID["a-4"], q) is None

@@ -8,7 +8,12 @@ from pydrake.systems.framework import DiagramBuilder
 
 from hds_pbd.contact.formations import load_spindle_catalogue
 from hds_pbd.control.command import TaskCommand
-from hds_pbd.control.synthesis import EventCommand, PathFollower, thin_path
+from hds_pbd.control.synthesis import (
+    EventCommand,
+    PathFollower,
+    local_geometric_command,
+    thin_path,
+)
 from hds_pbd.systems import ContactStateReplay
 from hds_pbd.systems.discrete_event_controller import HOLD, RELEASE, DiscreteEventController
 
@@ -109,6 +114,16 @@ def test_undemonstrated_event_gets_a_geometric_command():
     ec = dec.command_for(ID["no contact"], ID["a-4"])
     assert not ec.demonstrated and ec.command.selection == (1, 1, 1)
     assert dec.command_for(ID["no contact"], ID["a-4"]) is ec  # memoised
+    # With the sensed pose: the command from the contact geometry there, every update.
+    source, target = ID["B-ab+a-4"], ID["a-4"]
+    ctx = dec.CreateDefaultContext()
+    dec.GetInputPort("event_path").FixValue(ctx, AbstractValue.Make((source, target)))
+    dec.GetInputPort("formation").FixValue(ctx, AbstractValue.Make(source))
+    for pose in ([-0.0047, -0.0129, -0.3259, 0.0058], [-0.0040, -0.0120, -0.3000, 0.0058]):
+        dec.GetInputPort("spindle_pose").FixValue(ctx, pose)
+        _update(dec, ctx)
+        expected = local_geometric_command(CAT, source, target, pose)
+        assert dec.GetOutputPort("command").Eval(ctx) == expected
 
 
 def test_with_the_planner_in_a_diagram(tmp_path):

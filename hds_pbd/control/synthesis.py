@@ -419,6 +419,71 @@ def geometric_command(
     )
 
 
+def local_geometric_command(
+    catalogue: FormationCatalogue,
+    source: str,
+    target: str,
+    pose: Sequence[float],
+    *,
+    geometry: TaskGeometry | None = None,
+    speed: float = 0.005,
+    press: float = 2.0,
+) -> TaskCommand | None:
+    """A command for an undemonstrated event from the contact geometry at the sensed pose.
+
+    The event adds some primitives to ``source``'s, removes some, and keeps the rest
+    (against ``target``'s member set nearest ``source``'s). The velocity in (x, y, θ) is
+    the least-squares one that closes each added primitive's gap and opens each removed
+    one's at one unit rate, and changes the kept ones' distances as little as possible
+    (half the weight), from the distances' Jacobian at ``pose``; it is scaled to ``speed``
+    (m/s, yaw weighed by the spindle's half-length). The kept contacts are pressed with
+    ``press`` N along their mean normal, their directions force-controlled.
+
+    Parameters
+    ----------
+    catalogue
+        The formations.
+    source, target
+        The event's formations.
+    pose
+        Sensed spindle pose (x m, y m, θ rad, δ m), shape (4,).
+
+    Returns
+    -------
+    TaskCommand or None
+        ``None`` where the geometry gives no direction (no primitive changes, or the
+        Jacobian's rows cancel).
+    """
+    g = geometry or TaskGeometry()
+    a = set(catalogue.by_id(source).primitives)
+    form_b = catalogue.by_id(target)
+    members = [set(m) for m in (form_b.members or (form_b.primitives,))]
+    b = min(members, key=lambda m: (len(m ^ a), sorted(m)))
+    added, removed, kept = sorted(b - a), sorted(a - b), sorted(a & b)
+    changed = [p for p in (*added, *removed) if p in g.index]
+    if not changed:
+        return None
+    held = [p for p in kept if p in g.index]
+    q = np.asarray(pose, dtype=float)[:4]
+    rows = np.array([g.index[p] for p in (*changed, *held)])
+    scale = np.array([1.0, 1.0, g.half_length])
+    jac = g.jacobian(q, rows)[:, :3] / scale  # per C-space metre (yaw as arc length)
+    rate = np.array([-1.0 if p in added else 1.0 for p in changed] + [0.0] * len(held))
+    weight = np.array([1.0] * len(changed) + [0.5] * len(held))
+    u, *_ = np.linalg.lstsq(jac * weight[:, None], rate * weight, rcond=None)
+    norm = float(np.linalg.norm(u))
+    if not norm > 1e-9:
+        return None
+    v = u / norm * speed * np.array([1.0, 1.0, 1.0 / g.half_length])
+    normals = contact_normals(g, q, held)
+    yaw, fixed = constraint_frame(normals)
+    force = np.zeros(2)
+    if normals.size:
+        mean = normals.mean(0)
+        force = mean / max(float(np.linalg.norm(mean)), 1e-9) * press
+    return _command(yaw, fixed, v[:2], float(v[2]), force)
+
+
 def command_table(commands: Mapping[tuple[str, str], EventCommand]) -> list[dict]:
     """One JSON-ready row per event command (for reports and the DEC's config)."""
     rows = []

@@ -12,6 +12,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, Context, EventStatus, LeafSystem, State
 
 from hds_pbd.contact.formations import FormationCatalogue
+from hds_pbd.contact.geometry import TaskGeometry
 from hds_pbd.control.command import TaskCommand
 from hds_pbd.control.synthesis import (
     EventCommand,
@@ -19,6 +20,7 @@ from hds_pbd.control.synthesis import (
     PathFollower,
     followed_command,
     geometric_command,
+    local_geometric_command,
 )
 
 HOLD = TaskCommand()
@@ -97,7 +99,9 @@ class DiscreteEventController(LeafSystem):
         are issued unsteered.
     command (output, abstract :class:`~hds_pbd.control.command.TaskCommand`)
         u(t): the command of the event ``formation -> next planned state``; for an event
-        with no stored command, one from the two formations' geometry; :data:`RELEASE` at
+        with no stored command, one from the contact geometry at the sensed pose
+        (:func:`~hds_pbd.control.synthesis.local_geometric_command`; without a pose, a
+        line between the two formations' witness poses); :data:`RELEASE` at
         the goal; :data:`HOLD` without a plan. While the plan does not start at the
         current formation yet (the planner is a period behind the monitor), the previous
         command.
@@ -138,7 +142,8 @@ class DiscreteEventController(LeafSystem):
     stall_after_s
         When the steered motion has got no further for this long (s) with no event
         recognised and none left to take as made, it is a stall (see the ``stalls``
-        output); the clock then starts again.
+        output); the clock then starts again. An undemonstrated event's geometric motion
+        stalls when its event has not come in twice this time.
 
     Attributes
     ----------
@@ -178,6 +183,7 @@ class DiscreteEventController(LeafSystem):
             )
         self._stall_after_s = float(stall_after_s)
         self._fallback: dict[tuple[str, str], EventCommand] = {}
+        self._geometry = TaskGeometry()
         self.compute_time_s = 0.0
         self._formation = self.DeclareAbstractInputPort("formation", AbstractValue.Make(""))
         self._path = self.DeclareAbstractInputPort("event_path", AbstractValue.Make(()))
@@ -252,7 +258,15 @@ class DiscreteEventController(LeafSystem):
             stored = self.command_for(*acting)
             command = stored.command
             steered = False
-            if pose is not None and stored.aim is not None:
+            local = None
+            if acting not in self._commands and pose is not None and np.all(np.isfinite(pose)):
+                # Never demonstrated: from the contact geometry where the robot is.
+                local = local_geometric_command(
+                    self._catalogue, *acting, pose, geometry=self._geometry
+                )
+            if local is not None:
+                command = local
+            elif pose is not None and stored.aim is not None:
                 if np.all(np.isfinite(pose)):
                     steered = True
                     v, follow = self._follower.velocity(stored, pose, follow)
@@ -285,6 +299,10 @@ class DiscreteEventController(LeafSystem):
                     # here. Count it once (the clock restarts) for the planner to penalise.
                     stalls += 1
                     headway_at = t
+            elif local is not None and t - headway_at >= 2.0 * self._stall_after_s:
+                # A geometric motion has no trajectory to measure headway on: twice the time.
+                stalls += 1
+                headway_at = t
             value = DecState(
                 command, event, follow, step, arrived, acting, stalls, headway, headway_at
             )
