@@ -6,8 +6,14 @@ demonstration succeeds when it ends seated (formation 1) and its truth path show
 strategy's signature (:func:`hds_pbd.demonstrator.strategy_signature`).
 :func:`simulate_demonstrations` returns the recordings, for scoring a Process Monitor on them.
 
+Then it interprets the recordings as ``hds-pbd learn`` does (each ``--monitors`` in turn:
+Process Monitor -> state path, C-space lengths), and reports the wall time to interpret
+100 recordings (the set repeated up to 100), the per-sample accuracy, and how many state
+paths equal the ground-truth path.
+
 Usage: ``python scripts/bench_demonstrations.py [-n 50] [--seed0 1000] [--jobs 2]
-[--out DIR]``; ``--from DIR`` reports on recordings saved earlier with ``--out``.
+[--out DIR] [--monitors geometric,correlated]``; ``--from DIR`` reports on recordings saved
+earlier with ``--out``.
 """
 
 from __future__ import annotations
@@ -107,6 +113,47 @@ def report(recordings: list[Recording]) -> str:
     return "\n".join(lines)
 
 
+def interpretation(recordings: list[Recording], monitor: str, count: int = 100) -> str:
+    """Interpret ``count`` recordings (the set repeated) with ``monitor``; time and score.
+
+    The noise the monitor expects is the one each recording's header declares, as
+    ``hds-pbd learn`` reads it. Scores are over the distinct recordings.
+    """
+    import numpy as np
+
+    from hds_pbd.contact.monitor_api import run_monitor
+    from hds_pbd.contact.monitors import make_monitor
+    from hds_pbd.interpreter import interpret, truth_path
+
+    monitors: dict[str, object] = {}
+
+    def monitor_for(rec: Recording):
+        key = repr(rec.header.get("noise"))
+        if key not in monitors:
+            monitors[key] = make_monitor(monitor, rec.header.get("noise"))
+        return monitors[key]
+
+    for rec in recordings[:1]:
+        interpret(rec, monitor_for(rec))  # warm up (imports, caches)
+    work = [recordings[k % len(recordings)] for k in range(count)]
+    t0 = time.perf_counter()
+    paths = [[v.state for v in interpret(rec, monitor_for(rec))] for rec in work]
+    wall = time.perf_counter() - t0
+    scored = [(r, p) for r, p in zip(work[: len(recordings)], paths) if r.truth is not None]
+    equal = sum(p == truth_path(r) for r, p in scored)
+    right = total = 0
+    for rec, _ in scored:
+        labels = run_monitor(monitor_for(rec), rec.times, rec.poses, rec.forces)
+        right += int(np.sum(np.asarray(labels) == np.asarray(rec.truth)))
+        total += len(labels)
+    samples = sum(len(r) for r in work)
+    return (
+        f"interpret with {monitor}: {count} recordings in {wall:.1f} s wall "
+        f"({1e3 * wall / count:.0f} ms each, {1e6 * wall / samples:.0f} us per sample); "
+        f"accuracy {right / max(total, 1):.4f}, state path = truth {equal}/{len(scored)}"
+    )
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("-n", type=int, default=50, help="number of demonstrations")
@@ -116,11 +163,17 @@ def main() -> None:
     ap.add_argument(
         "--from", dest="source", type=Path, help="report on recordings saved with --out instead"
     )
+    ap.add_argument(
+        "--monitors", default="geometric", help="monitors to interpret with, comma-separated"
+    )
+    ap.add_argument("--count", type=int, default=100, help="recordings to interpret, timed")
     args = ap.parse_args()
     t0 = time.perf_counter()
     if args.source is not None:
         recs = [load_recording(p) for p in sorted(args.source.glob("demo_*.csv"))]
         print(report(recs))
+        for name in args.monitors.split(","):
+            print(interpretation(recs, name.strip(), args.count))
         return
     recs = simulate_demonstrations(args.n, seed0=args.seed0, jobs=args.jobs)
     wall = time.perf_counter() - t0
@@ -130,6 +183,8 @@ def main() -> None:
             save_recording(r, args.out / f"demo_{k:03d}.csv")
     print(report(recs))
     print(f"{len(recs)} demonstrations in {wall:.0f} s wall with {args.jobs} processes")
+    for name in args.monitors.split(","):
+        print(interpretation(recs, name.strip(), args.count))
 
 
 if __name__ == "__main__":
