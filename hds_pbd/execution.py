@@ -64,7 +64,8 @@ class ExecutionConfig:
     plant : str
         Plant scenario name in ``diagrams/plant.yaml`` (a ``scorbot`` one).
     monitor : str
-        ``"geometric"`` or ``"learned"``.
+        ``"geometric"``, ``"correlated"`` or ``"learned"`` (see
+        :func:`~hds_pbd.contact.monitors.make_monitor`).
     monitor_period_s, planner_period_s, dec_period_s, controller_period_s : float
         Update periods of the HDS blocks, s.
     speed_scale : float
@@ -82,6 +83,10 @@ class ExecutionConfig:
         The Discrete Event Controller's ``stall_after_s``: a commanded motion completed
         and held this long with no event counts as a failure of the planned event, and the
         planner replans with it penalised (``failure_factor``), s.
+    undemonstrated : str
+        How the Discrete Event Controller commands an event never demonstrated:
+        ``"local"`` (from the contact geometry at the sensed pose) or ``"witness"`` (a line
+        between the two formations' witness poses).
     max_force_n : float
         A sensed support force above this ends the run with ``excessive force``, N.
     exploration : bool
@@ -106,6 +111,7 @@ class ExecutionConfig:
     goal_hold_s: float = 1.0
     stuck_s: float = 12.0
     stall_s: float = 2.0
+    undemonstrated: str = "local"
     max_force_n: float = 40.0
     exploration: bool = False
     cost_model: str = "path-length"
@@ -126,9 +132,17 @@ class ExecutionConfig:
                 source,
                 field="failure_factor",
             )
-        if self.monitor not in ("geometric", "learned"):
+        if self.undemonstrated not in ("local", "witness"):
             raise InputError(
-                f"must be 'geometric' or 'learned', got {self.monitor!r}", source, field="monitor"
+                f"must be 'local' or 'witness', got {self.undemonstrated!r}",
+                source,
+                field="undemonstrated",
+            )
+        if self.monitor not in ("geometric", "correlated", "learned"):
+            raise InputError(
+                f"must be 'geometric', 'correlated' or 'learned', got {self.monitor!r}",
+                source,
+                field="monitor",
             )
         if self.cost_model not in ("path-length", "measured-time"):
             raise InputError(
@@ -443,7 +457,11 @@ def MakeExecutionDiagram(
     dec = builder.AddNamedSystem(
         "dec",
         DiscreteEventController(
-            commands, catalogue, period_s=config.dec_period_s, stall_after_s=config.stall_s
+            commands,
+            catalogue,
+            period_s=config.dec_period_s,
+            stall_after_s=config.stall_s,
+            undemonstrated=config.undemonstrated,
         ),
     )
     builder.Connect(dec.GetOutputPort("stalls"), epp.GetInputPort("stalls"))

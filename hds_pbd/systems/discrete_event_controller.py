@@ -144,6 +144,10 @@ class DiscreteEventController(LeafSystem):
         recognised and none left to take as made, it is a stall (see the ``stalls``
         output); the clock then starts again. An undemonstrated event's geometric motion
         stalls when its event has not come in twice this time.
+    undemonstrated
+        How an event with no stored command is commanded: ``"local"``, from the contact
+        geometry at the sensed pose each update; ``"witness"``, along the line between the
+        two formations' witness poses (:func:`~hds_pbd.control.synthesis.geometric_command`).
 
     Attributes
     ----------
@@ -162,6 +166,7 @@ class DiscreteEventController(LeafSystem):
         assume_after_s: float = 1.0,
         reach_m: float = math.inf,
         stall_after_s: float = 2.0,
+        undemonstrated: str = "local",
     ) -> None:
         super().__init__()
         if not period_s > 0:
@@ -182,6 +187,12 @@ class DiscreteEventController(LeafSystem):
                 f"DiscreteEventController stall_after_s must be > 0, got {stall_after_s!r}"
             )
         self._stall_after_s = float(stall_after_s)
+        if undemonstrated not in ("local", "witness"):
+            raise ValueError(
+                "DiscreteEventController undemonstrated must be 'local' or 'witness', "
+                f"got {undemonstrated!r}"
+            )
+        self._local = undemonstrated == "local"
         self._fallback: dict[tuple[str, str], EventCommand] = {}
         self._geometry = TaskGeometry()
         self.compute_time_s = 0.0
@@ -259,7 +270,12 @@ class DiscreteEventController(LeafSystem):
             command = stored.command
             steered = False
             local = None
-            if acting not in self._commands and pose is not None and np.all(np.isfinite(pose)):
+            if (
+                self._local
+                and acting not in self._commands
+                and pose is not None
+                and np.all(np.isfinite(pose))
+            ):
                 # Never demonstrated: from the contact geometry where the robot is.
                 local = local_geometric_command(
                     self._catalogue, *acting, pose, geometry=self._geometry
