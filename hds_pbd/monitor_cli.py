@@ -1,6 +1,7 @@
 """``hds-pbd monitor``: run a Process Monitor over a recorded time series and score it.
 
-``hds-pbd monitor RECORDING.csv [--monitor geometric|learned] [--noise FILE] [--json]``
+``hds-pbd monitor RECORDING.csv [--monitor geometric|correlated|learned] [--noise FILE]
+[--json]``
 prints the recognised state path (consecutive repeats merged) and its events; where the
 recording has a ``truth`` column, also the per-sample accuracy, the confusion table, the
 median event-detection delay and the missed and spurious event counts.
@@ -35,7 +36,7 @@ from hds_pbd.metrics import (
 )
 from hds_pbd.recording import Recording, load_recording
 
-MONITOR_KINDS = ("geometric", "learned")
+MONITOR_KINDS = ("geometric", "correlated", "learned")
 NOISE_KEYS = ("pose_std", "force_std")
 
 
@@ -299,8 +300,9 @@ def run_monitor_command(args: argparse.Namespace) -> str:
     Parameters
     ----------
     args
-        ``recording`` (path), ``monitor`` (``"geometric"`` or ``"learned"``), ``noise``
-        (path or ``None``), ``json`` (bool), and optionally ``window`` (s).
+        ``recording`` (path), ``monitor`` (``"geometric"``, ``"correlated"`` or
+        ``"learned"``), ``noise`` (path or ``None``), ``json`` (bool), and optionally
+        ``window`` (s).
 
     Raises
     ------
