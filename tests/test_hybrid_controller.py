@@ -22,7 +22,11 @@ from hds_pbd.control.controller_plant import (
     effort_limits,
     spindle_payload_inertia,
 )
-from hds_pbd.control.diagram import MakeHybridControlDiagram, torque_controlled
+from hds_pbd.control.diagram import (
+    MakeHybridControlDiagram,
+    intersample_damped,
+    torque_controlled,
+)
 from hds_pbd.control.hybrid import (
     HybridGains,
     HybridLaw,
@@ -227,11 +231,12 @@ def test_ports_and_sizes(controller):
         controller.get_output_port(i).get_name(): controller.get_output_port(i).size()
         for i in range(controller.num_output_ports())
     }
-    assert outputs == {"joint_torques": 5, "task_velocity": 3, "integrals": 6}
-    assert not controller.HasDirectFeedthrough(
-        controller.GetInputPort("scorbot_state").get_index(),
-        controller.GetOutputPort("joint_torques").get_index(),
-    )
+    assert outputs == {"joint_torques": 5, "task_velocity": 3, "integrals": 6, "desired_state": 10}
+    for output in ("joint_torques", "desired_state"):
+        assert not controller.HasDirectFeedthrough(
+            controller.GetInputPort("scorbot_state").get_index(),
+            controller.GetOutputPort(output).get_index(),
+        )
     np.testing.assert_array_equal(controller.effort_limits, [40.0, 60.0, 40.0, 10.0, 5.0])
     with pytest.raises(ValueError, match="period must be > 0"):
         HybridForceVelocityController(period=0.0)
@@ -322,9 +327,16 @@ def test_diagram_ports_and_refusals():
 # --- closed loop --------------------------------------------------------------------------
 
 
-def _simulate(scenario, command, duration, period=0.01):
+# The controller at the plant's step (explicit torques), and at the sensor rate of the
+# execution diagram (held torques, SAP's implicit damping between updates).
+CONTROLLER_PERIODS = pytest.mark.parametrize("controller_period", [0.001, 0.005])
+
+
+def _simulate(scenario, command, duration, period=0.01, controller_period=0.001):
     builder = DiagramBuilder()
-    diagram = builder.AddSystem(MakeHybridControlDiagram(scenario, command))
+    diagram = builder.AddSystem(
+        MakeHybridControlDiagram(scenario, command, period=controller_period)
+    )
     logs = {
         name: LogVectorOutput(diagram.GetOutputPort(name), builder, period)
         for name in (
@@ -343,11 +355,14 @@ def _simulate(scenario, command, duration, period=0.01):
     return t, {name: log.FindLog(context).data() for name, log in logs.items()}
 
 
-def test_free_space_velocity_tracking():
+@CONTROLLER_PERIODS
+def test_free_space_velocity_tracking(controller_period):
     """Every axis velocity-controlled, spindle clear of the supports: v tracks v_d."""
     scenario = load_plant_scenario("scorbot_weld")
     v_d = np.array([-0.04, 0.02, -0.2])
-    t, data = _simulate(scenario, TaskCommand(velocity=tuple(v_d)), 1.2)
+    t, data = _simulate(
+        scenario, TaskCommand(velocity=tuple(v_d)), 1.2, controller_period=controller_period
+    )
     settled = t >= 0.4
     v = data["controller.task_velocity"][:, settled]
     np.testing.assert_allclose(v.mean(axis=1), v_d, rtol=0.05)
@@ -359,7 +374,8 @@ def test_free_space_velocity_tracking():
     assert np.all(np.abs(data["controller.joint_torques"]) <= [[40], [60], [40], [10], [5]])
 
 
-def test_force_control_against_the_left_support_while_sliding():
+@CONTROLLER_PERIODS
+def test_force_control_against_the_left_support_while_sliding(controller_period):
     """The spindle, axis along y, pressed on the left support's inner face (lip and back
     blocks) under x force control, slides along the face in y under velocity control."""
     su, sp = DIMENSIONS.supports, DIMENSIONS.spindle
@@ -372,7 +388,7 @@ def test_force_control_against_the_left_support_while_sliding():
         (0.0, TaskCommand(selection=(0, 1, 1), force=(F_d, 0.0, 0.0))),
         (0.5, TaskCommand(selection=(0, 1, 1), velocity=(0.0, v_y, 0.0), force=(F_d, 0.0, 0.0))),
     ]
-    t, data = _simulate(scenario, schedule, 1.5)
+    t, data = _simulate(scenario, schedule, 1.5, controller_period=controller_period)
     left = data["sensors.left_support_force"]
     right = data["sensors.right_support_force"]
     v = data["controller.task_velocity"]
@@ -390,7 +406,8 @@ def test_force_control_against_the_left_support_while_sliding():
     assert pose[1, -1] - pose[1, t.searchsorted(0.5)] == pytest.approx(v_y * 1.0, rel=0.1)
 
 
-def test_a_blocked_velocity_axis_pushes_with_a_bounded_force():
+@CONTROLLER_PERIODS
+def test_a_blocked_velocity_axis_pushes_with_a_bounded_force(controller_period):
     """Velocity control into the left support's face: the push settles at
     K_v |v_d| + K_p · limit (the velocity integral saturates), here 300·0.01 + 3000·0.003."""
     su, sp = DIMENSIONS.supports, DIMENSIONS.spindle
@@ -400,7 +417,9 @@ def test_a_blocked_velocity_axis_pushes_with_a_bounded_force():
     )
     gains = HybridGains()
     v_d = -0.01
-    t, data = _simulate(scenario, TaskCommand(velocity=(v_d, 0.0, 0.0)), 1.0)
+    t, data = _simulate(
+        scenario, TaskCommand(velocity=(v_d, 0.0, 0.0)), 1.0, controller_period=controller_period
+    )
     expected = (
         gains.velocity[0] * v_d - gains.velocity_integral[0] * (gains.velocity_integral_limit[0])
     )
@@ -435,3 +454,46 @@ def test_the_controller_sums_the_wall_time_of_its_updates():
     _fixed_inputs(controller, context, np.zeros(10))
     _update(controller, context)
     assert controller.compute_time_s > 0.0
+
+
+def test_a_controller_slower_than_the_step_gets_implicit_damping_between_updates():
+    """At 5 ms the diagram holds the sampled state on the plant's desired-state input and the
+    actuators are a pure damper (kp = 0, kd = the law's velocity-mode joint damping's
+    diagonal); at the 1 ms step the controller owns the torques alone (gains zero)."""
+    from pydrake.multibody.tree import JointActuatorIndex
+
+    scenario = load_plant_scenario("scorbot_weld")
+    controller = HybridForceVelocityController(period=0.005)
+    kd = controller.intersample_damping()
+    assert kd.shape == (5,) and np.all(kd > np.asarray(HybridGains().joint_damping))
+    for period in (0.005, 0.001):
+        diagram = MakeHybridControlDiagram(scenario, TaskCommand(), period=period)
+        plant = diagram.GetSubsystemByName("plant")
+        arm = plant.GetModelInstanceByName(ARM_INSTANCE)
+        actuators = [plant.get_joint_actuator(JointActuatorIndex(i)) for i in range(5)]
+        wired = plant.get_desired_state_input_port(arm).HasValue(
+            plant.GetMyContextFromRoot(diagram.CreateDefaultContext())
+        )
+        if period == 0.005:
+            gains = [a.get_controller_gains() for a in actuators]
+            np.testing.assert_array_equal([g.p for g in gains], 0.0)
+            np.testing.assert_allclose([g.d for g in gains], kd)
+            assert wired
+        else:
+            # Zero gains: the actuators are pure torque inputs (no PD, desired state unwired).
+            assert not any(a.has_controller() for a in actuators) or all(
+                a.get_controller_gains().d == 0.0 for a in actuators
+            )
+            assert not wired
+    with pytest.raises(ValueError, match="intersample damping needs 5 finite values"):
+        intersample_damped(scenario, [1.0])
+
+
+def test_the_controller_holds_the_state_it_sampled():
+    controller = HybridForceVelocityController(period=0.005)
+    context = controller.CreateDefaultContext()
+    q = solve_spindle_ik(*DIMENSIONS.start_pose[:3], DIMENSIONS)
+    x = np.concatenate([q, [0.01, -0.02, 0.03, 0.0, 0.1]])
+    _fixed_inputs(controller, context, x)
+    _update(controller, context)
+    np.testing.assert_array_equal(controller.GetOutputPort("desired_state").Eval(context), x)

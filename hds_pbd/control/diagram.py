@@ -22,7 +22,7 @@ from hds_pbd.plant.config import PlantScenario
 from hds_pbd.plant.dimensions import DIMENSIONS, TaskDimensions
 from hds_pbd.systems.hybrid_controller import HybridForceVelocityController, TaskCommandSchedule
 
-__all__ = ["MakeHybridControlDiagram", "torque_controlled"]
+__all__ = ["MakeHybridControlDiagram", "intersample_damped", "torque_controlled"]
 
 
 def torque_controlled(scenario: PlantScenario) -> PlantScenario:
@@ -36,6 +36,20 @@ def torque_controlled(scenario: PlantScenario) -> PlantScenario:
     return dc.replace(scenario, arm=arm)
 
 
+def intersample_damped(scenario: PlantScenario, damping: Sequence[float]) -> PlantScenario:
+    """The scenario with the arm's actuators a pure implicit damper, gravity compensation off.
+
+    ``kp = 0``, ``kd = damping`` (N·m·s/rad, base to roll): with the desired-state input
+    holding the controller's sampled state (q_k, q̇_k), SAP adds ``−kd (q̇ − q̇_k)`` to the
+    actuation input (the controller's torques), within the effort limits.
+    """
+    kd = [float(d) for d in damping]
+    if len(kd) != 5 or not all(np.isfinite(kd)) or min(kd) < 0:
+        raise ValueError(f"intersample damping needs 5 finite values >= 0, got {damping!r}")
+    arm = dc.replace(scenario.arm, kp=[0.0] * 5, kd=kd, gravity_compensation=False)
+    return dc.replace(scenario, arm=arm)
+
+
 def MakeHybridControlDiagram(
     scenario: PlantScenario,
     command: TaskCommand | Sequence[tuple[float, TaskCommand]] | None,
@@ -46,6 +60,7 @@ def MakeHybridControlDiagram(
     dims: TaskDimensions = DIMENSIONS,
     plant_dims: TaskDimensions | None = None,
     pose_bias: Sequence[float] | None = None,
+    intersample_damping: bool | None = None,
 ) -> Diagram:
     """Plant (Scorbot holding the spindle) + sensors + hybrid force-velocity controller.
 
@@ -53,7 +68,8 @@ def MakeHybridControlDiagram(
     ----------
     scenario : PlantScenario
         A ``"scorbot"`` scenario; the arm's PD gains and gravity compensation are turned off
-        (:func:`torque_controlled`) so that the controller owns the joint torques.
+        (:func:`torque_controlled`) so that the controller owns the joint torques, or, with
+        the inter-sample damping, replaced by a pure damping (:func:`intersample_damped`).
     command : TaskCommand, sequence of (float, TaskCommand), or None
         A constant command (system ``"command"``), a schedule of (start time s, command)
         (:class:`~hds_pbd.systems.hybrid_controller.TaskCommandSchedule`), or ``None``: the
@@ -62,6 +78,13 @@ def MakeHybridControlDiagram(
         Controller gains (default :class:`HybridGains`).
     period : float
         Controller update period, s.
+    intersample_damping : bool, optional
+        Wire the controller's sampled state to the plant's desired-state input, the
+        actuators' PD being the damping ``controller.intersample_damping()`` (see
+        :mod:`hds_pbd.systems.hybrid_controller`): the law's torque at each update, SAP's
+        implicit damping of the velocity change between updates. Default: on when
+        ``period`` is longer than the plant's time step (a controller at the step has no
+        inter-sample motion to damp).
     meshcat : pydrake.geometry.Meshcat, optional
         Adds the scene and contact visualization.
     dims : TaskDimensions
@@ -89,14 +112,22 @@ def MakeHybridControlDiagram(
         raise ValueError(
             f"MakeHybridControlDiagram needs a 'scorbot' scenario, got {scenario.kind!r}"
         )
-    scenario = torque_controlled(scenario)
+    if intersample_damping is None:
+        intersample_damping = period > 1.5 * scenario.plant_config.time_step
+    controller = HybridForceVelocityController(gains, period=period, dims=dims)
+    if intersample_damping:
+        scenario = intersample_damped(scenario, controller.intersample_damping())
+    else:
+        scenario = torque_controlled(scenario)
     builder = DiagramBuilder()
     plant, scene_graph = MakeScorbotSpindlePlant(scenario, builder, plant_dims or dims)
     arm = plant.GetModelInstanceByName(ARM_INSTANCE)
     pose, force = AddSpindleSensors(scenario, builder, plant)
-    controller = builder.AddNamedSystem(
-        "controller", HybridForceVelocityController(gains, period=period, dims=dims)
-    )
+    builder.AddNamedSystem("controller", controller)
+    if intersample_damping:
+        builder.Connect(
+            controller.GetOutputPort("desired_state"), plant.get_desired_state_input_port(arm)
+        )
     builder.Connect(plant.get_state_output_port(arm), controller.GetInputPort("scorbot_state"))
     builder.Connect(
         force.GetOutputPort("left_force"), controller.GetInputPort("left_support_force")

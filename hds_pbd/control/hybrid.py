@@ -110,7 +110,9 @@ class HybridGains:
 
     Notes
     -----
-    The defaults suit the Scorbot holding the spindle at a 1 ms (or 2 ms) update. Apparent
+    The defaults suit the Scorbot holding the spindle at a 1 ms (or 2 ms) update, and at
+    5 ms with SAP's implicit damping between updates (:mod:`hds_pbd.systems.
+    hybrid_controller`; explicit alone, the velocity axes' damping is unstable at 5 ms). Apparent
     task-space inertias near the start pose (diagonal of (J M⁻¹ Jᵀ)⁻¹) are about x 3–4 kg,
     y 0.8 kg, z 4 kg, yaw 0.018 kg·m², tilt 0.04 kg·m²; every explicit gain keeps
     gain·h/inertia (damping) and gain·h²/inertia (stiffness) well below 1. Velocity axes:

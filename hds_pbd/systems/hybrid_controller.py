@@ -5,6 +5,14 @@ Jacobian, the task velocity, the spindle's attitude and the gravity torques, com
 own contact-free model of the arm (:func:`~hds_pbd.control.controller_plant.
 MakeScorbotControllerPlant`), and holds the result like a digital controller: one periodic
 discrete update per period computes the torques, which the output holds until the next one.
+
+It also holds the arm state it sampled (``desired_state``). Wired to the plant's desired-state
+input with the actuators' PD gains ``kp = 0``, ``kd = intersample_damping()``
+(:func:`~hds_pbd.control.diagram.MakeHybridControlDiagram` does this when the controller's
+period is longer than the plant's step), the plant applies the held torques plus
+``−K_d (q̇ − q̇_k)``, SAP's implicit damping of the velocity change since the sample: the law's
+torque at each sample, and between samples a damping the discrete solver treats implicitly,
+so that the law's stiff damping terms stay stable at a period of a few steps.
 """
 
 from __future__ import annotations
@@ -22,6 +30,7 @@ from hds_pbd.control.command import TaskCommand
 from hds_pbd.control.controller_plant import MakeScorbotControllerPlant, effort_limits
 from hds_pbd.control.hybrid import TASK_TWIST, HybridGains, HybridLaw
 from hds_pbd.plant.dimensions import DIMENSIONS, TaskDimensions
+from hds_pbd.plant.kinematics import solve_spindle_ik
 
 __all__ = ["HybridForceVelocityController", "TaskCommandSchedule"]
 
@@ -41,6 +50,7 @@ class HybridForceVelocityController(LeafSystem):
         - joint_torques
         - integrals
         - task_velocity
+        - desired_state
 
     Ports
     -----
@@ -57,10 +67,13 @@ class HybridForceVelocityController(LeafSystem):
         The integrators (discrete state, below).
     task_velocity (output, vector (3,))
         (v_x m/s, v_y m/s, ω_z rad/s) of the spindle frame, world, from J q̇ (for logging).
+    desired_state (output, vector (10,))
+        The arm state (q rad, q̇ rad/s) the last update sampled, held: the desired state of
+        the plant's actuator PD when the inter-sample damping is on (module docstring).
 
     Discrete state: group 0, τ (5, N·m); group 1, ∫(v_d − v) dt (3, task frame: m, m, rad)
-    then ∫(F_d − F) dt (3, task frame: N·s, N·s, N·m·s). Both outputs are the state itself
-    (no Python call per step).
+    then ∫(F_d − F) dt (3, task frame: N·s, N·s, N·m·s); group 2, the sampled arm state (10).
+    The state outputs are the state itself (no Python call per step).
 
     Parameters
     ----------
@@ -104,6 +117,8 @@ class HybridForceVelocityController(LeafSystem):
         self._origin = np.zeros(3)  # the Jacobian's point: the spindle frame's origin
         self._limits = effort_limits(self._plant)
         self._law = HybridLaw(self._gains, self._limits, self._z_ref, self._period)
+        self._dims = dims
+        self._start_pose = tuple(dims.start_pose)
 
         self._state = self.DeclareVectorInputPort("scorbot_state", 10)
         self._left = self.DeclareVectorInputPort("left_support_force", 2)
@@ -111,9 +126,11 @@ class HybridForceVelocityController(LeafSystem):
         self._command = self.DeclareAbstractInputPort("command", AbstractValue.Make(TaskCommand()))
         self._tau_index = self.DeclareDiscreteState(5)
         self._int_index = self.DeclareDiscreteState(6)
+        self._sample_index = self.DeclareDiscreteState(10)
         self.DeclareStateOutputPort("joint_torques", self._tau_index)
         self.DeclareStateOutputPort("integrals", self._int_index)
         self.DeclareVectorOutputPort("task_velocity", 3, self._calc_task_velocity)
+        self.DeclareStateOutputPort("desired_state", self._sample_index)
         self.DeclareInitializationDiscreteUpdateEvent(self._update)
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._update)
         self.DeclareForcedDiscreteUpdateEvent(self._update)  # one update on request (tests)
@@ -132,6 +149,27 @@ class HybridForceVelocityController(LeafSystem):
     def effort_limits(self) -> np.ndarray:
         """Effort limits, base to roll, shape (5,), N·m."""
         return self._limits.copy()
+
+    def intersample_damping(self, q: np.ndarray | None = None) -> np.ndarray:
+        """Joint damping for the plant's actuator PD between updates, shape (5,), N·m·s/rad.
+
+        The diagonal of the joint damping the law applies with every planar axis under
+        velocity control, ``Jᵀ diag(d_tilt, d_tilt, K_v,θ, K_v,x, K_v,y, d_z) J + D_q``, at
+        the joint positions ``q`` (default the task's start pose).
+
+        Parameters
+        ----------
+        q : numpy.ndarray, shape (5,), optional
+            Joint positions, rad.
+        """
+        if q is None:
+            pose = self._start_pose
+            q = solve_spindle_ik(pose[0], pose[1], pose[2], self._dims)
+        J, _ = self._kinematics(np.asarray(q, dtype=float))
+        g = self._gains
+        k_v = g.arrays.k_v
+        d = np.array([g.tilt_damping, g.tilt_damping, k_v[2], k_v[0], k_v[1], g.z_damping])
+        return np.einsum("ij,i,ij->j", J, d, J) + g.arrays.d_q
 
     def _kinematics(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """J (6, 5) of the spindle frame (ω then v, world) and X_WS as [R | p] (3, 4), at the
@@ -170,6 +208,7 @@ class HybridForceVelocityController(LeafSystem):
         )
         discrete_state.set_value(self._tau_index, tau)
         discrete_state.set_value(self._int_index, integrals)
+        discrete_state.set_value(self._sample_index, x)
         return EventStatus.Succeeded()
 
     def _calc_task_velocity(self, context: Context, output: BasicVector) -> None:
