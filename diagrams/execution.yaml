@@ -7,7 +7,7 @@ default:
   monitor_period_s: 0.005
   planner_period_s: 0.005
   dec_period_s: 0.005
-  controller_period_s: 0.001
+  controller_period_s: 0.005
   speed_scale: 0.5
   time_limit_s: 40.0
   goal_hold_s: 1.0

@@ -94,7 +94,7 @@ class ExecutionConfig:
     monitor_period_s: float = 0.005
     planner_period_s: float = 0.005
     dec_period_s: float = 0.005
-    controller_period_s: float = 0.001
+    controller_period_s: float = 0.005
     speed_scale: float = 0.5
     time_limit_s: float = 40.0
     goal_hold_s: float = 1.0

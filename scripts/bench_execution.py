@@ -10,11 +10,12 @@ contact:
 * ``bare plant``: the same plant under its own joint PD (SAP's implicit PD, gravity
   compensation) replaying those joint positions, so that it makes the same contacts; no
   Python system but the (unread) sensors.
-* ``--split`` adds ``torque replay``: the execution's plant (no joint PD) driven open loop
-  by the arm torques an untimed execution recorded at every step, a zero-order hold; it
-  retraces the execution exactly (the largest joint deviation is printed). Its speed is
-  the closed loop's physics without the Python systems: execution vs torque replay is the
-  Python systems' cost, torque replay vs bare plant that of explicit vs implicit torques.
+* ``--split`` adds ``input replay``: the execution's plant (its actuator gains, no gravity
+  compensation) driven open loop by the arm inputs an untimed execution recorded at every
+  step (torques and, when the controller wires it, the PD's desired state), zero-order
+  holds; it retraces the execution exactly (the largest joint deviation is printed). Its
+  speed is the closed loop's physics without the Python systems: execution vs input replay
+  is the Python systems' cost, input replay vs bare plant that of the arm's actuation.
 
 RTF = simulated s / wall s of ``Simulator.AdvanceTo``; best of ``--repeats`` (the variants
 take turns in every repeat, so that a change of machine load hits both). The issue's
@@ -99,15 +100,15 @@ def run_execution(
     }
 
 
-def record_execution(
-    learned, disposition: str, duration: float, controller_period: float
-) -> dict[int, tuple[np.ndarray, np.ndarray]]:
-    """The execution's arm torques and joint positions after every step (untimed).
+def record_execution(learned, disposition: str, duration: float, controller_period: float) -> dict:
+    """The execution's arm inputs and joint positions after every step (untimed).
 
     Returns
     -------
     dict
-        Step index k -> (τ applied over step k, N·m, shape (5,); q at k·h, rad, shape (5,)).
+        ``steps``: step index k -> (τ on the actuation input over step k, N·m, (5,); the
+        desired state over step k, (10,), or None when unwired; q at k·h, rad, (5,)).
+        ``kd``: the arm actuators' PD damping, N·m·s/rad (zeros: pure torque actuators).
         One ``AdvanceTo``: chunk ends off the event grid would add zero-length steps.
     """
     config = load_execution_config(controller_period_s=controller_period)
@@ -116,12 +117,16 @@ def record_execution(
     mbp = h.robot.GetSubsystemByName("plant")
     arm = mbp.GetModelInstanceByName(ARM_INSTANCE)
     actuation = mbp.get_actuation_input_port(arm)
-    steps: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+    desired = mbp.get_desired_state_input_port(arm)
+    actuators = [mbp.get_joint_actuator(i) for i in mbp.GetJointActuatorIndices(arm)]
+    kd = np.array([a.get_controller_gains().d if a.has_controller() else 0.0 for a in actuators])
+    steps: dict[int, tuple] = {}
 
     def record(root) -> EventStatus:
         ctx = mbp.GetMyContextFromRoot(root)
         steps[round(root.get_time() / STEP)] = (
             np.array(actuation.Eval(ctx)),
+            np.array(desired.Eval(ctx)) if desired.HasValue(ctx) else None,
             mbp.GetPositions(ctx, arm).copy(),
         )
         return EventStatus.Succeeded()
@@ -129,7 +134,7 @@ def record_execution(
     sim.set_monitor(record)
     sim.Initialize()
     sim.AdvanceTo(duration)
-    return steps
+    return {"steps": steps, "kd": kd}
 
 
 def run_bare(times: np.ndarray, q: np.ndarray, duration: float) -> dict:
@@ -148,25 +153,34 @@ def run_bare(times: np.ndarray, q: np.ndarray, duration: float) -> dict:
     return {"rtf": duration / (time.perf_counter() - start)}
 
 
-def run_torque_replay(steps: dict[int, tuple[np.ndarray, np.ndarray]], duration: float) -> dict:
-    """The execution's plant (no joint PD, no gravity compensation) driven open loop by the
-    execution's recorded arm torques (a zero-order hold at the step): the physics of the
-    closed loop without any Python system but the (unread) sensors."""
-    from hds_pbd.control.diagram import torque_controlled
+def _held(ks: list[int], values: list[np.ndarray]) -> TrajectorySource:
+    """A zero-order hold of step k's value over step k. Breaks half a step early, so that the
+    plant's update at k·h reads step k's value whichever way k·h rounds; the last is held."""
+    times = np.append(np.array(ks) * STEP - 0.5 * STEP, ks[-1] * STEP + 1.0)
+    times[0] = 0.0
+    data = np.array([*values, values[-1]]).T
+    return TrajectorySource(PiecewisePolynomial.ZeroOrderHold(times, data))
 
-    scenario = torque_controlled(
-        dc.replace(load_plant_scenario("scorbot_weld"), initial_pose=list(DIMENSIONS.start_pose))
-    )
+
+def run_torque_replay(record: dict, duration: float) -> dict:
+    """The execution's plant (gravity compensation off, the execution's actuator gains)
+    driven open loop by the execution's recorded arm inputs (torques and, when wired, the
+    PD's desired state): the physics of the closed loop without any Python system but the
+    (unread) sensors."""
+    from hds_pbd.control.diagram import intersample_damped, torque_controlled
+
+    base = dc.replace(load_plant_scenario("scorbot_weld"), initial_pose=list(DIMENSIONS.start_pose))
+    steps, kd = record["steps"], record["kd"]
+    ks = sorted(steps)
+    wired = steps[ks[0]][1] is not None
+    scenario = intersample_damped(base, kd) if wired else torque_controlled(base)
     builder = DiagramBuilder()
     plant = builder.AddSystem(MakeSpindlePlantDiagram(scenario))
-    ks = sorted(steps)
-    # Breaks half a step early, so that the plant's update at k·h reads step k's torque
-    # whichever way k·h rounds; the last value is held.
-    times = np.append(np.array(ks) * STEP - 0.5 * STEP, ks[-1] * STEP + 1.0)
-    values = np.array([steps[k][0] for k in ks] + [steps[ks[-1]][0]]).T
-    times[0] = 0.0
-    source = builder.AddSystem(TrajectorySource(PiecewisePolynomial.ZeroOrderHold(times, values)))
-    builder.Connect(source.get_output_port(), plant.GetInputPort("plant.actuation"))
+    torques = builder.AddSystem(_held(ks, [steps[k][0] for k in ks]))
+    builder.Connect(torques.get_output_port(), plant.GetInputPort("plant.actuation"))
+    if wired:
+        desired = builder.AddSystem(_held(ks, [steps[k][1] for k in ks]))
+        builder.Connect(desired.get_output_port(), plant.GetInputPort("plant.desired_state"))
     diagram = builder.Build()
     sim = Simulator(diagram)
     sim.Initialize()
@@ -178,7 +192,7 @@ def run_torque_replay(steps: dict[int, tuple[np.ndarray, np.ndarray]], duration:
         start = time.perf_counter()
         sim.AdvanceTo(k * STEP)
         wall += time.perf_counter() - start
-        drift = max(drift, float(np.max(np.abs(mbp.GetPositions(pc, arm) - steps[k][1]))))
+        drift = max(drift, float(np.max(np.abs(mbp.GetPositions(pc, arm) - steps[k][2]))))
     return {"rtf": duration / wall, "drift": drift}
 
 
@@ -189,12 +203,15 @@ def main() -> None:
     parser.add_argument("--disposition", default="time", help="whose path is executed")
     parser.add_argument("--render", action="store_true", help="write diagrams/execution.svg")
     parser.add_argument(
-        "--controller-period", type=float, default=0.001, help="hybrid controller period, s"
+        "--controller-period",
+        type=float,
+        default=load_execution_config().controller_period_s,
+        help="hybrid controller period, s (default the execution scenario's)",
     )
     parser.add_argument(
         "--split",
         action="store_true",
-        help="also replay the execution's joint torques open loop into the bare plant",
+        help="also replay the execution's arm inputs open loop into its plant",
     )
     args = parser.parse_args()
     learned = learn_from_recordings()
@@ -225,10 +242,10 @@ def main() -> None:
     print(f"{'execution diagram (HDS loop)':<44} {ex['rtf']:6.2f} {ex['rtf'] / bare['rtf']:6.2f}")
     if args.split:
         tq = max(runs["torque"], key=lambda r: r["rtf"])
-        label = "bare plant, the execution's torques open loop"
+        label = "the execution's plant inputs open loop"
         print(f"{label:<44} {tq['rtf']:6.2f} {tq['rtf'] / bare['rtf']:6.2f}")
         print(
-            f"  (torque replay's largest joint deviation from the execution: {tq['drift']:.2e} rad)"
+            f"  (input replay's largest joint deviation from the execution: {tq['drift']:.2e} rad)"
         )
     share = ", ".join(f"{k} {v / ex['wall']:.0%}" for k, v in ex["compute"].items())
     print(f"share of the execution's wall time: {share}")
