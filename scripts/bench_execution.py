@@ -21,8 +21,10 @@ RTF = simulated s / wall s of ``Simulator.AdvanceTo``; best of ``--repeats`` (th
 take turns in every repeat, so that a change of machine load hits both). The issue's
 targets: execution RTF >= 1.0, and >= 0.60 of the bare plant's.
 
-Usage: ``python scripts/bench_execution.py [--duration 8] [--repeats 2]
-[--disposition time] [--render] [--split]`` (``--render`` also writes ``diagrams/execution.svg``).
+Usage: ``python scripts/bench_execution.py [--duration 8] [--repeats 2] [--split]
+[--disposition time] [--render] [--compare-period 0.001]`` (``--render`` also writes
+``diagrams/execution.svg``; ``--compare-period`` adds the execution with the controller at
+another period, in the same run).
 """
 
 from __future__ import annotations
@@ -213,9 +215,15 @@ def main() -> None:
         action="store_true",
         help="also replay the execution's arm inputs open loop into its plant",
     )
+    parser.add_argument(
+        "--compare-period",
+        type=float,
+        default=None,
+        help="also run the execution with the controller at this period, s (e.g. 0.001)",
+    )
     args = parser.parse_args()
     learned = learn_from_recordings()
-    runs: dict[str, list[dict]] = {"execution": [], "bare": [], "torque": []}
+    runs: dict[str, list[dict]] = {"execution": [], "bare": [], "torque": [], "compare": []}
     if args.split:
         rec = record_execution(learned, args.disposition, args.duration, args.controller_period)
     for k in range(max(1, args.repeats)):
@@ -230,6 +238,10 @@ def main() -> None:
         runs["bare"].append(run_bare(ex["times"], ex["q"], args.duration))
         if args.split:
             runs["torque"].append(run_torque_replay(rec, args.duration))
+        if args.compare_period is not None:
+            runs["compare"].append(
+                run_execution(learned, args.disposition, args.duration, False, args.compare_period)
+            )
     ex = max(runs["execution"], key=lambda r: r["rtf"])
     bare = max(runs["bare"], key=lambda r: r["rtf"])
     print(
@@ -247,6 +259,10 @@ def main() -> None:
         print(
             f"  (input replay's largest joint deviation from the execution: {tq['drift']:.2e} rad)"
         )
+    if args.compare_period is not None:
+        cp = max(runs["compare"], key=lambda r: r["rtf"])
+        label = f"execution, controller every {args.compare_period * 1e3:g} ms"
+        print(f"{label:<44} {cp['rtf']:6.2f} {cp['rtf'] / bare['rtf']:6.2f}")
     share = ", ".join(f"{k} {v / ex['wall']:.0%}" for k, v in ex["compute"].items())
     print(f"share of the execution's wall time: {share}")
     print("targets: execution RTF >= 1.0; ratio >= 0.60")
