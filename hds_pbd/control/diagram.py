@@ -106,7 +106,9 @@ def MakeHybridControlDiagram(
         ``sensors.right_support_force`` (2), ``truth.spindle_pose`` (4),
         ``controller.joint_torques`` (5), ``controller.task_velocity`` (3),
         ``controller.integrals`` (6), ``plant.scorbot_state`` (10), ``plant.state``,
-        ``plant.contact_results``.
+        ``plant.contact_results``. ``controller.joint_torques`` is the law's torque held
+        from the last update; with the inter-sample damping the arm also gets
+        ``−kd (q̇ − q̇_k)`` from its actuators' PD.
     """
     if scenario.kind != "scorbot":
         raise ValueError(
