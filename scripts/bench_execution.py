@@ -18,7 +18,8 @@ contact:
   is the Python systems' cost, input replay vs bare plant that of the arm's actuation.
 
 RTF = simulated s / wall s of ``Simulator.AdvanceTo``; best of ``--repeats`` (the variants
-take turns in every repeat, so that a change of machine load hits both). The issue's
+take turns in every repeat, so that a change of machine load hits both). RTFcpu is the same
+with the process's CPU time, steadier than wall time on a loaded machine. The issue's
 targets: execution RTF >= 1.0, and >= 0.60 of the bare plant's.
 
 Usage: ``python scripts/bench_execution.py [--duration 8] [--repeats 2] [--split]
@@ -78,17 +79,19 @@ def run_execution(
     mc = h.monitor.GetMyContextFromRoot(sim.get_context())
     state = h.robot.GetOutputPort("plant.scorbot_state")
     times, qs = [0.0], [np.array(state.Eval(rc))[:5]]
-    wall = 0.0
+    wall = cpu = 0.0
     t = 0.0
     while t < duration - 1e-9:
         t = min(t + 0.01, duration)
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         sim.AdvanceTo(t)
         wall += time.perf_counter() - start
+        cpu += time.process_time() - start_cpu
         times.append(t)
         qs.append(np.array(state.Eval(rc))[:5])
     return {
         "rtf": duration / wall,
+        "rtf_cpu": duration / cpu,
         "times": np.array(times),
         "q": np.array(qs).T,
         "formation": h.monitor.GetOutputPort("formation").Eval(mc),
@@ -150,9 +153,12 @@ def run_bare(times: np.ndarray, q: np.ndarray, duration: float) -> dict:
     builder.Connect(source.get_output_port(), plant.GetInputPort("plant.desired_state"))
     sim = Simulator(builder.Build())
     sim.Initialize()
-    start = time.perf_counter()
+    start, start_cpu = time.perf_counter(), time.process_time()
     sim.AdvanceTo(duration)
-    return {"rtf": duration / (time.perf_counter() - start)}
+    return {
+        "rtf": duration / (time.perf_counter() - start),
+        "rtf_cpu": duration / (time.process_time() - start_cpu),
+    }
 
 
 def _held(ks: list[int], values: list[np.ndarray]) -> TrajectorySource:
@@ -189,13 +195,14 @@ def run_torque_replay(record: dict, duration: float) -> dict:
     mbp = plant.GetSubsystemByName("plant")
     arm = mbp.GetModelInstanceByName(ARM_INSTANCE)
     pc = mbp.GetMyContextFromRoot(sim.get_context())
-    wall, drift = 0.0, 0.0
+    wall = cpu = drift = 0.0
     for k in range(10, ks[-1] + 1, 10):
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         sim.AdvanceTo(k * STEP)
         wall += time.perf_counter() - start
+        cpu += time.process_time() - start_cpu
         drift = max(drift, float(np.max(np.abs(mbp.GetPositions(pc, arm) - steps[k][2]))))
-    return {"rtf": duration / wall, "drift": drift}
+    return {"rtf": duration / wall, "rtf_cpu": duration / cpu, "drift": drift}
 
 
 def main() -> None:
@@ -249,20 +256,25 @@ def main() -> None:
         f"start (reached formation {ex['formation']}), 1 ms step, hydroelastic, controller "
         f"every {args.controller_period * 1e3:g} ms, best of {max(1, args.repeats)}"
     )
-    print(f"{'variant':<44} {'RTF':>6} {'ratio':>6}")
-    print(f"{'bare plant (joint PD replaying the same motion)':<44} {bare['rtf']:6.2f} {1:6.2f}")
-    print(f"{'execution diagram (HDS loop)':<44} {ex['rtf']:6.2f} {ex['rtf'] / bare['rtf']:6.2f}")
-    if args.split:
-        tq = max(runs["torque"], key=lambda r: r["rtf"])
-        label = "the execution's plant inputs open loop"
-        print(f"{label:<44} {tq['rtf']:6.2f} {tq['rtf'] / bare['rtf']:6.2f}")
+    print(f"{'variant':<44} {'RTF':>6} {'ratio':>6} {'RTFcpu':>7} {'ratio':>6}")
+
+    def row(label: str, key: str) -> None:
+        r = max(runs[key], key=lambda r: r["rtf"])
+        c = max(runs[key], key=lambda r: r["rtf_cpu"])["rtf_cpu"]
         print(
-            f"  (input replay's largest joint deviation from the execution: {tq['drift']:.2e} rad)"
+            f"{label:<44} {r['rtf']:6.2f} {r['rtf'] / bare['rtf']:6.2f} "
+            f"{c:7.2f} {c / bare_cpu:6.2f}"
         )
+
+    bare_cpu = max(r["rtf_cpu"] for r in runs["bare"])
+    row("bare plant (joint PD replaying the same motion)", "bare")
+    row("execution diagram (HDS loop)", "execution")
+    if args.split:
+        row("the execution's plant inputs open loop", "torque")
+        drift = max(r["drift"] for r in runs["torque"])
+        print(f"  (input replay's largest joint deviation from the execution: {drift:.2e} rad)")
     if args.compare_period is not None:
-        cp = max(runs["compare"], key=lambda r: r["rtf"])
-        label = f"execution, controller every {args.compare_period * 1e3:g} ms"
-        print(f"{label:<44} {cp['rtf']:6.2f} {cp['rtf'] / bare['rtf']:6.2f}")
+        row(f"execution, controller every {args.compare_period * 1e3:g} ms", "compare")
     share = ", ".join(f"{k} {v / ex['wall']:.0%}" for k, v in ex["compute"].items())
     print(f"share of the execution's wall time: {share}")
     print("targets: execution RTF >= 1.0; ratio >= 0.60")
