@@ -85,8 +85,12 @@ class ExecutionConfig:
         planner replans with it penalised (``failure_factor``), s.
     undemonstrated : str
         How the Discrete Event Controller commands an event never demonstrated:
-        ``"local"`` (from the contact geometry at the sensed pose) or ``"witness"`` (a line
-        between the two formations' witness poses).
+        ``"witness"`` (a line between the two formations' witness poses) or ``"local"``
+        (from the contact geometry at the sensed pose). ``local`` makes the event the
+        monitor reports, and so fails where the monitor misreads: on the first 10 seeded
+        perturbed trials of the reliability path it seated 7 against ``witness``'s 10,
+        while it rescued 5 of 6 runs that ``witness`` loses with the head's end face on
+        the left support's corner (B-ab).
     max_force_n : float
         A sensed support force above this ends the run with ``excessive force``, N.
     exploration : bool
@@ -111,7 +115,7 @@ class ExecutionConfig:
     goal_hold_s: float = 1.0
     stuck_s: float = 12.0
     stall_s: float = 2.0
-    undemonstrated: str = "local"
+    undemonstrated: str = "witness"
     max_force_n: float = 40.0
     exploration: bool = False
     cost_model: str = "path-length"

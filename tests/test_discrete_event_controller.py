@@ -114,7 +114,10 @@ def test_undemonstrated_event_gets_a_geometric_command():
     ec = dec.command_for(ID["no contact"], ID["a-4"])
     assert not ec.demonstrated and ec.command.selection == (1, 1, 1)
     assert dec.command_for(ID["no contact"], ID["a-4"]) is ec  # memoised
-    # With the sensed pose: the command from the contact geometry there, every update.
+    # undemonstrated="local": the command from the contact geometry at the sensed pose,
+    # every update (the default steers towards the target's witness pose).
+    assert dec.command_for(ID["B-ab+a-4"], ID["a-4"]).aim == CAT.by_id(ID["a-4"]).witness[:3]
+    dec = DiscreteEventController({}, CAT, undemonstrated="local")
     source, target = ID["B-ab+a-4"], ID["a-4"]
     ctx = dec.CreateDefaultContext()
     dec.GetInputPort("event_path").FixValue(ctx, AbstractValue.Make((source, target)))
@@ -124,6 +127,8 @@ def test_undemonstrated_event_gets_a_geometric_command():
         _update(dec, ctx)
         expected = local_geometric_command(CAT, source, target, pose)
         assert dec.GetOutputPort("command").Eval(ctx) == expected
+    with pytest.raises(ValueError, match="undemonstrated"):
+        DiscreteEventController({}, CAT, undemonstrated="nearest")
 
 
 def test_with_the_planner_in_a_diagram(tmp_path):

@@ -49,6 +49,12 @@ def test_config_from_the_bundled_scenarios_and_bad_fields(tmp_path):
         load_execution_config(path=bad)
     with pytest.raises(InputError, match="no scenario 'nope'"):
         load_execution_config("nope")
+    for field, value in (("undemonstrated", "nearest"), ("monitor", "psychic")):
+        with pytest.raises(InputError, match=f"{field}: must be .* got '{value}'"):
+            load_execution_config(**{field: value})
+    assert load_execution_config(monitor="correlated", undemonstrated="local").monitor == (
+        "correlated"
+    )
     bad.write_text("default: [1,\n")
     with pytest.raises(InputError, match="YAML"):
         load_execution_config(path=bad)

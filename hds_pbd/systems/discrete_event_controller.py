@@ -99,9 +99,7 @@ class DiscreteEventController(LeafSystem):
         are issued unsteered.
     command (output, abstract :class:`~hds_pbd.control.command.TaskCommand`)
         u(t): the command of the event ``formation -> next planned state``; for an event
-        with no stored command, one from the contact geometry at the sensed pose
-        (:func:`~hds_pbd.control.synthesis.local_geometric_command`; without a pose, a
-        line between the two formations' witness poses); :data:`RELEASE` at
+        with no stored command, one from the geometry (see ``undemonstrated``); :data:`RELEASE` at
         the goal; :data:`HOLD` without a plan. While the plan does not start at the
         current formation yet (the planner is a period behind the monitor), the previous
         command.
@@ -145,9 +143,11 @@ class DiscreteEventController(LeafSystem):
         output); the clock then starts again. An undemonstrated event's geometric motion
         stalls when its event has not come in twice this time.
     undemonstrated
-        How an event with no stored command is commanded: ``"local"``, from the contact
-        geometry at the sensed pose each update; ``"witness"``, along the line between the
-        two formations' witness poses (:func:`~hds_pbd.control.synthesis.geometric_command`).
+        How an event with no stored command is commanded: ``"witness"``, along the line
+        between the two formations' witness poses
+        (:func:`~hds_pbd.control.synthesis.geometric_command`); ``"local"``, from the
+        contact geometry at the sensed pose each update
+        (:func:`~hds_pbd.control.synthesis.local_geometric_command`).
 
     Attributes
     ----------
@@ -166,7 +166,7 @@ class DiscreteEventController(LeafSystem):
         assume_after_s: float = 1.0,
         reach_m: float = math.inf,
         stall_after_s: float = 2.0,
-        undemonstrated: str = "local",
+        undemonstrated: str = "witness",
     ) -> None:
         super().__init__()
         if not period_s > 0:
