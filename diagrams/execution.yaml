@@ -13,6 +13,7 @@ default:
   goal_hold_s: 1.0
   stuck_s: 12.0
   stall_s: 2.0
+  confirm_s: 0.2
   undemonstrated: witness
   max_force_n: 40.0
   exploration: false

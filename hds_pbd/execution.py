@@ -83,6 +83,10 @@ class ExecutionConfig:
         The Discrete Event Controller's ``stall_after_s``: a commanded motion completed
         and held this long with no event counts as a failure of the planned event, and the
         planner replans with it penalised (``failure_factor``), s.
+    confirm_s : float
+        The planner counts a pre-empted event as failed (``failure_factor``) only once the
+        pre-empting formation has lasted this long, so that the monitor's flickers cost no
+        penalties, s.
     undemonstrated : str
         How the Discrete Event Controller commands an event never demonstrated:
         ``"witness"`` (a line between the two formations' witness poses) or ``"local"``
@@ -115,6 +119,7 @@ class ExecutionConfig:
     goal_hold_s: float = 1.0
     stuck_s: float = 12.0
     stall_s: float = 2.0
+    confirm_s: float = 0.2
     undemonstrated: str = "witness"
     max_force_n: float = 40.0
     exploration: bool = False
@@ -454,7 +459,10 @@ def MakeExecutionDiagram(
     epp = builder.AddNamedSystem(
         "planner",
         EventPathPlanner(
-            planner, period_s=config.planner_period_s, failure_factor=config.failure_factor
+            planner,
+            period_s=config.planner_period_s,
+            failure_factor=config.failure_factor,
+            confirm_s=config.confirm_s,
         ),
     )
     builder.Connect(monitor.GetOutputPort("formation"), epp.GetInputPort("contact_state"))

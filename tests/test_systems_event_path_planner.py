@@ -163,6 +163,30 @@ def test_events_that_keep_failing_get_costlier(planner_system):
         EventPathPlanner(planner_system.planner, failure_factor=0.5)
 
 
+def test_a_flicker_costs_no_penalty_when_failures_wait_to_be_confirmed(planner_system):
+    planner = planner_system.planner
+
+    def failures_after(times, states, until):
+        system = EventPathPlanner(planner, period_s=0.01, failure_factor=100.0, confirm_s=0.05)
+        diagram, simulator = _diagram(system, times, states)
+        simulator.AdvanceTo(until)
+        held = system.GetMyContextFromRoot(simulator.get_context()).get_abstract_state(0)
+        return _read(diagram, simulator), held.get_value()
+
+    # A -> C planned; B for 0.03 s (< 0.05 s) and back to A: replanned twice, and A -> C is
+    # not counted as failed (B -> G is: A, which pre-empted it, has lasted).
+    (path, replans, _), value = failures_after([0.0, 0.1, 0.13], ["A", "B", "A"], 0.3)
+    assert replans == 2 and path == ("A", "C", "G") and dict(value.failures) == {("B", "G"): 1}
+    # B held 0.1 s: A -> C counts once B has lasted 0.05 s, and the plan from A then avoids it.
+    (path, replans, _), value = failures_after([0.0, 0.1, 0.2], ["A", "B", "A"], 0.3)
+    assert dict(value.failures)[("A", "C")] == 1 and path[:2] != ("A", "C")
+    # While B has not lasted long enough yet, the failure is pending.
+    _, value = failures_after([0.0, 0.1], ["A", "B"], 0.12)
+    assert value.failures == () and value.pending[0] == ("A", "C")
+    with pytest.raises(ValueError, match="confirm_s"):
+        EventPathPlanner(planner, confirm_s=-1.0)
+
+
 def test_stalls_count_as_failures_of_the_planned_event(planner_system):
     # The monitor stays in A; the controller reports a stall at 0.1 s and at 0.2 s.
     stalls = ([0.0, 0.1, 0.2], ["0", "1", "2"])

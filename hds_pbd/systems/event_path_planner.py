@@ -10,6 +10,7 @@ system keeps the current plan in its abstract state; at each update it
 
 from __future__ import annotations
 
+import dataclasses as dc
 import time
 from dataclasses import dataclass
 
@@ -40,12 +41,17 @@ class PlannerState:
         stalled), in first-failure order.
     stalls
         The last value of the ``stalls`` input acted on.
+    pending
+        A pre-emption not yet counted: ``((from, to), since)``, the planned event and when
+        the formation that pre-empted it was entered (s); counted once that formation has
+        lasted ``confirm_s``, dropped if it ends sooner. ``()`` when none.
     """
 
     current: str = ""
     plan: Plan = NO_PLAN
     failures: tuple[tuple[tuple[str, str], int], ...] = ()
     stalls: int = 0
+    pending: tuple = ()
 
     def __copy__(self) -> PlannerState:
         return self
@@ -99,10 +105,18 @@ class EventPathPlanner(LeafSystem):
         Each time a planned event fails (is pre-empted by another one, or stalls), its cost
         is multiplied by this in every later plan (1: plans never change with experience),
         so that a robot that keeps failing one event tries another way.
+    confirm_s
+        A pre-empted event counts as failed only once the formation that pre-empted it has
+        lasted this long, s (0: at once). The replan itself is immediate; a flicker of the
+        monitor's reading (there and back within ``confirm_s``) then costs no penalty.
     """
 
     def __init__(
-        self, planner: Planner, period_s: float = 0.01, failure_factor: float = 1.0
+        self,
+        planner: Planner,
+        period_s: float = 0.01,
+        failure_factor: float = 1.0,
+        confirm_s: float = 0.0,
     ) -> None:
         super().__init__()
         self.compute_time_s = 0.0  # wall time in updates, s (diagnostics, not state)
@@ -112,6 +126,9 @@ class EventPathPlanner(LeafSystem):
         if not failure_factor >= 1.0:
             raise ValueError(f"failure_factor must be >= 1, got {failure_factor!r}")
         self._failure_factor = float(failure_factor)
+        if not confirm_s >= 0.0:
+            raise ValueError(f"confirm_s must be >= 0, got {confirm_s!r}")
+        self._confirm_s = float(confirm_s)
         self._penalised: dict[tuple, Planner] = {}  # a cache: a pure function of the key
         self._contact_state = self.DeclareAbstractInputPort("contact_state", AbstractValue.Make(""))
         self._stalls = self.DeclareVectorInputPort("stalls", 1)
@@ -189,35 +206,49 @@ class EventPathPlanner(LeafSystem):
         finally:
             self.compute_time_s += time.perf_counter() - start
 
+    @staticmethod
+    def _counted(failures: tuple, event: tuple[str, str]) -> tuple:
+        counts = dict(failures)
+        counts[event] = counts.get(event, 0) + 1
+        return tuple(counts.items())
+
     def _step(self, context: Context, state: State) -> EventStatus:
         current = self._contact_state.Eval(context)
         held = self._held(context)
+        t = context.get_time()
         stalls = held.stalls
         if self._stalls.HasValue(context):
             stalls = int(self._stalls.Eval(context)[0])
         stalled = stalls > held.stalls
+        failures, pending = held.failures, held.pending
+        if pending and current == held.current and t - pending[1] >= self._confirm_s - 1e-12:
+            failures, pending = self._counted(failures, pending[0]), ()  # it lasted: count it
+        elif pending and current != held.current:
+            pending = ()  # the pre-empting formation ended too soon: a flicker, no failure
         if current == held.current and not stalled:
-            return EventStatus.DidNothing()
+            if (failures, pending) == (held.failures, held.pending):
+                return EventStatus.DidNothing()
+            state.get_mutable_abstract_state(self._plan_index).set_value(
+                dc.replace(held, failures=failures, pending=pending)
+            )
+            return EventStatus.Succeeded()
         plan = held.plan
         if current != held.current and len(plan.path) > 1 and current == plan.path[1]:
             advanced = Plan(
                 path=plan.path[1:], cost=plan.cost - plan.events[0].cost, events=plan.events[1:]
             )
             state.get_mutable_abstract_state(self._plan_index).set_value(
-                PlannerState(current=current, plan=advanced, failures=held.failures, stalls=stalls)
+                PlannerState(current, advanced, failures, stalls, pending)
             )
             return EventStatus.Succeeded()
-        failures = held.failures
         if len(plan.path) > 1 and self._failure_factor != 1.0:
             failed = (held.current, plan.path[1])
-            counts = dict(failures)
-            counts[failed] = counts.get(failed, 0) + 1
-            failures = tuple(counts.items())
+            if stalled or self._confirm_s == 0.0:
+                failures = self._counted(failures, failed)
+            else:
+                pending = (failed, t)
         replanned = PlannerState(
-            current=current,
-            plan=self._plan_from(current, failures),
-            failures=failures,
-            stalls=stalls,
+            current, self._plan_from(current, failures), failures, stalls, pending
         )
         state.get_mutable_abstract_state(self._plan_index).set_value(replanned)
         replans = context.get_discrete_state(self._replans_index).get_value()[0]
