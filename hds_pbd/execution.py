@@ -141,24 +141,19 @@ class ExecutionConfig:
                 source,
                 field="failure_factor",
             )
-        if self.undemonstrated not in ("local", "witness"):
-            raise InputError(
-                f"must be 'local' or 'witness', got {self.undemonstrated!r}",
-                source,
-                field="undemonstrated",
-            )
-        if self.monitor not in ("geometric", "correlated", "learned"):
-            raise InputError(
-                f"must be 'geometric', 'correlated' or 'learned', got {self.monitor!r}",
-                source,
-                field="monitor",
-            )
-        if self.cost_model not in ("path-length", "measured-time"):
-            raise InputError(
-                f"must be 'path-length' or 'measured-time', got {self.cost_model!r}",
-                source,
-                field="cost_model",
-            )
+        for name, choices in _CHOICES.items():
+            value = getattr(self, name)
+            if value not in choices:
+                allowed = ", ".join(repr(c) for c in choices[:-1]) + f" or {choices[-1]!r}"
+                raise InputError(f"must be {allowed}, got {value!r}", source, field=name)
+
+
+_CHOICES: dict[str, tuple[str, ...]] = {
+    "undemonstrated": ("local", "witness"),
+    "monitor": ("geometric", "correlated", "learned"),
+    "cost_model": ("path-length", "measured-time"),
+}
+"""The :class:`ExecutionConfig` fields that name one of a few choices, and the choices."""
 
 
 def load_execution_config(
