@@ -23,6 +23,26 @@ PUSH = TaskCommand(selection=(0, 1, 1), velocity=(0, 0.01, 0), force=(4, 0, 0), 
 STORED = {(ID["a-4"], ID["a-4+d-4"]): EventCommand(ID["a-4"], ID["a-4+d-4"], PUSH, True, 3)}
 
 
+LINE = np.array([[0.0, 0.0, 0.0], [0.01, 0.0, 0.0], [0.02, 0.0, 0.0]])
+"""A demonstrated trajectory: 20 mm along x."""
+
+
+def _along_x(source, target, path=LINE, step=0.05):
+    """A demonstrated event whose trajectory is ``path`` (thinned to ``step``), aimed at
+    x = 20 mm, at 10 mm/s."""
+    return EventCommand(
+        source,
+        target,
+        TaskCommand(),
+        True,
+        1,
+        aim=(0.02, 0.0, 0.0),
+        approach=(1.0, 0.0),
+        speed=0.01,
+        paths=(thin_path(path, step),),
+    )
+
+
 def _update(dec, ctx):
     """One periodic update, as the simulator would make it."""
     state = ctx.get_mutable_state()
@@ -169,19 +189,8 @@ def test_with_the_planner_in_a_diagram(tmp_path):
 
 
 def test_a_motion_done_without_its_event_goes_on_with_the_next_event():
-    path = np.array([[0.0, 0.0, 0.0], [0.01, 0.0, 0.0], [0.02, 0.0, 0.0]])
     a, b, c = ID["no contact"], ID["a-4"], ID["a-4+d-4"]
-    ab = EventCommand(
-        a,
-        b,
-        TaskCommand(),
-        True,
-        1,
-        aim=(0.02, 0.0, 0.0),
-        approach=(1.0, 0.0),
-        speed=0.01,
-        paths=(thin_path(path, 0.05),),
-    )
+    ab = _along_x(a, b)
     bc = EventCommand(b, c, PUSH, True, 1)
     follower = PathFollower(lookahead_m=0.004, overshoot_m=0.003)
     dec = DiscreteEventController(
@@ -226,12 +235,8 @@ def _stalls(dec, ctx, poses):
 
 
 def test_a_motion_that_gets_no_further_is_a_stall_counted_once_per_period():
-    path = np.array([[0.0, 0.0, 0.0], [0.01, 0.0, 0.0], [0.02, 0.0, 0.0]])
     a, b = ID["no contact"], ID["a-4"]
-    ab = EventCommand(
-        a, b, TaskCommand(), True, 1, aim=(0.02, 0.0, 0.0), approach=(1.0, 0.0), speed=0.01,
-        paths=(thin_path(path, 0.001),),
-    )  # fmt: skip
+    ab = _along_x(a, b, step=0.001)
 
     def make():
         dec = DiscreteEventController({(a, b): ab}, CAT, stall_after_s=2.0)
@@ -256,20 +261,9 @@ def test_a_motion_that_gets_no_further_is_a_stall_counted_once_per_period():
 
 
 def test_an_event_shown_only_elsewhere_lets_the_motion_under_way_carry_on():
-    near = np.array([[0.0, 0.0, 0.0], [0.01, 0.0, 0.0], [0.02, 0.0, 0.0]])
-    far = near + [0.0, 0.05, 0.0]  # demonstrated 50 mm away
+    far = LINE + [0.0, 0.05, 0.0]  # demonstrated 50 mm away
     a, b, c = ID["no contact"], ID["a-4"], ID["a-4+d-4"]
-    ab = EventCommand(
-        a,
-        b,
-        TaskCommand(),
-        True,
-        1,
-        aim=(0.02, 0.0, 0.0),
-        approach=(1.0, 0.0),
-        speed=0.01,
-        paths=(thin_path(near, 0.05),),
-    )
+    ab = _along_x(a, b)
     bc = EventCommand(
         b,
         c,
