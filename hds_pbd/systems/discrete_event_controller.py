@@ -99,19 +99,18 @@ class DiscreteEventController(LeafSystem):
         are issued unsteered.
     command (output, abstract :class:`~hds_pbd.control.command.TaskCommand`)
         u(t): the command of the event ``formation -> next planned state``; for an event
-        with no stored command, one from the geometry (see ``undemonstrated``); :data:`RELEASE` at
-        the goal; :data:`HOLD` without a plan. While the plan does not start at the
-        current formation yet (the planner is a period behind the monitor), the previous
-        command.
+        with no stored command, one from the geometry (see ``undemonstrated``);
+        :data:`RELEASE` at the goal; :data:`HOLD` without a plan. While the plan does not
+        start at the current formation yet (the planner is a period behind the monitor),
+        the previous command.
     event (output, abstract ``tuple[str, str]``)
         The event being commanded, ``()`` when holding.
     stalls (output, vector, shape (1,))
         The running count of stalls: a commanded motion that made no headway along its
         trajectory (nor past its end, towards the pursued point) for ``stall_after_s``
         without its event (nor one to take as made): blocked, or done and waiting.
-        Connected to the
-        Event Path Planner's ``stalls`` input, each one counts as a failure of the planned
-        event, so that the planner penalises it and replans.
+        Connected to the Event Path Planner's ``stalls`` input, each one counts as a
+        failure of the planned event, so that the planner penalises it and replans.
 
     Parameters
     ----------
@@ -194,7 +193,7 @@ class DiscreteEventController(LeafSystem):
             )
         self._local = undemonstrated == "local"
         self._fallback: dict[tuple[str, str], EventCommand] = {}
-        self._geometry = TaskGeometry()
+        self._geometry = TaskGeometry() if self._local else None
         self.compute_time_s = 0.0
         self._formation = self.DeclareAbstractInputPort("formation", AbstractValue.Make(""))
         self._path = self.DeclareAbstractInputPort("event_path", AbstractValue.Make(()))
