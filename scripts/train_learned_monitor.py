@@ -2,23 +2,53 @@
 
 Usage::
 
-    .venv/bin/python scripts/train_learned_monitor.py [--out PATH] [--recording FILE.csv ...]
+    .venv/bin/python scripts/bench_demonstrations.py -n 60 --seed0 2000 --jobs 1 \\
+        --out build/train60
+    .venv/bin/python scripts/train_learned_monitor.py --demos build/train60 \\
+        [--held-out /path/to/eval50] [--out PATH] [options]
 
-Trains the multilayer perceptron of :mod:`hds_pbd.contact.learned` on synthetic labelled
-samples spread over every contact formation of the spindle task plus recorded
-demonstrations with a ``truth`` column (by default the package's simulated demonstrations
-1-4, each sample three times; demonstrations 5 and 6 stay out for
-``scripts/bench_monitors.py``), writes the weights as ``.npz`` (by default
-``hds_pbd/data/spindle/learned_monitor.npz``; the defaults are how the shipped file was
-made, in about 10 minutes) and prints the per-sample accuracy on a held-out synthetic set
-drawn with another seed.
+Trains the multilayer perceptron of :mod:`hds_pbd.contact.learned` on
+
+- synthetic labelled samples spread over every contact formation of the spindle task
+  (``--poses-per-formation``, ``--draws-per-pose``), so that every formation has samples;
+- simulated demonstrations with a ``truth`` column (``--demos DIR``: every
+  ``demo_*.csv`` there, made by ``scripts/bench_demonstrations.py --out DIR``; the
+  shipped weights used seeds 2000-2059, the first command above). Every
+  ``--validation-every``-th demonstration (by file order) is held out of training and
+  used to tune the hysteresis; the others enter ``--draws`` times: as recorded, then with
+  fresh pose noise from the recorded true pose, extra force noise (``--force-jitter``)
+  and, with probability ``--offset-fraction``, a support calibration offset of up to
+  ``--offset`` m in x and y (labels unchanged). Rare formations weigh more with
+  ``--class-balance`` (sample weight ∝ frequency^-power among the recorded samples);
+- optionally recordings given with ``--recording`` (the package's demo*.csv are not used
+  by default, so that they stay held out).
+
+After training, the hysteresis (``confirm``, ``margin``, ``neighbours_only``,
+``sure_confirm``; see :class:`hds_pbd.contact.learned.LearnedMonitorConfig`) is chosen on
+the validation demonstrations from the grid ``--tune-confirm`` x ``--tune-margin`` x
+``--tune-neighbours`` x ``--tune-sure`` (a ``sure_confirm`` not below ``confirm`` is
+skipped): the setting with the most state paths equal to the truth, then the fewest
+spurious plus missed events, then the shortest median delay, then the highest accuracy
+(one setting: no tuning).
+The weights are written as ``.npz`` (default ``hds_pbd/data/spindle/learned_monitor.npz``)
+and reloaded; the script prints the per-sample accuracy on held-out synthetic samples
+(``--held-out-seed``), the validation figures and, for each ``--held-out`` directory
+(never trained or tuned on), the learned and the geometric monitor's figures: per-sample
+accuracy with hysteresis, median event-detection delay, missed and spurious events
+(:func:`hds_pbd.metrics.match_events`) and state paths equal to the truth. Deterministic
+for given data and ``--seed``; the defaults are how the shipped file was made (about 15
+minutes on one core).
 """
 
 from __future__ import annotations
 
 import argparse
+import statistics
 import sys
 import time
+from collections import Counter
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -27,65 +57,233 @@ from hds_pbd.contact.formations import load_spindle_catalogue
 from hds_pbd.contact.learned import (
     LabelledSamples,
     LearnedMonitor,
+    LearnedMonitorConfig,
     default_weights_path,
     load_learned_monitor,
     recording_training_set,
     synthetic_training_set,
 )
-from hds_pbd.examples import data_dir
-from hds_pbd.recording import load_recording
+from hds_pbd.contact.monitor_api import ContactMonitor, run_monitor
+from hds_pbd.contact.monitors import make_monitor
+from hds_pbd.metrics import accuracy, events, match_events, state_path
+from hds_pbd.recording import Recording, load_recording
+
+
+@dataclass
+class Figures:
+    """A monitor's figures on recordings with a ``truth`` column.
+
+    Attributes
+    ----------
+    accuracy
+        Mean over recordings of the per-sample accuracy with hysteresis.
+    median_delay_ms
+        Median event-detection delay over every detected true event, ms (NaN: none).
+    true_events, missed, spurious
+        Counts over all recordings (:func:`hds_pbd.metrics.match_events`, 0.5 s window).
+    paths_equal
+        Recordings whose recognised state path equals the truth path.
+    recordings
+        How many recordings.
+    """
+
+    accuracy: float
+    median_delay_ms: float
+    true_events: int
+    missed: int
+    spurious: int
+    paths_equal: int
+    recordings: int
+
+    def line(self) -> str:
+        """One line of text."""
+        return (
+            f"accuracy {self.accuracy:.4f}  median delay {self.median_delay_ms:.0f} ms  "
+            f"missed {self.missed}/{self.true_events}  spurious {self.spurious}  "
+            f"paths equal {self.paths_equal}/{self.recordings}"
+        )
+
+
+def score_labels(recordings: Sequence[Recording], labels: Sequence[Sequence[str]]) -> Figures:
+    """:class:`Figures` of recognised label sequences, one per recording."""
+    accs, delays, n_true, missed, spurious, equal = [], [], 0, 0, 0, 0
+    for rec, lab in zip(recordings, labels):
+        truth = list(rec.truth or ())
+        accs.append(accuracy(truth, list(lab)))
+        match = match_events(events(rec.times, truth), events(rec.times, list(lab)))
+        delays += [d for d in match.delays_s if d is not None]
+        n_true += len(match.true_events)
+        missed += len(match.missed)
+        spurious += len(match.spurious)
+        equal += state_path(list(lab)) == state_path(truth)
+    return Figures(
+        accuracy=float(np.mean(accs)),
+        median_delay_ms=1e3 * statistics.median(delays) if delays else float("nan"),
+        true_events=n_true,
+        missed=missed,
+        spurious=spurious,
+        paths_equal=equal,
+        recordings=len(recordings),
+    )
+
+
+def score_monitor(
+    make: Callable[[dict | None], ContactMonitor], recordings: Sequence[Recording]
+) -> tuple[Figures, float]:
+    """Figures of a monitor factory ``make(noise)`` on recordings, and its µs per sample.
+
+    Each recording is read by a monitor told the noise its header declares.
+    """
+    labels, cost, samples = [], 0.0, 0
+    cache: dict[str, ContactMonitor] = {}
+    for rec in recordings:
+        key = repr(rec.header.get("noise"))
+        if key not in cache:
+            cache[key] = make(rec.header.get("noise"))
+        t0 = time.perf_counter()
+        labels.append(run_monitor(cache[key], rec.times, rec.poses, rec.forces))
+        cost += time.perf_counter() - t0
+        samples += len(rec)
+    return score_labels(recordings, labels), 1e6 * cost / max(samples, 1)
+
+
+def tune(
+    monitor: LearnedMonitor,
+    recordings: Sequence[Recording],
+    confirms: Sequence[int],
+    margins: Sequence[float],
+    neighbours: Sequence[bool],
+    sure: Sequence[int] = (0,),
+    sure_margins: Sequence[float] = (0.9,),
+) -> tuple[LearnedMonitorConfig, list[tuple[LearnedMonitorConfig, Figures]]]:
+    """The hysteresis setting with the best figures on ``recordings`` (see the module)."""
+    results = []
+    for c in confirms:
+        for m in margins:
+            for nb in neighbours:
+                for sc in sure:
+                    if sc >= c:
+                        continue
+                    for sm in sure_margins if sc else sure_margins[:1]:
+                        config = LearnedMonitorConfig(
+                            confirm=c,
+                            margin=m,
+                            neighbours_only=nb,
+                            sure_confirm=sc,
+                            sure_margin=sm,
+                        )
+                        monitor.config = config
+                        labels = [
+                            run_monitor(monitor, r.times, r.poses, r.forces) for r in recordings
+                        ]
+                        results.append((config, score_labels(recordings, labels)))
+    best = max(
+        results,
+        key=lambda cf: (
+            cf[1].paths_equal,
+            -(cf[1].missed + cf[1].spurious),
+            -cf[1].median_delay_ms,
+            cf[1].accuracy,
+        ),
+    )
+    return best[0], results
+
+
+def recordings_in(directory: str | Path) -> list[Recording]:
+    """Every ``demo*.csv`` recording in ``directory``, in name order."""
+    paths = sorted(Path(directory).glob("demo*.csv"))
+    if not paths:
+        raise SystemExit(f"{directory}: no demo_*.csv recordings (see the usage above)")
+    return [load_recording(p) for p in paths]
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Train, save, reload and score; returns the exit status."""
+    """Train, tune, save, reload and score; returns the exit status."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=str(default_weights_path()), help="weights file (.npz)")
+    ap.add_argument("--demos", action="append", default=[], help="directory of demo*.csv")
+    ap.add_argument("--validation-every", type=int, default=5, help="every k-th demo validates")
+    ap.add_argument("--recording", action="append", default=[], help="another training CSV")
+    ap.add_argument("--held-out", action="append", default=[], help="directory to report on")
     ap.add_argument("--poses-per-formation", type=int, default=120)
     ap.add_argument("--draws-per-pose", type=int, default=4)
-    ap.add_argument("--epochs", type=int, default=40)
+    ap.add_argument("--synthetic-weight", type=float, default=1.0, help="weight of each")
+    ap.add_argument("--draws", type=int, default=3, help="copies of each training demo")
+    ap.add_argument("--offset", type=float, default=2e-3, help="largest calibration offset, m")
+    ap.add_argument("--offset-fraction", type=float, default=0.5)
+    ap.add_argument("--force-jitter", type=float, default=0.1, help="extra force noise, N")
+    ap.add_argument("--class-balance", type=float, default=0.3, help="power, 0 for none")
+    ap.add_argument("--no-context", action="store_true", help="no temporal context features")
+    ap.add_argument("--epochs", type=int, default=30)
     ap.add_argument("--hidden", type=int, nargs="+", default=[192, 128])
     ap.add_argument("--seed", type=int, default=0, help="training data and weights seed")
+    ap.add_argument("--tune-confirm", type=int, nargs="+", default=[2, 3, 4])
+    ap.add_argument("--tune-margin", type=float, nargs="+", default=[0.0, 0.3, 0.6])
+    ap.add_argument("--tune-neighbours", type=int, nargs="+", default=[0, 1], help="0/1")
+    ap.add_argument("--tune-sure", type=int, nargs="+", default=[0, 2], help="0: off")
+    ap.add_argument("--tune-sure-margin", type=float, nargs="+", default=[0.9])
+    ap.add_argument(
+        "--validation-demos",
+        action="append",
+        default=[],
+        help="directory of demo*.csv used only to tune the hysteresis",
+    )
+    ap.add_argument(
+        "--tune-only",
+        metavar="WEIGHTS",
+        help="no training: re-tune the hysteresis of these weights on the validation demos",
+    )
     ap.add_argument("--held-out-seed", type=int, default=1000)
     ap.add_argument("--held-out-poses", type=int, default=20, help="held-out poses per formation")
-    ap.add_argument(
-        "--recording",
-        action="append",
-        default=None,
-        help="a recorded demonstration with a truth column, added to the training set "
-        "(default: data/demonstrations/demo1-4.csv where present)",
-    )
-    ap.add_argument("--no-recordings", action="store_true", help="synthetic samples only")
-    ap.add_argument(
-        "--recording-repeat",
-        type=int,
-        default=3,
-        help="how many times each recorded sample enters the training set (its weight)",
-    )
     args = ap.parse_args(argv)
-    if args.no_recordings:
-        args.recording = []
-    elif not args.recording:
-        demos = data_dir() / "demonstrations"
-        args.recording = [str(p) for k in range(1, 5) if (p := demos / f"demo{k}.csv").is_file()]
 
     t0 = time.perf_counter()
+    demos = [r for d in args.demos for r in recordings_in(d)]
+    k = max(1, args.validation_every)
+    validation = [r for i, r in enumerate(demos) if k > 1 and i % k == k - 1]
+    validation += [r for d in args.validation_demos for r in recordings_in(d)]
+    training = [r for i, r in enumerate(demos) if not (k > 1 and i % k == k - 1)]
+    training += [load_recording(p) for p in args.recording]
+    if args.tune_only:
+        monitor = load_learned_monitor(path=args.tune_only)
+        print(f"re-tuning {args.tune_only} on {len(validation)} validation recordings")
+    else:
+        monitor = _train(args, training, validation, t0)
+    _tune_save_report(args, monitor, validation)
+    return 0
+
+
+def _train(
+    args: argparse.Namespace,
+    training: list[Recording],
+    validation: list[Recording],
+    t0: float,
+) -> LearnedMonitor:
+    """Make the training set and train the net (hysteresis not yet tuned)."""
     parts = [
         synthetic_training_set(
             poses_per_formation=args.poses_per_formation,
             draws_per_pose=args.draws_per_pose,
             seed=args.seed,
-        )
+        ).reweighted(args.synthetic_weight)
     ]
-    if args.recording:
-        recorded = recording_training_set(load_recording(p) for p in args.recording)
-        parts += [recorded] * max(1, args.recording_repeat)
+    if training:
+        recorded = recording_training_set(
+            training,
+            draws=args.draws,
+            offset=args.offset,
+            offset_fraction=args.offset_fraction,
+            force_jitter=args.force_jitter,
+            seed=args.seed,
+        )
+        counts = Counter(recorded.labels)
+        weights = np.array([counts[label] for label in recorded.labels], dtype=float)
+        weights = (weights / weights.mean()) ** -args.class_balance
+        parts.append(replace(recorded, weights=weights / weights.mean()))
     train = LabelledSamples.concatenate(parts)
-    held = synthetic_training_set(
-        poses_per_formation=args.held_out_poses, draws_per_pose=2, seed=args.held_out_seed
-    )
     print(
-        f"training samples {len(train)} ({len(args.recording)} recordings), "
-        f"held-out {len(held)}, made in {time.perf_counter() - t0:.1f} s"
+        f"training samples {len(train)} ({len(training)} recordings x {args.draws}), "
+        f"validation recordings {len(validation)}, made in {time.perf_counter() - t0:.1f} s"
     )
     ids = [f.id for f in load_spindle_catalogue().formations]
     unseen = [fid for fid in ids if fid not in set(train.labels)]
@@ -96,8 +294,13 @@ def main(argv: list[str] | None = None) -> int:
     t1 = time.perf_counter()
     sources = [
         f"synthetic seed={args.seed} poses_per_formation={args.poses_per_formation} "
-        f"draws_per_pose={args.draws_per_pose}",
-        *(f"recording {Path(p).name} x{max(1, args.recording_repeat)}" for p in args.recording),
+        f"draws_per_pose={args.draws_per_pose} weight={args.synthetic_weight}",
+        *(
+            f"recording {Path(r.source or 'recording').name} draws={args.draws} "
+            f"offset={args.offset} offset_fraction={args.offset_fraction} "
+            f"force_jitter={args.force_jitter} class_balance={args.class_balance}"
+            for r in training
+        ),
     ]
     monitor = LearnedMonitor.train(
         train,
@@ -105,21 +308,64 @@ def main(argv: list[str] | None = None) -> int:
         epochs=args.epochs,
         seed=args.seed,
         sources=sources,
+        context=not args.no_context,
         progress=print,
     )
     print(f"trained in {time.perf_counter() - t1:.1f} s, {monitor.net.n_parameters} parameters")
+    return monitor
+
+
+def _tune_save_report(
+    args: argparse.Namespace, monitor: LearnedMonitor, validation: list[Recording]
+) -> None:
+    """Tune the hysteresis on ``validation``, save, reload and print the figures."""
+    grid = (
+        args.tune_confirm,
+        args.tune_margin,
+        [bool(v) for v in args.tune_neighbours],
+        args.tune_sure,
+    )
+    if validation and np.prod([len(g) for g in grid]) > 1:
+        best, results = tune(monitor, validation, *grid, sure_margins=args.tune_sure_margin)
+        for config, fig in results:
+            print(
+                f"  confirm {config.confirm} margin {config.margin:.2f} "
+                f"neighbours_only {int(config.neighbours_only)} "
+                f"sure_confirm {config.sure_confirm} sure_margin {config.sure_margin:.2f}: "
+                f"{fig.line()}"
+            )
+    else:
+        best = LearnedMonitorConfig(
+            confirm=grid[0][0],
+            margin=grid[1][0],
+            neighbours_only=grid[2][0],
+            sure_confirm=grid[3][0] if grid[3][0] < grid[0][0] else 0,
+            sure_margin=args.tune_sure_margin[0],
+        )
+    monitor.config = best
+    print(f"hysteresis: {best}")
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     monitor.save(out)
     reloaded = load_learned_monitor(path=out)
-    truth = np.array(held.labels)
-    acc_train = np.mean(
-        np.array(monitor.predict(train.poses, train.forces)) == np.array(train.labels)
+    held = synthetic_training_set(
+        poses_per_formation=args.held_out_poses, draws_per_pose=2, seed=args.held_out_seed
     )
+    truth = np.array(held.labels)
     acc = np.mean(np.array(reloaded.predict(held.poses, held.forces)) == truth)
     print(f"wrote {out} ({out.stat().st_size / 1024:.0f} KiB)")
-    print(f"accuracy: training {acc_train:.4f}, held-out {acc:.4f} ({len(held)} samples)")
-    return 0
+    print(f"accuracy: held-out synthetic {acc:.4f} ({len(held)} samples, no hysteresis)")
+    if validation:
+        fig, _ = score_monitor(lambda noise: load_learned_monitor(noise, path=out), validation)
+        print(f"validation ({len(validation)} recordings): {fig.line()}")
+    for directory in args.held_out:
+        recs = recordings_in(directory)
+        for name, make in (
+            ("learned", lambda noise: load_learned_monitor(noise, path=out)),
+            ("geometric", lambda noise: make_monitor("geometric", noise)),
+        ):
+            fig, us = score_monitor(make, recs)
+            print(f"held-out {directory} {name}: {fig.line()}  {us:.0f} us/sample")
 
 
 if __name__ == "__main__":

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -57,22 +58,36 @@ def small() -> tuple[FormationCatalogue, LabelledSamples, LabelledSamples, Learn
 def test_feature_shapes_and_one_sample_path() -> None:
     g = TaskGeometry()
     fm = FeatureMap(g, NoiseModel())
-    assert fm.size == 4 * len(g.primitives) + 2 * 6 + 4 == 464
+    n = len(g.primitives)
+    assert fm.size == 2 * n + 2 * 8 + 4 + 8 == 252
+    assert FeatureMap(g, NoiseModel(), context=False).size == 244
     rng = np.random.default_rng(3)
-    poses = np.array([0.0, -0.05, 0.0, 0.0]) + rng.normal(0, [0.02, 0.02, 0.3, 0.0], (7, 4))
+    poses = np.array([0.0, -0.05, 0.0, 0.01]) + rng.normal(0, [0.02, 0.02, 0.3, 0.005], (7, 4))
     forces = rng.normal(0, 3.0, (7, 4))
-    x = fm.transform(poses, forces)
-    assert x.shape == (7, 464) and x.dtype == np.float32
+    prev_q, prev_f = poses + 1e-4, forces - 0.1
+    x = fm.transform(poses, forces, prev_q, prev_f)
+    assert x.shape == (7, 252) and x.dtype == np.float32
     assert np.all(np.isfinite(x))
     for k in range(7):
-        np.testing.assert_array_equal(fm.transform_one(poses[k], forces[k]), x[k : k + 1])
-    # Zero force on both supports: no primitive's force alignment, no force components,
-    # and the "strong force" feature at its floor.
+        np.testing.assert_array_equal(
+            fm.features_one(poses[k], forces[k], prev_q[k], prev_f[k]), x[k]
+        )
+        # The distance block is the task geometry's signed distances in σ_d, clipped.
+        ds, _ = g.distances_stacked(poses[k])
+        np.testing.assert_allclose(
+            x[k, :n], np.clip(ds[0] / fm.sigma_d, -4, 8), rtol=1e-5, atol=1e-4
+        )
+    # The temporal context: the pose and force changes since the previous sample.
+    np.testing.assert_allclose(x[:, -4:], 0.1 * fm._inv_10sigma_f, rtol=1e-5)
+    assert np.all(x[:, -8:-4] < 0)
+    # No previous sample: no change.
+    np.testing.assert_array_equal(fm.transform_one(poses[0], forces[0])[0, -8:], 0.0)
+    # Zero force on both supports: no force components, and the "strong force" feature at
+    # its floor.
     x0 = fm.transform_one(poses[0], np.zeros(4))[0]
-    np.testing.assert_array_equal(x0[3 * 112 : 4 * 112], 0.0)
-    per_side = x0[4 * 112 : 4 * 112 + 12].reshape(2, 6)
-    np.testing.assert_array_equal(per_side[:, :5], 0.0)
-    np.testing.assert_array_equal(per_side[:, 5], -1.0)
+    per_side = x0[2 * n : 2 * n + 16].reshape(2, 8)
+    np.testing.assert_array_equal(per_side[:, :7], 0.0)
+    np.testing.assert_array_equal(per_side[:, 7], -1.0)
 
 
 def test_synthetic_samples_are_labelled_and_spread(small) -> None:
@@ -175,7 +190,7 @@ def test_hysteresis_counts_consecutive_wins(small) -> None:
 
     def run(winners: list[str]) -> list[MonitorState]:
         feed = iter(winners)
-        monitor.best = lambda pose, forces: next(feed)  # type: ignore[method-assign]
+        monitor.vote = lambda current, pose, forces, previous=(): (next(feed), 0.5)  # type: ignore[method-assign]
         state, out = monitor.initial_state(), []
         for t in range(len(winners)):
             state = monitor.step(state, 0.002 * t, np.zeros(4), np.zeros(4))
@@ -191,6 +206,27 @@ def test_hysteresis_counts_consecutive_wins(small) -> None:
     assert ("2", "44") not in cat.events
     states = run(["44"] * 8)
     assert [s.current for s in states] == ["2"] * 7 + ["44"]
+
+
+def test_sure_wins_are_accepted_sooner(small) -> None:
+    cat, _, _, trained = small
+    config = LearnedMonitorConfig(confirm=4, margin=0.0, sure_confirm=2, sure_margin=0.9)
+    monitor = LearnedMonitor(trained.net, trained.ids, cat, config=config)
+
+    def run(votes: list[tuple[str, float]]) -> list[str]:
+        feed = iter(votes)
+        monitor.vote = lambda current, pose, forces, previous=(): next(feed)  # type: ignore[method-assign]
+        state, out = monitor.initial_state(), []
+        for t in range(len(votes)):
+            state = monitor.step(state, 0.005 * t, np.zeros(4), np.zeros(4))
+            out.append(state.current)
+        return out
+
+    # Two sure wins suffice; an unsure win among them restarts the sure count only.
+    assert run([("20", 0.95)] * 2) == ["2", "20"]
+    assert run([("20", 0.95), ("20", 0.5), ("20", 0.95), ("20", 0.5)]) == ["2"] * 3 + ["20"]
+    # Not a neighbour: twice as many sure wins.
+    assert run([("44", 0.95)] * 4) == ["2"] * 3 + ["44"]
 
 
 def test_a_challenger_must_win_by_the_margin(small) -> None:
@@ -223,6 +259,9 @@ def test_missing_and_corrupt_weights_are_refused(tmp_path) -> None:
         load_learned_monitor(path=garbage)
     partial = tmp_path / "partial.npz"
     np.savez(partial, format_version=np.array(1), n_layers=np.array(2))
+    with pytest.raises(InputError, match="partial.npz: .* have format 1, expected 2"):
+        load_learned_monitor(path=partial)
+    np.savez(partial, format_version=np.array(2), n_layers=np.array(2))
     with pytest.raises(InputError, match="partial.npz: learned monitor weights are corrupt"):
         load_learned_monitor(path=partial)
 
@@ -271,18 +310,126 @@ def test_recorded_demonstrations_join_the_training_set(small) -> None:
         LearnedMonitor.train(recording_training_set([bad]), cat, epochs=1)
 
 
+def test_recordings_are_augmented_with_noise_and_calibration_offsets() -> None:
+    n = 50
+    t = 0.005 * np.arange(n)
+    true_q = np.column_stack([np.linspace(0, 0.01, n), np.full(n, -0.05), np.zeros(n), np.zeros(n)])
+    noise = {"pose_std": [5e-4, 5e-4, 2e-3, 2e-4], "force_std": 0.05}
+    extras = {
+        c: true_q[:, k] for k, c in enumerate(("truth_x", "truth_y", "truth_theta", "truth_delta"))
+    }
+    rec = make_recording(
+        t, true_q + 1e-4, np.ones((n, 4)), truth=["2"] * n, header={"noise": noise}, extras=extras
+    )
+    one = recording_training_set([rec])
+    np.testing.assert_array_equal(one.poses, rec.poses)
+    # The temporal context is the previous sample (the first one's is itself).
+    np.testing.assert_array_equal(one.previous_poses[1:], rec.poses[:-1])
+    np.testing.assert_array_equal(one.previous_poses[0], rec.poses[0])
+    many = recording_training_set([rec], draws=40, offset=2e-3, offset_fraction=0.5, seed=1)
+    assert len(many) == 40 * n and set(many.labels) == {"2"}
+    again = recording_training_set([rec], draws=40, offset=2e-3, offset_fraction=0.5, seed=1)
+    np.testing.assert_array_equal(many.poses, again.poses)
+    q = many.poses.reshape(40, n, 4)
+    np.testing.assert_array_equal(q[0], rec.poses)
+    # Fresh noise of the declared size around the true pose, plus a constant offset in x, y.
+    shift = (q[1:] - true_q).mean(axis=1)
+    resid = q[1:] - true_q - shift[:, None, :]
+    assert 3e-4 < resid[..., 0].std() < 7e-4 and 1e-3 < resid[..., 2].std() < 3e-3
+    offset = np.abs(shift[:, :2]).max(axis=1) > 5e-4
+    assert 5 <= offset.sum() <= 34 and np.abs(shift[:, :2]).max() <= 2.2e-3
+    np.testing.assert_allclose(shift[:, 2:], 0.0, atol=1e-3)
+
+
+def test_sample_weights_steer_training(small) -> None:
+    cat, train, _, _ = small
+    # Weight 0 on every a-4 sample: the net never learns to say a-4.
+    w = np.array([0.0 if label == "20" else 1.0 for label in train.labels])
+    m = LearnedMonitor.train(replace(train, weights=w), cat, hidden=(32,), epochs=5, seed=0)
+    rows = [k for k, label in enumerate(train.labels) if label == "20"]
+    assert "20" not in set(m.predict(train.poses[rows], train.forces[rows]))
+    with pytest.raises(ValueError, match="sample weights"):
+        LearnedMonitor.train(replace(train, weights=0 * w), cat, hidden=(8,), epochs=1)
+
+
+def test_neighbours_only_restricts_the_winner(small) -> None:
+    cat, _, _, trained = small
+    ids = trained.ids
+    # A net that always says formation 44 (not a neighbour of no contact) over a-4.
+    bias = np.full(len(ids), -30.0, dtype=np.float32)
+    bias[ids.index("44")], bias[ids.index("20")] = 5.0, 0.0
+    size = trained.features.size
+    net = MLP([np.zeros((size, len(ids)), np.float32)], [bias], np.zeros(size), np.ones(size))
+    poses, forces, times = np.zeros((20, 4)), np.zeros((20, 4)), 0.005 * np.arange(20)
+    free = LearnedMonitor(net, ids, cat, config=LearnedMonitorConfig(confirm=2, margin=0.0))
+    assert run_monitor(free, times, poses, forces)[-1] == "44"
+    config = LearnedMonitorConfig(confirm=2, margin=0.5, neighbours_only=True)
+    held = LearnedMonitor(net, ids, cat, config=config)
+    # Among no contact and its neighbours a-4 wins; from a-4, 44 is a neighbour.
+    assert ("2", "20") in cat.events and ("20", "44") in cat.events
+    got = run_monitor(held, times, poses, forces)
+    assert got[:1] == ["2"] and "20" in got and got[-1] == "44"
+
+
+def test_step_keeps_the_sample_for_the_temporal_context(small) -> None:
+    _, _, held, monitor = small
+    state = monitor.initial_state()
+    assert state.filtered == ()
+    state = monitor.step(state, 0.0, held.poses[0], held.forces[0])
+    assert state.filtered == (*held.poses[0].tolist(), *held.forces[0].tolist())
+    # The fast one-sample logits equal the batch ones.
+    x = monitor.features.transform(held.poses[:5], held.forces[:5])
+    for k in range(5):
+        np.testing.assert_allclose(
+            monitor.net.logits_one(x[k]), monitor.net.logits(x[k : k + 1])[0], rtol=1e-4, atol=1e-3
+        )
+
+
 def test_scripts_run(tmp_path) -> None:
     root = Path(__file__).resolve().parents[1]
     out = tmp_path / "w.npz"
+    demos = tmp_path / "demos"
+    demos.mkdir()
+    for k in range(2):
+        save_recording(
+            make_recording(
+                0.005 * np.arange(6), np.zeros((6, 4)), np.zeros((6, 4)), truth=["2"] * 6
+            ),
+            demos / f"demo_{k:03d}.csv",
+        )
     train = subprocess.run(
         [sys.executable, str(root / "scripts" / "train_learned_monitor.py"), "--out", str(out)]
         + ["--poses-per-formation", "2", "--draws-per-pose", "1", "--epochs", "1"]
-        + ["--hidden", "8", "--held-out-poses", "1", "--no-recordings"],
+        + ["--hidden", "8", "--held-out-poses", "1", "--demos", str(demos)]
+        + ["--validation-every", "2", "--tune-confirm", "2", "3", "--tune-margin", "0"]
+        + ["--tune-neighbours", "0", "--held-out", str(demos)],
         capture_output=True,
         text=True,
         check=True,
     )
-    assert out.is_file() and "held-out" in train.stdout
+    assert out.is_file() and "held-out synthetic" in train.stdout
+    assert (
+        "confirm 3 margin 0.00 neighbours_only 0 sure_confirm 2 sure_margin 0.90:" in train.stdout
+    )
+    assert "validation (1 recordings): accuracy" in train.stdout
+    assert f"held-out {demos} geometric: accuracy" in train.stdout
+    # Re-tuning the hysteresis of saved weights, no training.
+    retuned = tmp_path / "w2.npz"
+    tune = subprocess.run(
+        [sys.executable, str(root / "scripts" / "train_learned_monitor.py"), "--out", str(retuned)]
+        + ["--tune-only", str(out), "--validation-demos", str(demos), "--tune-confirm", "2", "5"]
+        + ["--tune-margin", "0.5", "--tune-neighbours", "0", "--tune-sure", "0"]
+        + ["--held-out-poses", "1"],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    assert "re-tuning" in tune.stdout and "on 2 validation recordings" in tune.stdout
+    assert "confirm 5 margin 0.50" in tune.stdout
+    np.testing.assert_array_equal(
+        load_learned_monitor(path=retuned).net.weights[0],
+        load_learned_monitor(path=out).net.weights[0],
+    )
     rec = tmp_path / "r.csv"
     save_recording(
         make_recording(

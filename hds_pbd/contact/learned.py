@@ -6,28 +6,33 @@ module is that monitor in plain numpy:
 
 - **Features** (:class:`FeatureMap`) of one sample, every one scaled by the expected sensor
   noise so that a net trained at one noise level reads another sensibly: for each contact
-  primitive its signed distance and its contact point's distance from the ends of the edge
-  (both clipped, in position standard deviations), a proximity score combining the two, and
-  the alignment of the sensed support force with the force the primitive would put on that
-  support; for each support the force components, direction and magnitude.
+  primitive its signed distance and its contact point's distance from the nearer end of
+  the edge (both clipped, in position standard deviations; both linear in 24 features of
+  the pose, so one product gives them); for each support the force components in the
+  sensor's and in the spindle's frame, direction and magnitude; the pose; and, as temporal
+  context, the change of the pose and of the forces since the previous sample.
 - **Net** (:class:`MLP`): ReLU hidden layers, softmax over the catalogue's formation ids,
-  trained with Adam on minibatches (:func:`train_mlp`), seeded and deterministic.
-- **Training data** (:func:`synthetic_training_set`): in the absence of recorded
-  demonstrations, labelled samples spread over every formation: poses projected onto its
-  primitives from jittered witnesses (and sunk into them by up to 1 mm, as compliant contact
-  does), labelled by the ground-truth labeller, forces drawn inside the friction cones of its
-  primitives (0.5-8 N per contact, none on an untouched support), then sensor noise. Recorded
-  demonstrations with a ``truth`` column join the set through
-  :func:`recording_training_set`.
+  trained with Adam on minibatches (:func:`train_mlp`, optionally weighted per sample),
+  seeded and deterministic; one sample costs one product per layer
+  (:meth:`MLP.logits_one`).
+- **Training data** (:func:`synthetic_training_set`): labelled samples spread over every
+  formation: poses projected onto its primitives from jittered witnesses (and sunk into
+  them by up to 1 mm, as compliant contact does), labelled by the ground-truth labeller,
+  forces drawn inside the friction cones of its primitives (0.5-8 N per contact, none on
+  an untouched support), then sensor noise (the previous sample: another noise draw).
+  Recorded or simulated demonstrations with a ``truth`` column join the set through
+  :func:`recording_training_set`, with augmented copies (fresh sensor noise about the
+  recorded true pose, support calibration offsets).
 - **Monitor** (:class:`LearnedMonitor`): the
   :class:`~hds_pbd.contact.monitor_api.ContactMonitor` protocol with the geometric monitor's
   hysteresis (a new formation is accepted after ``confirm`` consecutive wins, twice as many
   when it is not a neighbour of the current one in the catalogue's events); a sample is a
   win only when the new formation's probability beats the current one's by ``margin``, so
-  that formations the signals hardly tell apart do not chatter. Weights are saved
-  and loaded as ``.npz`` (:meth:`LearnedMonitor.save`, :func:`load_learned_monitor`); the
-  package ships ``data/spindle/learned_monitor.npz``, written by
-  ``scripts/train_learned_monitor.py``.
+  that formations the signals hardly tell apart do not chatter; optionally sooner after
+  ``sure_confirm`` clear wins, and optionally only among the current formation's
+  neighbours (:class:`LearnedMonitorConfig`). Weights are saved and loaded as ``.npz``
+  (:meth:`LearnedMonitor.save`, :func:`load_learned_monitor`); the package ships
+  ``data/spindle/learned_monitor.npz``, written by ``scripts/train_learned_monitor.py``.
 """
 
 from __future__ import annotations
@@ -57,7 +62,7 @@ from hds_pbd.errors import InputError
 if TYPE_CHECKING:
     from hds_pbd.recording import Recording
 
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
 """Version of the ``.npz`` weights layout written by :meth:`LearnedMonitor.save`."""
 
 WEIGHTS_NAME = "learned_monitor.npz"
@@ -81,6 +86,9 @@ class FeatureMap:
     noise
         Expected sensor noise; distances are measured in ``sigma_d`` (one position standard
         deviation at a primitive, as in the geometric monitor) and forces in ``sigma_f``.
+    context
+        Append the temporal context: the change of the pose and of the support forces since
+        the previous sample.
 
     Attributes
     ----------
@@ -88,40 +96,58 @@ class FeatureMap:
         Number of features per sample.
     """
 
-    def __init__(self, geometry: TaskGeometry, noise: NoiseModel) -> None:
+    def __init__(self, geometry: TaskGeometry, noise: NoiseModel, context: bool = True) -> None:
         self.geometry = g = geometry
         self.noise = noise
+        self.context = bool(context)
         sx, sy, sth, sde = noise.pose_std
         self.sigma_d = math.sqrt(sx**2 + sy**2 + (g.half_length * sth) ** 2 + sde**2) + 1e-4
         self.sigma_f = max(noise.force_std, 0.05)
-        prims = g.primitives
-        self.n_prim = len(prims)
-        self._ve = np.array([p.kind == "VE" for p in prims])
-        self._right = np.array([p.side == "right" for p in prims])
-        self._ve_len = np.array([g.edges[p.edge].length if p.kind == "VE" else 0.0 for p in prims])
-        self._ev_spindle_edge = np.array([p.edge if p.kind == "EV" else 0 for p in prims])
-        # ab and cd are the spindle's sides (length 2 × half-length - δ), bc and da its ends.
-        self._ev_is_side = np.isin(self._ev_spindle_edge, (0, 2))
-        self._side = self._right.astype(int)
-        # Force a VE contact puts on its support: into the support edge.
-        self._ve_dir = np.array(
-            [-g.edges[p.edge].normal if p.kind == "VE" else np.zeros(2) for p in prims]
+        self.n_prim = n = len(g.primitives)
+        self._shrinking = 2.0 * g.half_length
+        # Signed distance, and the contact point's distances from the two ends of its edge,
+        # are all linear in the 24 pose features of :meth:`_pose_features` (the spindle's
+        # sides shrink with δ): one product gives them, in σ_d. The coefficients are solved
+        # from the task geometry at a few poses and checked to be exact.
+        rng = np.random.default_rng(0)
+        lo = np.array([-0.15, -0.12, -1.0, 0.0])
+        hi = np.array([0.15, 0.06, 1.0, g.cap_travel])
+        poses = rng.uniform(lo, hi, (64, 4))
+        feats = np.array([self._pose_features(*q) for q in poses])
+        ve = np.array([p.kind == "VE" for p in g.primitives])
+        side = np.array(
+            [p.kind == "EV" and p.edge in (0, 2) for p in g.primitives]  # ab, cd: the sides
         )
-        ev = ~self._ve
-        self._len_fixed = np.where(
-            self._ve, self._ve_len, np.where(self._ev_is_side, 0.0, 2 * g.radius)
-        )
-        self._len_side = (ev & self._ev_is_side).astype(float)
-        self._inv_sigma_d = 1.0 / self.sigma_d
+        ve_len = np.array([g.edges[p.edge].length if p.kind == "VE" else 0.0 for p in g.primitives])
+        fixed_len = np.where(ve, ve_len, 2.0 * g.radius)
+        targets = []
+        for q in poses:
+            ds, _ = g.distances_stacked(q)
+            length = np.where(side, self._shrinking - q[3], fixed_len)
+            along = ds[1] * length
+            targets.append(np.concatenate([ds[0], along, length - along]))
+        target = np.array(targets) / self.sigma_d
+        coef, *_ = np.linalg.lstsq(feats, target, rcond=None)
+        if np.abs(feats @ coef - target).max() > 1e-6:
+            raise AssertionError("FeatureMap: the distances are not linear in the pose features")
+        self._coef = coef
+        # Clipping: distances to [-4, 8], distances from the edge's ends to [-4, 4].
+        self._hi = np.stack([np.full(n, 8.0), np.full(n, 4.0)])
         self._inv_3sigma_f = 1.0 / (3.0 * self.sigma_f)
         self._inv_10sigma_f = 1.0 / (10.0 * self.sigma_f)
-        self._two_half_length = 2.0 * g.half_length
-        self._rows = np.arange(self.n_prim)
-        self._cone_cos = 1.0 / math.sqrt(1.0 + g.friction**2)
-        self._pose_scale = np.array([10.0, 10.0, 1.0, 1.0 / max(g.cap_travel, 1e-6)])
-        self.size = 4 * self.n_prim + 2 * 6 + 4
+        self._pose_scale = (10.0, 10.0, 1.0, 1.0 / max(g.cap_travel, 1e-6))
+        self._delta_scale = tuple(
+            1.0 / (2.0 * v) if v > 0 else 1.0 for v in (sx, sy, max(sth, 1e-4), max(sde, 1e-5))
+        )
+        self.size = 2 * n + 2 * 8 + 4 + (8 if self.context else 0)
 
-    def transform(self, poses: np.ndarray, forces: np.ndarray) -> np.ndarray:
+    def transform(
+        self,
+        poses: np.ndarray,
+        forces: np.ndarray,
+        previous_poses: np.ndarray | None = None,
+        previous_forces: np.ndarray | None = None,
+    ) -> np.ndarray:
         """Features of sensed samples.
 
         Parameters
@@ -130,73 +156,119 @@ class FeatureMap:
             Sensed spindle poses (x m, y m, θ rad, δ m), shape (n, 4).
         forces
             Sensed support forces (left x, left y, right x, right y), N, shape (n, 4).
+        previous_poses, previous_forces
+            The sample before each one (shapes (n, 4)), for the temporal context; ``None``:
+            the sample itself (no change).
 
         Returns
         -------
         numpy.ndarray
-            Shape (n, :attr:`size`), float32; row ``k`` is
-            ``features_one(poses[k], forces[k])`` (one code path for training and use).
+            Shape (n, :attr:`size`), float32; row ``k`` is ``features_one`` of sample ``k``
+            (one code path for training and use).
         """
         q = np.asarray(poses, dtype=float).reshape(-1, 4)
         f = np.asarray(forces, dtype=float).reshape(-1, 4)
+        qp = q if previous_poses is None else np.asarray(previous_poses, dtype=float)
+        fp = f if previous_forces is None else np.asarray(previous_forces, dtype=float)
         out = np.empty((q.shape[0], self.size), dtype=np.float32)
         for k in range(q.shape[0]):
-            out[k] = self.features_one(q[k], f[k])
+            out[k] = self.features_one(q[k], f[k], qp[k], fp[k])
         return out
 
     def transform_one(self, pose: np.ndarray, forces: np.ndarray) -> np.ndarray:
-        """Features of one sample (pose shape (4,), forces shape (4,) N), shape (1, size)."""
+        """Features of one sample with no change since the previous one, shape (1, size)."""
         return self.features_one(pose, forces)[None]
 
-    def features_one(self, pose: np.ndarray, forces: np.ndarray) -> np.ndarray:
+    def features_one(
+        self,
+        pose: np.ndarray,
+        forces: np.ndarray,
+        previous_pose: np.ndarray | None = None,
+        previous_forces: np.ndarray | None = None,
+    ) -> np.ndarray:
         """Features of one sample, shape (:attr:`size`,), float32 (the per-sample path).
 
-        Layout: per primitive (each block of ``n_prim``) the clipped signed distance, the
-        clipped distance of the contact point from the edge's nearer end, the proximity
-        score and the force alignment; then per support (left, right) the force components,
-        the unit force direction times its presence, the presence ``tanh(|F| / 3σ_f)`` and
+        Layout: per primitive (each block of ``n_prim``) the signed distance in ``σ_d``
+        clipped to [-4, 8], then the distance of the contact point from the edge's nearer
+        end in ``σ_d`` clipped to [-4, 4]; then per support (left, right) the force
+        components in ``10 σ_f``, the same force in the spindle's frame (rotated by -θ), the
+        unit force direction times its presence, the presence ``tanh(|F| / 3σ_f)`` and
         whether ``|F|`` exceeds three noise levels; then the pose (x, y in dm, θ rad,
-        δ / cap travel).
+        δ / cap travel); with :attr:`context`, the change of the pose (in two position
+        standard deviations) and of the forces (in ``10 σ_f``) since ``previous_pose`` and
+        ``previous_forces`` (none when they are ``None``).
         """
-        q = np.asarray(pose, dtype=float).reshape(4)
-        d, s, normals = self.geometry.distances_one(q)
-        fl_x, fl_y, fr_x, fr_y = (float(v) for v in np.asarray(forces, dtype=float).reshape(4))
-        mn, mx = np.minimum, np.maximum
-        inv = self._inv_sigma_d
-        # Edge lengths: a support edge's, or the spindle's (its sides shrink with δ).
-        edge_len = self._len_fixed + self._len_side * (self._two_half_length - float(q[3]))
-        z = mn(mx(d * inv, -4.0), 8.0)
-        along = mn(mx(mn(s, 1.0 - s) * (edge_len * inv), -4.0), 4.0)
-        prox = np.exp(-0.5 * z * z) / (1.0 + np.exp(-2.0 * along))
-        # Per support: magnitude, presence, unit direction.
-        sig = self.sigma_f
-        tail = []
-        units = np.empty((2, 2))
-        sats = np.empty(2)
-        for k, (fx, fy) in enumerate(((fl_x, fl_y), (fr_x, fr_y))):
+        x, y, th, de = pose.tolist() if isinstance(pose, np.ndarray) else map(float, pose)
+        c, s = math.cos(th), math.sin(th)
+        r = np.dot(self._pose_features(x, y, th, de, c, s), self._coef).reshape(3, -1)
+        # Row 1: the contact point's distance from the nearer end of its edge.
+        np.minimum(r[1], r[2], out=r[1])
+        ds = r[:2]
+        np.minimum(np.maximum(ds, -4.0, out=ds), self._hi, out=ds)
+        fl_x, fl_y, fr_x, fr_y = (
+            forces.tolist() if isinstance(forces, np.ndarray) else map(float, forces)
+        )
+        sig3, inv10 = self._inv_3sigma_f, self._inv_10sigma_f
+        tail: list[float] = []
+        for fx, fy in ((fl_x, fl_y), (fr_x, fr_y)):
             mag = math.hypot(fx, fy)
-            sat = math.tanh(mag * self._inv_3sigma_f)
-            ux, uy = fx / max(mag, 1e-9), fy / max(mag, 1e-9)
-            units[k] = (ux, uy)
-            sats[k] = sat
-            strong = min(max((mag - 3.0 * sig) / sig, -3.0), 3.0) / 3.0
+            sat = math.tanh(mag * sig3)
+            ratio = sat / max(mag, 1e-9)
+            strong = min(max(mag * sig3 * 3.0 - 3.0, -3.0), 3.0) / 3.0
             tail += [
-                fx * self._inv_10sigma_f,
-                fy * self._inv_10sigma_f,
-                ux * sat,
-                uy * sat,
+                fx * inv10,
+                fy * inv10,
+                (c * fx + s * fy) * inv10,
+                (c * fy - s * fx) * inv10,
+                fx * ratio,
+                fy * ratio,
                 sat,
                 strong,
             ]
-        tail += [float(v) for v in q * self._pose_scale]
-        # Cosine between each support's force and the force each primitive would put on
-        # it: into the support edge (VE) or along the spindle edge's normal (EV).
-        cos_ve = (self._ve_dir @ units.T)[self._rows, self._side]
-        cos_ev = (normals @ units.T)[self._ev_spindle_edge, self._side]
-        cos = np.where(self._ve, cos_ve, cos_ev)
-        # 1 inside the friction cone, falling off outside it; weighted by force presence.
-        align = mn(mx((cos - self._cone_cos) * 4.0 + 1.0, -1.0), 1.0) * sats[self._side]
-        return np.concatenate([z * 0.25, along * 0.25, prox, align, tail]).astype(np.float32)
+        px, py, pt, pd = self._pose_scale
+        tail += [x * px, y * py, th * pt, de * pd]
+        if self.context:
+            if previous_pose is None or previous_forces is None:
+                tail += [0.0] * 8
+            else:
+                a, b, cc, d = self._delta_scale
+                qx, qy, qt, qd = previous_pose
+                gx, gy, hx, hy = previous_forces
+                tail += [
+                    (x - qx) * a,
+                    (y - qy) * b,
+                    (th - qt) * cc,
+                    (de - qd) * d,
+                    (fl_x - gx) * inv10,
+                    (fl_y - gy) * inv10,
+                    (fr_x - hx) * inv10,
+                    (fr_y - hy) * inv10,
+                ]
+        out = np.empty(self.size, dtype=np.float32)
+        n2 = 2 * self.n_prim
+        out[:n2] = ds.reshape(-1)
+        out[n2:] = tail
+        return out
+
+    def _pose_features(
+        self,
+        x: float,
+        y: float,
+        th: float,
+        de: float,
+        c: float | None = None,
+        s: float | None = None,
+    ) -> list[float]:
+        """The 24 pose features the distances are linear in (see :meth:`features_one`).
+
+        ``(c, s, x, y, 1, cδ, sδ, xc, yc, xs, ys, δ)`` with c = cos θ, s = sin θ, then the
+        same divided by the length of the spindle's sides (2 × half-length - δ).
+        """
+        if c is None or s is None:
+            c, s = math.cos(th), math.sin(th)
+        f = [c, s, x, y, 1.0, c * de, s * de, x * c, y * c, x * s, y * s, de]
+        inv = 1.0 / (self._shrinking - de)
+        return f + [v * inv for v in f]
 
 
 # --- the net -----------------------------------------------------------------------------
@@ -258,6 +330,28 @@ class MLP:
         """Class index of each row of ``x``, shape (n,)."""
         return np.argmax(self.logits(x), axis=-1)
 
+    def logits_one(self, x: np.ndarray) -> np.ndarray:
+        """:meth:`logits` of one feature vector (shape (n_in,)), shape (n_classes,).
+
+        The per-sample path: the input standardisation is folded into the first layer
+        (computed once, on the first call), so that a sample costs one product per layer.
+        Equal to :meth:`logits` up to float32 rounding.
+        """
+        folded = self.__dict__.get("_folded")
+        if folded is None:
+            w0 = (self.weights[0] / self.scale[:, None]).astype(np.float32)
+            b0 = (self.biases[0] - (self.mean / self.scale) @ self.weights[0]).astype(np.float32)
+            folded = [(w0, b0), *zip(self.weights[1:], self.biases[1:])]
+            self.__dict__["_folded"] = folded
+        h = x
+        last = len(folded) - 1
+        for k, (w, b) in enumerate(folded):
+            h = h @ w
+            h += b
+            if k < last:
+                np.maximum(h, 0.0, out=h)
+        return h
+
 
 def train_mlp(
     x: np.ndarray,
@@ -270,6 +364,7 @@ def train_mlp(
     learning_rate: float = 2e-3,
     weight_decay: float = 1e-5,
     seed: int = 0,
+    sample_weight: np.ndarray | None = None,
     progress: Callable[[str], None] | None = None,
 ) -> MLP:
     """Train an :class:`MLP` by cross-entropy with Adam on minibatches.
@@ -291,11 +386,20 @@ def train_mlp(
         Adam step size and L2 weight penalty.
     seed
         Seeds the initial weights and the minibatch order.
+    sample_weight
+        Weight of each sample in the loss, shape (n,) (default: all 1); rescaled to mean 1.
     progress
         Called with a line per few epochs (loss and training accuracy).
     """
     x = np.asarray(x, dtype=np.float32)
     y = np.asarray(y, dtype=int)
+    if sample_weight is None:
+        sw = np.ones(len(y), dtype=np.float32)
+    else:
+        sw = np.asarray(sample_weight, dtype=np.float32).reshape(len(y))
+        if not (np.all(np.isfinite(sw)) and np.all(sw >= 0) and sw.sum() > 0):
+            raise ValueError("sample weights must be finite, >= 0 and not all 0")
+        sw = sw * (len(sw) / sw.sum())
     rng = np.random.default_rng(seed)
     mean = x.mean(0)
     scale = np.maximum(x.std(0), 1e-3)
@@ -326,11 +430,12 @@ def train_mlp(
             p = np.exp(z)
             p /= p.sum(-1, keepdims=True)
             rows = np.arange(len(idx))
-            loss_sum += float(-np.log(p[rows, yb] + 1e-12).sum())
+            wb = sw[idx]
+            loss_sum += float(-(wb * np.log(p[rows, yb] + 1e-12)).sum())
             correct += int((p.argmax(-1) == yb).sum())
             grad = p
             grad[rows, yb] -= 1.0
-            grad /= len(idx)
+            grad *= (wb / len(idx))[:, None]
             gw: list[np.ndarray] = [np.empty(0)] * n_layers
             gb: list[np.ndarray] = [np.empty(0)] * n_layers
             for k in range(n_layers - 1, -1, -1):
@@ -371,6 +476,11 @@ class LabelledSamples:
         The poses before sensor noise, shape (n, 4) (the sensed ones for recordings).
     true_forces
         The forces before sensor noise, N, shape (n, 4) (the sensed ones for recordings).
+    previous_poses, previous_forces
+        The sensed sample before each one (the temporal context), shapes (n, 4); ``None``:
+        each sample's own (no change).
+    weights
+        Each sample's weight in the training loss, shape (n,); ``None``: all 1.
     """
 
     poses: np.ndarray
@@ -378,9 +488,26 @@ class LabelledSamples:
     labels: tuple[str, ...]
     true_poses: np.ndarray
     true_forces: np.ndarray
+    previous_poses: np.ndarray | None = None
+    previous_forces: np.ndarray | None = None
+    weights: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.labels)
+
+    def previous(self) -> tuple[np.ndarray, np.ndarray]:
+        """The previous sensed pose and forces of every sample, shapes (n, 4) each."""
+        qp = self.poses if self.previous_poses is None else self.previous_poses
+        fp = self.forces if self.previous_forces is None else self.previous_forces
+        return qp, fp
+
+    def sample_weights(self) -> np.ndarray:
+        """:attr:`weights`, or ones, shape (n,)."""
+        return np.ones(len(self)) if self.weights is None else np.asarray(self.weights, float)
+
+    def reweighted(self, factor: float) -> LabelledSamples:
+        """The same samples with every weight multiplied by ``factor`` (>= 0)."""
+        return replace(self, weights=self.sample_weights() * float(factor))
 
     @staticmethod
     def concatenate(parts: Iterable[LabelledSamples]) -> LabelledSamples:
@@ -389,12 +516,18 @@ class LabelledSamples:
         if not parts:
             empty = np.zeros((0, 4))
             return LabelledSamples(empty, empty, (), empty, empty)
+        context = any(p.previous_poses is not None for p in parts)
+        weighted = any(p.weights is not None for p in parts)
+        prev = [p.previous() for p in parts]
         return LabelledSamples(
             poses=np.concatenate([p.poses for p in parts]),
             forces=np.concatenate([p.forces for p in parts]),
             labels=tuple(label for p in parts for label in p.labels),
             true_poses=np.concatenate([p.true_poses for p in parts]),
             true_forces=np.concatenate([p.true_forces for p in parts]),
+            previous_poses=np.concatenate([q for q, _ in prev]) if context else None,
+            previous_forces=np.concatenate([f for _, f in prev]) if context else None,
+            weights=np.concatenate([p.sample_weights() for p in parts]) if weighted else None,
         )
 
 
@@ -515,7 +648,8 @@ def synthetic_training_set(
     that every formation weighs about the same. Compliant contact sinks in: each contact pose
     is moved into its contacts by a random ``overlap`` where the labeller still agrees.
     No-contact samples are contact poses pushed a little away (and the start pose jittered),
-    with zero force before noise.
+    with zero force before noise. The spindle is taken as held still: each sample's
+    previous sample (the temporal context) is another noise draw of the same true one.
 
     Parameters
     ----------
@@ -585,22 +719,58 @@ def synthetic_training_set(
     f_true = np.array(forces, dtype=float).reshape(-1, 4)
     sensed_q = q_true + rng.normal(0.0, model.pose_std, size=q_true.shape)
     sensed_f = f_true + rng.normal(0.0, model.force_std, size=f_true.shape)
-    return LabelledSamples(sensed_q, sensed_f, tuple(labels), q_true, f_true)
+    # The spindle held still: the previous sample is another noise draw of the same one.
+    prev_q = q_true + rng.normal(0.0, model.pose_std, size=q_true.shape)
+    prev_f = f_true + rng.normal(0.0, model.force_std, size=f_true.shape)
+    return LabelledSamples(sensed_q, sensed_f, tuple(labels), q_true, f_true, prev_q, prev_f)
 
 
-def recording_training_set(recordings: Iterable[Recording]) -> LabelledSamples:
+_TRUE_POSE_COLUMNS = ("truth_x", "truth_y", "truth_theta", "truth_delta")
+
+
+def recording_training_set(
+    recordings: Iterable[Recording],
+    *,
+    draws: int = 1,
+    offset: float = 0.0,
+    offset_fraction: float = 0.5,
+    force_jitter: float = 0.0,
+    seed: int = 0,
+) -> LabelledSamples:
     """Labelled samples from recorded demonstrations with a ``truth`` column.
+
+    Each recording gives its samples as recorded (draw 0) and ``draws - 1`` augmented
+    copies. An augmented copy has fresh pose noise where the recording has the true pose
+    (columns ``truth_x, truth_y, truth_theta, truth_delta``; the noise its header declares,
+    else the task's default), else extra noise of that size on the sensed pose; extra
+    force noise of ``force_jitter`` N; and, with probability ``offset_fraction``, a support
+    calibration offset: the whole copy's sensed x and y shifted by one uniform draw in
+    ``[-offset, offset]`` m each, the labels unchanged (as when the supports sit off
+    their nominal place relative to the sensor frame), so that the monitor learns to lean
+    on the forces. The temporal context (:attr:`LabelledSamples.previous_poses`) is the
+    copy's own previous sample.
 
     Parameters
     ----------
     recordings
         :class:`hds_pbd.recording.Recording` objects; each must have ``truth``.
+    draws
+        Copies per recording (>= 1), the first as recorded.
+    offset
+        Largest calibration offset, m (>= 0).
+    offset_fraction
+        Probability that an augmented copy is offset, in [0, 1].
+    force_jitter
+        Extra force noise of augmented copies, N (>= 0).
+    seed
+        Random seed; the set is deterministic for given recordings and seed.
 
     Raises
     ------
     InputError
         Naming a recording without a ``truth`` column.
     """
+    rng = np.random.default_rng(seed)
     parts = []
     for rec in recordings:
         if rec.truth is None:
@@ -609,7 +779,23 @@ def recording_training_set(recordings: Iterable[Recording]) -> LabelledSamples:
             )
         poses = np.array(rec.poses, dtype=float)
         forces = np.array(rec.forces, dtype=float)
-        parts.append(LabelledSamples(poses, forces, tuple(rec.truth), poses, forces))
+        columns = set(rec.frame.columns) if rec.frame is not None else set()
+        have_true = all(c in columns for c in _TRUE_POSE_COLUMNS)
+        true_q = rec.frame[list(_TRUE_POSE_COLUMNS)].to_numpy(dtype=float) if have_true else poses
+        pose_std = NoiseModel.from_dict(rec.header.get("noise")).pose_std
+        for k in range(max(1, int(draws))):
+            if k == 0:
+                q, f = poses, forces
+            else:
+                base = true_q if have_true else poses
+                q = base + rng.normal(0.0, pose_std, size=poses.shape)
+                f = forces + rng.normal(0.0, force_jitter, size=forces.shape)
+                if offset > 0.0 and rng.random() < offset_fraction:
+                    q = q.copy()
+                    q[:, :2] += rng.uniform(-offset, offset, 2)
+            qp = np.concatenate([q[:1], q[:-1]])
+            fp = np.concatenate([f[:1], f[:-1]])
+            parts.append(LabelledSamples(q, f, tuple(rec.truth), true_q, forces, qp, fp))
     return LabelledSamples.concatenate(parts)
 
 
@@ -629,10 +815,23 @@ class LearnedMonitorConfig:
         A sample counts as a win for a new formation only when its probability exceeds the
         current formation's by this much (so that two formations the signals hardly tell
         apart do not chatter).
+    neighbours_only
+        Only the current formation's neighbours in the catalogue's events (and the current
+        formation itself) may win a sample: the softmax is restricted to them.
+    sure_confirm
+        With ``sure_confirm >= 1``, a new formation is also accepted after this many
+        consecutive *sure* wins (each by a probability margin of at least ``sure_margin``;
+        twice as many when it is not a neighbour), so that clear events are detected sooner
+        than ambiguous ones; 0: off.
+    sure_margin
+        The margin of a sure win.
     """
 
     confirm: int = 4
     margin: float = 0.6
+    neighbours_only: bool = False
+    sure_confirm: int = 0
+    sure_margin: float = 0.9
 
 
 class LearnedMonitor:
@@ -658,6 +857,9 @@ class LearnedMonitor:
     sources
         What it was trained on, for the record (``"synthetic seed=0 ..."``, recording
         names); saved with the weights.
+    context
+        Whether the features hold the temporal context (see :class:`FeatureMap`); the
+        net's first layer must fit.
     """
 
     name = "learned"
@@ -672,6 +874,7 @@ class LearnedMonitor:
         geometry: TaskGeometry | None = None,
         sources: Sequence[str] = (),
         feature_noise: NoiseModel | None = None,
+        context: bool = True,
     ) -> None:
         self.net = net
         self.sources = tuple(str(s) for s in sources)
@@ -680,7 +883,7 @@ class LearnedMonitor:
         self.noise = noise or NoiseModel()
         self.config = config or LearnedMonitorConfig()
         self.geometry = geometry or TaskGeometry()
-        self.features = FeatureMap(self.geometry, feature_noise or self.noise)
+        self.features = FeatureMap(self.geometry, feature_noise or self.noise, context)
         if net.weights[0].shape[0] != self.features.size:
             raise ValueError(
                 f"net takes {net.weights[0].shape[0]} features, the feature map makes "
@@ -692,6 +895,8 @@ class LearnedMonitor:
         self._neighbours: dict[str, set[str]] = {f.id: set() for f in self.catalogue.formations}
         for a, b in self.catalogue.events:
             self._neighbours.setdefault(a, set()).add(b)
+        # Per current formation: the output nodes it may go to (itself and its neighbours).
+        self._allowed: dict[str, np.ndarray] = {}
 
     @classmethod
     def train(
@@ -704,6 +909,7 @@ class LearnedMonitor:
         config: LearnedMonitorConfig | None = None,
         ids: Sequence[str] | None = None,
         sources: Sequence[str] = (),
+        context: bool = True,
         **train_options: object,
     ) -> LearnedMonitor:
         """Train a monitor on labelled samples (synthetic, recorded, or both concatenated).
@@ -717,6 +923,8 @@ class LearnedMonitor:
             Output formation ids (default: every formation of the catalogue, in order).
         sources
             What the samples came from, kept with the monitor (see :attr:`sources`).
+        context
+            Give the net the temporal context (see :class:`FeatureMap`).
         train_options
             Passed to :func:`train_mlp` (``hidden``, ``epochs``, ``seed``, ...).
 
@@ -733,16 +941,19 @@ class LearnedMonitor:
         unknown = sorted({label for label in samples.labels if label not in index})
         if unknown:
             raise InputError("training label is not a formation id", field="truth", value=unknown)
-        x = FeatureMap(g, model).transform(samples.poses, samples.forces)
+        x = FeatureMap(g, model, context).transform(
+            samples.poses, samples.forces, *samples.previous()
+        )
         y = np.array([index[label] for label in samples.labels], dtype=int)
+        train_options.setdefault("sample_weight", samples.weights)
         net = train_mlp(x, y, len(out_ids), **train_options)  # type: ignore[arg-type]
-        return cls(net, out_ids, cat, model, config, g, sources)
+        return cls(net, out_ids, cat, model, config, g, sources, context=context)
 
     def initial_state(self) -> MonitorState:
         """Start in the task's start formation (no contact)."""
         return MonitorState(current=NO_CONTACT_ID)
 
-    def predict(self, poses: np.ndarray, forces: np.ndarray) -> list[str]:
+    def predict(self, poses: np.ndarray, forces: np.ndarray, *, series: bool = False) -> list[str]:
         """The winning formation of each sample, no hysteresis.
 
         Parameters
@@ -751,44 +962,117 @@ class LearnedMonitor:
             Shape (n, 4).
         forces
             Shape (n, 4), N.
+        series
+            The samples are consecutive (a recording): each one's temporal context is the
+            sample before it; otherwise each sample is read on its own (no change).
         """
-        k = self.net.predict(self.features.transform(poses, forces))
+        k = self.net.predict(self._transform(poses, forces, series))
         return [self.ids[int(i)] for i in k]
 
-    def probabilities(self, poses: np.ndarray, forces: np.ndarray) -> np.ndarray:
-        """Softmax over :attr:`ids` of each sample, shape (n, len(ids))."""
-        return self.net.probabilities(self.features.transform(poses, forces))
+    def probabilities(
+        self, poses: np.ndarray, forces: np.ndarray, *, series: bool = False
+    ) -> np.ndarray:
+        """Softmax over :attr:`ids` of each sample, shape (n, len(ids)); see :meth:`predict`."""
+        return self.net.probabilities(self._transform(poses, forces, series))
+
+    def _transform(self, poses: np.ndarray, forces: np.ndarray, series: bool) -> np.ndarray:
+        q = np.asarray(poses, dtype=float).reshape(-1, 4)
+        f = np.asarray(forces, dtype=float).reshape(-1, 4)
+        if not series:
+            return self.features.transform(q, f)
+        return self.features.transform(
+            q, f, np.concatenate([q[:1], q[:-1]]), np.concatenate([f[:1], f[:-1]])
+        )
 
     def best(self, pose: np.ndarray, forces: np.ndarray) -> str:
-        """The winning formation of one sample (pose shape (4,), forces shape (4,))."""
-        return self.ids[int(self.net.predict(self.features.transform_one(pose, forces))[0])]
+        """The winning formation of one sample read on its own (shapes (4,) and (4,))."""
+        return self.ids[
+            int(np.argmax(self.net.logits_one(self.features.features_one(pose, forces))))
+        ]
 
-    def _challenger(self, pose: np.ndarray, forces: np.ndarray, current: str) -> str:
-        """The formation this sample votes for: the winner, if it beats ``current`` by margin."""
-        margin = self.config.margin
-        if margin <= 0.0:
-            return self.best(pose, forces)
-        p = self.net.probabilities(self.features.transform_one(pose, forces))[0]
-        k = int(np.argmax(p))
+    def _allowed_nodes(self, current: str) -> np.ndarray:
+        """Output nodes of ``current`` and its neighbours (all nodes for an unknown one)."""
+        nodes = self._allowed.get(current)
+        if nodes is None:
+            keep = {current, *self._neighbours.get(current, ())}
+            nodes = np.array([k for k, fid in enumerate(self.ids) if fid in keep], dtype=int)
+            if current not in self._index or nodes.size == 0:
+                nodes = np.arange(len(self.ids))
+            self._allowed[current] = nodes
+        return nodes
+
+    def vote(
+        self,
+        current: str,
+        pose: np.ndarray,
+        forces: np.ndarray,
+        previous: tuple[float, ...] = (),
+    ) -> tuple[str, float]:
+        """The formation one sample votes for: the winner, if it beats ``current`` by margin.
+
+        Returns the formation and the winner's probability margin over ``current`` (0 when
+        it is ``current``; 1 when ``current`` is not an output of the net).
+
+        Parameters
+        ----------
+        current
+            The recognised formation.
+        pose, forces
+            The sample (shapes (4,), N (4,)).
+        previous
+            The previous sample's pose and forces (8 values) for the temporal context, or
+            ``()`` for none.
+        """
+        if len(previous) == 8:
+            x = self.features.features_one(pose, forces, previous[:4], previous[4:])
+        else:
+            x = self.features.features_one(pose, forces)
+        logits = self.net.logits_one(x)
         c = self._index.get(current)
-        if c is not None and k != c and p[k] - p[c] < margin:
-            return current
-        return self.ids[k]
+        if self.config.neighbours_only:
+            nodes = self._allowed_nodes(current)
+            sub = logits[nodes]
+            j = int(np.argmax(sub))
+            k = int(nodes[j])
+        else:
+            sub = logits
+            k = int(np.argmax(logits))
+        if c is None:
+            return self.ids[k], 1.0
+        if k == c:
+            return current, 0.0
+        # p_k - p_c with the softmax over the same nodes, relative to the winner's logit.
+        lk = float(logits[k])
+        gap = (1.0 - math.exp(float(logits[c]) - lk)) / float(np.exp(sub - lk).sum())
+        if gap < self.config.margin:
+            return current, 0.0
+        return self.ids[k], gap
 
     def step(
         self, state: MonitorState, t: float, pose: np.ndarray, forces: np.ndarray
     ) -> MonitorState:
-        """One sample; see :class:`~hds_pbd.contact.monitor_api.ContactMonitor`."""
-        best = self._challenger(pose, forces, state.current)
-        if best == state.current:
-            return replace(state, candidate="", count=0, last_t=t)
-        count = state.count + 1 if best == state.candidate else 1
-        needed = self.config.confirm
-        if best not in self._neighbours.get(state.current, ()):
-            needed *= 2
-        if count >= needed:
-            return MonitorState(current=best, since=t, last_t=t)
-        return replace(state, candidate=best, count=count, last_t=t)
+        """One sample; see :class:`~hds_pbd.contact.monitor_api.ContactMonitor`.
+
+        ``state.filtered`` keeps the sample's pose and forces (8 values) for the next
+        sample's temporal context; ``state.evidence`` counts the candidate's consecutive
+        sure wins (see :class:`LearnedMonitorConfig`).
+        """
+        current = state.current
+        best, gap = self.vote(current, pose, forces, state.filtered)
+        sample = (*(float(v) for v in pose), *(float(v) for v in forces))
+        if best == current:
+            return MonitorState(current, "", 0, state.since, sample, t)
+        config = self.config
+        same = best == state.candidate
+        count = state.count + 1 if same else 1
+        sure = gap >= config.sure_margin
+        sure_count = (state.evidence + 1.0 if same else 1.0) if sure else 0.0
+        factor = 1 if best in self._neighbours.get(current, ()) else 2
+        if count >= config.confirm * factor or (
+            config.sure_confirm >= 1 and sure_count >= config.sure_confirm * factor
+        ):
+            return MonitorState(best, "", 0, t, sample, t)
+        return MonitorState(current, best, count, state.since, sample, t, sure_count)
 
     # --- persistence ---------------------------------------------------------------------
     def save(self, path: str | Path) -> None:
@@ -797,8 +1081,9 @@ class LearnedMonitor:
         Arrays: ``format_version`` (:data:`FORMAT_VERSION`), ``ids`` (output formation ids,
         text), ``n_layers``, ``w0, b0, w1, b1, ...`` (float32 layer weights and biases),
         ``mean`` and ``scale`` (input standardisation), ``pose_std`` (4,) and ``force_std``
-        (the noise it was trained for: m, m, rad, m; N), ``confirm``, ``margin`` and
-        ``sources`` (text).
+        (the noise it was trained for: m, m, rad, m; N), ``context`` (whether the
+        features hold the temporal context), ``confirm``, ``margin``, ``neighbours_only``,
+        ``sure_confirm``, ``sure_margin`` and ``sources`` (text).
         """
         arrays: dict[str, np.ndarray] = {
             "format_version": np.array(FORMAT_VERSION),
@@ -810,6 +1095,10 @@ class LearnedMonitor:
             "force_std": np.array(self.noise.force_std, dtype=float),
             "confirm": np.array(self.config.confirm),
             "margin": np.array(self.config.margin, dtype=float),
+            "neighbours_only": np.array(bool(self.config.neighbours_only)),
+            "sure_confirm": np.array(int(self.config.sure_confirm)),
+            "sure_margin": np.array(float(self.config.sure_margin)),
+            "context": np.array(bool(self.features.context)),
             "sources": np.array(self.sources, dtype=str),
         }
         for k, (w, b) in enumerate(zip(self.net.weights, self.net.biases)):
@@ -821,8 +1110,8 @@ class LearnedMonitor:
 
 def _read_weights(
     path: Path,
-) -> tuple[MLP, tuple[str, ...], NoiseModel, LearnedMonitorConfig, tuple[str, ...]]:
-    """Net, ids, training noise, hysteresis tuning and sources from a weights file.
+) -> tuple[MLP, tuple[str, ...], NoiseModel, LearnedMonitorConfig, tuple[str, ...], bool]:
+    """Net, ids, training noise, hysteresis tuning, sources and context from a weights file.
 
     Errors name the file.
     """
@@ -849,6 +1138,10 @@ def _read_weights(
             force_std = float(data["force_std"])
             confirm = int(data["confirm"])
             margin = float(data["margin"]) if "margin" in data else 0.0
+            neighbours_only = bool(data["neighbours_only"]) if "neighbours_only" in data else False
+            context = bool(data["context"]) if "context" in data else False
+            sure_confirm = int(data["sure_confirm"]) if "sure_confirm" in data else 0
+            sure_margin = float(data["sure_margin"]) if "sure_margin" in data else 0.9
             sources = tuple(str(s) for s in data["sources"]) if "sources" in data else ()
     except InputError:
         raise
@@ -868,6 +1161,8 @@ def _read_weights(
         and np.all(scale > 0)
         and confirm >= 1
         and math.isfinite(margin)
+        and sure_confirm >= 0
+        and math.isfinite(sure_margin)
     )
     if not shapes_ok:
         raise InputError(
@@ -877,8 +1172,15 @@ def _read_weights(
         MLP(weights, biases, mean, scale),
         ids,
         NoiseModel(pose_std=pose_std, force_std=force_std),  # type: ignore[arg-type]
-        LearnedMonitorConfig(confirm=confirm, margin=margin),
+        LearnedMonitorConfig(
+            confirm=confirm,
+            margin=margin,
+            neighbours_only=neighbours_only,
+            sure_confirm=sure_confirm,
+            sure_margin=sure_margin,
+        ),
         sources,
+        context,
     )
 
 
@@ -890,6 +1192,7 @@ def load_learned_monitor(
     geometry: TaskGeometry | None = None,
     confirm: int | None = None,
     margin: float | None = None,
+    neighbours_only: bool | None = None,
     rescale: bool = False,
 ) -> LearnedMonitor:
     """The learned monitor from saved weights (default: the shipped ones).
@@ -913,6 +1216,9 @@ def load_learned_monitor(
         Overrides the saved hysteresis length.
     margin
         Overrides the saved probability margin a new formation must win by.
+    neighbours_only
+        Overrides the saved restriction of the winners to the current formation's
+        neighbours.
     rescale
         Scale the features by ``noise`` instead of the training noise.
 
@@ -923,7 +1229,7 @@ def load_learned_monitor(
         feature map.
     """
     p = Path(path) if path is not None else default_weights_path()
-    net, ids, trained_noise, saved, sources = _read_weights(p)
+    net, ids, trained_noise, saved, sources, context = _read_weights(p)
     cat = catalogue or load_spindle_catalogue()
     g = geometry or TaskGeometry()
     known = {f.id for f in cat.formations}
@@ -934,7 +1240,7 @@ def load_learned_monitor(
             source=str(p),
             value=missing,
         )
-    size = FeatureMap(g, trained_noise).size
+    size = FeatureMap(g, trained_noise, context).size
     if net.weights[0].shape[0] != size:
         raise InputError(
             f"learned monitor weights take {net.weights[0].shape[0]} features, "
@@ -944,8 +1250,19 @@ def load_learned_monitor(
     config = LearnedMonitorConfig(
         confirm=saved.confirm if confirm is None else int(confirm),
         margin=saved.margin if margin is None else float(margin),
+        neighbours_only=saved.neighbours_only if neighbours_only is None else neighbours_only,
+        sure_confirm=saved.sure_confirm,
+        sure_margin=saved.sure_margin,
     )
     feature_noise = noise if (rescale and noise is not None) else trained_noise
     return LearnedMonitor(
-        net, ids, cat, noise or trained_noise, config, g, sources, feature_noise=feature_noise
+        net,
+        ids,
+        cat,
+        noise or trained_noise,
+        config,
+        g,
+        sources,
+        feature_noise=feature_noise,
+        context=context,
     )
