@@ -2,18 +2,32 @@
 
 Usage::
 
-    .venv/bin/python scripts/bench_demonstrations.py -n 60 --seed0 2000 --jobs 1 \\
+    .venv/bin/python scripts/train_learned_monitor.py --demos DIR [--validation-demos DIR]
+        [--held-out DIR] [--out PATH] [--tune-only WEIGHTS] [options]
+
+The shipped ``hds_pbd/data/spindle/learned_monitor.npz`` was made by::
+
+    .venv/bin/python scripts/bench_demonstrations.py -n 60 --seed0 2000 --jobs 1 \
         --out build/train60
-    .venv/bin/python scripts/train_learned_monitor.py --demos build/train60 \\
-        [--held-out /path/to/eval50] [--out PATH] [options]
+    .venv/bin/python scripts/bench_demonstrations.py -n 40 --seed0 2060 --jobs 1 \
+        --out build/train40b
+    .venv/bin/python scripts/train_learned_monitor.py --demos build/train60 \
+        --out build/expA.npz --held-out hds_pbd/data/demonstrations
+    .venv/bin/python scripts/train_learned_monitor.py --demos build/train60 \
+        --validation-demos build/train40b --tune-only build/expA.npz \
+        --tune-confirm 2 3 4 --tune-margin 0.3 0.6 0.8 --tune-neighbours 0 \
+        --tune-sure 0 2 --tune-sure-margin 0.75 0.9
+
+(the simulations take about 10-20 s of wall each on one core; the training about 35
+minutes on a shared core, most of it the 30 epochs; the re-tuning a few minutes).
 
 Trains the multilayer perceptron of :mod:`hds_pbd.contact.learned` on
 
 - synthetic labelled samples spread over every contact formation of the spindle task
   (``--poses-per-formation``, ``--draws-per-pose``), so that every formation has samples;
 - simulated demonstrations with a ``truth`` column (``--demos DIR``: every
-  ``demo_*.csv`` there, made by ``scripts/bench_demonstrations.py --out DIR``; the
-  shipped weights used seeds 2000-2059, the first command above). Every
+  ``demo*.csv`` there, made by ``scripts/bench_demonstrations.py --out DIR``; the
+  shipped weights used seeds 2000-2059, see above). Every
   ``--validation-every``-th demonstration (by file order) is held out of training and
   used to tune the hysteresis; the others enter ``--draws`` times: as recorded, then with
   fresh pose noise from the recorded true pose, extra force noise (``--force-jitter``)
@@ -35,9 +49,10 @@ and reloaded; the script prints the per-sample accuracy on held-out synthetic sa
 (``--held-out-seed``), the validation figures and, for each ``--held-out`` directory
 (never trained or tuned on), the learned and the geometric monitor's figures: per-sample
 accuracy with hysteresis, median event-detection delay, missed and spurious events
-(:func:`hds_pbd.metrics.match_events`) and state paths equal to the truth. Deterministic
-for given data and ``--seed``; the defaults are how the shipped file was made (about 15
-minutes on one core).
+(:func:`hds_pbd.metrics.match_events`), state paths equal to the truth and compute per
+sample. Deterministic for given data and ``--seed``. ``--tune-only WEIGHTS`` skips the
+training and re-tunes the hysteresis of saved weights on the validation demonstrations
+(the net is kept as it is).
 """
 
 from __future__ import annotations
