@@ -124,3 +124,12 @@ def read_text(path: str, what: str = "file") -> str:
     if not text.strip():
         raise InputError(f"{what} is empty", source=path)
     return text
+
+
+def yaml_input_error(error: Exception, source: str | None) -> InputError:
+    """The :class:`InputError` for a PyYAML parse error: ``broken YAML: <problem>`` at the
+    line PyYAML points to (its problem mark, else its context mark)."""
+    mark = getattr(error, "problem_mark", None) or getattr(error, "context_mark", None)
+    line = mark.line + 1 if mark is not None else None
+    problem = getattr(error, "problem", None) or str(error).splitlines()[0]
+    return InputError(f"broken YAML: {problem}", source=source, line=line)

@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from hds_pbd.errors import InputError, read_text
+from hds_pbd.errors import InputError, read_text, yaml_input_error
 from hds_pbd.planner import NoPathError
 
 __all__ = [
@@ -173,9 +173,7 @@ def load_execution_config(
     try:
         data = yaml.safe_load(text) or {}
     except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        line = mark.line + 1 if mark is not None else None
-        raise InputError(f"not valid YAML: {exc}", str(path), line=line) from None
+        raise yaml_input_error(exc, str(path)) from None
     if not isinstance(data, dict) or name not in data:
         known = ", ".join(sorted(data)) if isinstance(data, dict) else "none"
         raise InputError(f"no scenario {name!r} (known: {known})", str(path))
@@ -248,9 +246,7 @@ def load_perturbation_distribution(spec: str | Path) -> dict[str, Any]:
     try:
         data = yaml.safe_load(text) or {}
     except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        line = mark.line + 1 if mark is not None else None
-        raise InputError(f"not valid YAML: {exc}", str(path), line=line) from None
+        raise yaml_input_error(exc, str(path)) from None
     if not isinstance(data, dict):
         raise InputError("must be a mapping of perturbation names", str(path))
     for key, value in data.items():

@@ -24,7 +24,7 @@ from typing import Any
 import yaml
 
 from hds_pbd.contact.monitor_api import run_monitor
-from hds_pbd.errors import InputError, read_text
+from hds_pbd.errors import InputError, read_text, yaml_input_error
 from hds_pbd.metrics import (
     DEFAULT_WINDOW_S,
     Event,
@@ -132,10 +132,7 @@ def load_noise(path: str) -> dict[str, Any]:
         node = yaml.compose(text, Loader=yaml.SafeLoader)
         data = yaml.safe_load(text)
     except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None) or getattr(e, "context_mark", None)
-        line = mark.line + 1 if mark is not None else None
-        problem = getattr(e, "problem", None) or str(e).splitlines()[0]
-        raise InputError(f"broken YAML: {problem}", source=path, line=line) from None
+        raise yaml_input_error(e, path) from None
     if not isinstance(data, dict) or not isinstance(node, yaml.MappingNode):
         raise InputError(
             "a noise file must be a mapping with pose_std and/or force_std", source=path, line=1

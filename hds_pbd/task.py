@@ -23,7 +23,7 @@ from typing import Any
 
 import yaml
 
-from hds_pbd.errors import InputError, read_text
+from hds_pbd.errors import InputError, read_text, yaml_input_error
 
 
 def state_id(value: Any) -> str:
@@ -189,10 +189,7 @@ def load_task(path: str) -> TaskModel:
     try:
         data = yaml.load(text, Loader=_LocatedLoader)  # noqa: S506 (a SafeLoader subclass)
     except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None) or getattr(e, "context_mark", None)
-        line = mark.line + 1 if mark is not None else None
-        problem = getattr(e, "problem", None) or str(e).splitlines()[0]
-        raise InputError(f"broken YAML: {problem}", source=path, line=line) from None
+        raise yaml_input_error(e, path) from None
     return task_from_dict(data, source=path)
 
 

@@ -96,7 +96,7 @@ from hds_pbd.demonstrator import (
     TASK_NAME,
     TRUE_POSE_COLUMNS,
 )
-from hds_pbd.errors import InputError, read_text
+from hds_pbd.errors import InputError, read_text, yaml_input_error
 from hds_pbd.plant.config import PlantScenario, load_plant_scenario
 from hds_pbd.recording import UNITS, Recording, dimensions_header, make_recording
 
@@ -522,10 +522,7 @@ def parse_teleop_script(text: str, source: str = "<script>") -> ScriptedInput:
     try:
         node = yaml.compose(text, Loader=yaml.SafeLoader)
     except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None) or getattr(e, "context_mark", None)
-        line = mark.line + 1 if mark is not None else None
-        problem = getattr(e, "problem", None) or str(e).splitlines()[0]
-        raise InputError(f"broken YAML: {problem}", source=source, line=line) from None
+        raise yaml_input_error(e, source) from None
 
     def line_of(n: yaml.Node) -> int:
         return n.start_mark.line + 1
