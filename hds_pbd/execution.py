@@ -32,6 +32,7 @@ import numpy as np
 
 from hds_pbd.errors import InputError, read_text, yaml_input_error
 from hds_pbd.planner import NoPathError
+from hds_pbd.recording import FORCE_COLUMNS, POSE_COLUMNS
 
 __all__ = [
     "EXECUTION_SCENARIOS",
@@ -722,19 +723,7 @@ def execute(
     t_end = rows[-1][0] if rows else 0.0
     timeline = pd.DataFrame(
         rows,
-        columns=[
-            "t",
-            "formation",
-            "truth",
-            "x",
-            "y",
-            "theta",
-            "delta",
-            "fl_x",
-            "fl_y",
-            "fr_x",
-            "fr_y",
-        ],
+        columns=["t", "formation", "truth", *POSE_COLUMNS, *FORCE_COLUMNS],
     )
     ctrl = h.robot.GetSubsystemByName("controller")
     compute = {

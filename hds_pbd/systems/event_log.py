@@ -18,19 +18,15 @@ import pandas as pd
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import Context, EventStatus, LeafSystem, State
 
+from hds_pbd.recording import FORCE_COLUMNS, POSE_COLUMNS
+
 EVENT_LOG_COLUMNS = (
     "time",
     "from",
     "to",
     "label",
-    "x",
-    "y",
-    "theta",
-    "delta",
-    "fl_x",
-    "fl_y",
-    "fr_x",
-    "fr_y",
+    *POSE_COLUMNS,
+    *FORCE_COLUMNS,
 )
 """Columns of the event log CSV and DataFrame (time s, pose m/rad, forces N)."""
 
