@@ -5,6 +5,8 @@
 - :class:`ContactEventLogger`: the contact-state event log, one row per event.
 - :class:`ProcessMonitor`: γ(k), the contact formation, from the sensed pose and forces.
 - :class:`GroundTruthFormation`: the formation in force, from privileged simulator data.
+- :class:`SupportLocaliser`: where the supports are, from the recognised contacts; the
+  sensed pose relative to them.
 - :class:`DiscreteEventController`: u(t), the command of the next planned event.
 - :class:`HybridForceVelocityController`: joint torques for a velocity/force command.
 """
@@ -26,6 +28,7 @@ from hds_pbd.systems.process_monitor import (
     ProcessMonitorState,
 )
 from hds_pbd.systems.replay import ContactStateReplay
+from hds_pbd.systems.support_localiser import SupportLocaliser
 
 __all__ = [
     "HOLD",
@@ -43,6 +46,7 @@ __all__ = [
     "PlannerState",
     "ProcessMonitor",
     "ProcessMonitorState",
+    "SupportLocaliser",
     "event_log_frame",
     "read_event_log",
     "write_event_log",

@@ -1,0 +1,107 @@
+"""The support localiser as a Drake LeafSystem: the sensed pose, relative to the supports."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, Context, DiscreteValues, EventStatus, LeafSystem
+
+from hds_pbd.contact.localisation import OffsetEstimate, SupportOffsetEstimator
+
+
+class SupportLocaliser(LeafSystem):
+    """Estimates where the supports are from the recognised contacts, and corrects the pose.
+
+    Every ``period_s`` it takes the Process Monitor's current formation, the sensed pose
+    and support forces, and updates a Kalman filter of the supports' offset (Δx, Δy)
+    relative to the sensor frame (:class:`~hds_pbd.contact.localisation.SupportOffsetEstimator`).
+    Its ``corrected_pose`` output is the sensed pose less that offset: the pose relative
+    to the supports as the model and the demonstrations have them, which the Process
+    Monitor and the Discrete Event Controller read. Only sensor signals and the monitor's
+    output go in.
+
+    Ports
+    -----
+    spindle_pose (input, vector (4,))
+        Sensed (x m, y m, θ rad, δ m).
+    left_force, right_force (input, vector (2,) each)
+        Sensed world (x, y) force on each support, N.
+    formation (input, abstract ``str``)
+        The recognised formation (from the Process Monitor; read only by the update, so a
+        monitor fed from ``corrected_pose`` makes no algebraic loop).
+    corrected_pose (output, vector (4,))
+        ``spindle_pose`` with the estimated offset taken off x and y (direct feedthrough
+        of ``spindle_pose``).
+    offset (output, vector (3,))
+        (Δx m, Δy m, σ m): the estimate and the larger standard deviation of its two
+        components.
+
+    Discrete state
+    --------------
+    (Δx, Δy, Pxx, Pxy, Pyy, samples used), see
+    :meth:`~hds_pbd.contact.localisation.OffsetEstimate.to_vector`.
+
+    Parameters
+    ----------
+    estimator
+        The filter (default :class:`SupportOffsetEstimator` () with the default noise).
+    period_s
+        Sensor rate, s.
+    """
+
+    def __init__(
+        self, estimator: SupportOffsetEstimator | None = None, period_s: float = 0.005
+    ) -> None:
+        super().__init__()
+        if not period_s > 0:
+            raise ValueError(f"SupportLocaliser period_s must be > 0, got {period_s!r}")
+        self._estimator = estimator or SupportOffsetEstimator()
+        self._period = float(period_s)
+        self.compute_time_s = 0.0  # wall time in updates, s (diagnostics, not state)
+        self._pose = self.DeclareVectorInputPort("spindle_pose", 4)
+        self._left = self.DeclareVectorInputPort("left_force", 2)
+        self._right = self.DeclareVectorInputPort("right_force", 2)
+        self._formation = self.DeclareAbstractInputPort("formation", AbstractValue.Make(""))
+        self._state = self.DeclareDiscreteState(self._estimator.initial().to_vector())
+        self.DeclarePeriodicDiscreteUpdateEvent(period_s, 0.0, self._update)
+        state_ticket = self.discrete_state_ticket(self._state)
+        self.DeclareVectorOutputPort(
+            "corrected_pose",
+            4,
+            self._calc_pose,
+            prerequisites_of_calc={state_ticket, self._pose.ticket()},
+        )
+        self.DeclareVectorOutputPort(
+            "offset", 3, self._calc_offset, prerequisites_of_calc={state_ticket}
+        )
+
+    @property
+    def estimator(self) -> SupportOffsetEstimator:
+        """The filter (immutable during a simulation)."""
+        return self._estimator
+
+    def estimate(self, context: Context) -> OffsetEstimate:
+        """The current estimate held in ``context``."""
+        return OffsetEstimate.from_vector(context.get_discrete_state(self._state).get_value())
+
+    def _update(self, context: Context, discrete_state: DiscreteValues) -> EventStatus:
+        start = time.perf_counter()
+        held = self.estimate(context)
+        forces = np.concatenate([self._left.Eval(context), self._right.Eval(context)])
+        new = self._estimator.update(
+            held, self._pose.Eval(context), self._formation.Eval(context), forces, self._period
+        )
+        discrete_state.get_mutable_vector(self._state).SetFromVector(new.to_vector())
+        self.compute_time_s += time.perf_counter() - start
+        return EventStatus.Succeeded()
+
+    def _calc_pose(self, context: Context, output: BasicVector) -> None:
+        output.SetFromVector(
+            SupportOffsetEstimator.corrected(self._pose.Eval(context), self.estimate(context))
+        )
+
+    def _calc_offset(self, context: Context, output: BasicVector) -> None:
+        e = self.estimate(context)
+        output.SetFromVector([e.offset[0], e.offset[1], float(e.std.max())])
