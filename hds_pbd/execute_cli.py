@@ -124,6 +124,7 @@ def run_execute_command(args: argparse.Namespace) -> str:
         perturbation=perturbation,
         meshcat=meshcat,
         progress=None if args.quiet else progress,
+        contact_gaps=learned.gaps,
     )
     if not args.quiet:
         print(file=sys.stderr)

@@ -107,6 +107,11 @@ class ExecutionConfig:
     failure_factor : float
         The planner multiplies the cost of a planned event by this each time it fails:
         another event pre-empts it, or it stalls (>= 1; 1: no learning during the run).
+    localise : bool
+        Put a :class:`~hds_pbd.systems.SupportLocaliser` between the pose sensor and the
+        Process Monitor and Discrete Event Controller: the supports' offset relative to
+        the sensor frame is estimated from the recognised contacts and taken off the
+        sensed pose they read.
     """
 
     plant: str = "scorbot_weld"
@@ -127,6 +132,7 @@ class ExecutionConfig:
     cost_model: str = "path-length"
     check_s: float = 0.01
     failure_factor: float = 4.0
+    localise: bool = False
 
     def validate(self, source: str = "ExecutionConfig") -> None:
         """Raise :class:`~hds_pbd.errors.InputError` naming the field at fault."""
@@ -142,6 +148,11 @@ class ExecutionConfig:
                 source,
                 field="failure_factor",
             )
+        for name in ("exploration", "localise"):
+            if not isinstance(getattr(self, name), bool):
+                raise InputError(
+                    f"must be true or false, got {getattr(self, name)!r}", source, field=name
+                )
         for name, choices in _CHOICES.items():
             value = getattr(self, name)
             if value not in choices:
@@ -336,7 +347,9 @@ class ExecutionHandles:
     truth: Any
     logger: Any
     pose_source: Any = None
-    """The system whose output 0 (or ``sensors.spindle_pose``) is the pose the loop sees."""
+    """The system whose output 0 (or ``sensors.spindle_pose``) is the sensed pose."""
+    localiser: Any = None
+    """The :class:`~hds_pbd.systems.SupportLocaliser`, when the config asks for one."""
 
 
 def _SensorFault(t_fault: float):
@@ -367,6 +380,7 @@ def MakeExecutionDiagram(
     catalogue=None,
     meshcat=None,
     monitor=None,
+    contact_gaps: Mapping[tuple[str, str], float] | None = None,
 ):
     """The closed HDS loop on the Scorbot, as one Diagram.
 
@@ -387,6 +401,10 @@ def MakeExecutionDiagram(
     monitor
         The Process Monitor's algorithm (default ``make_monitor(config.monitor, noise)``
         with the sensors' noise).
+    contact_gaps
+        With ``config.localise``: the gaps the demonstrations showed at each formation's
+        loaded contacts (:attr:`Learned.gaps`); default none (every contact expected at
+        the localiser's default gap).
 
     Returns
     -------
@@ -445,6 +463,26 @@ def MakeExecutionDiagram(
         pose_source = fault
     left = robot.GetOutputPort("sensors.left_support_force")
     right = robot.GetOutputPort("sensors.right_support_force")
+    sensed_pose = pose
+    localiser = None
+    if config.localise:
+        from hds_pbd.contact.localisation import SupportOffsetEstimator
+        from hds_pbd.systems import SupportLocaliser
+
+        localiser = builder.AddNamedSystem(
+            "localiser",
+            SupportLocaliser(
+                SupportOffsetEstimator(
+                    catalogue, pose_std=sensors.pose_std, expected_gaps=contact_gaps
+                ),
+                period_s=config.monitor_period_s,
+            ),
+        )
+        builder.Connect(pose, localiser.GetInputPort("spindle_pose"))
+        builder.Connect(left, localiser.GetInputPort("left_force"))
+        builder.Connect(right, localiser.GetInputPort("right_force"))
+        builder.Connect(monitor.GetOutputPort("formation"), localiser.GetInputPort("formation"))
+        pose = localiser.GetOutputPort("corrected_pose")
     builder.Connect(pose, monitor.GetInputPort("spindle_pose"))
     builder.Connect(left, monitor.GetInputPort("left_force"))
     builder.Connect(right, monitor.GetInputPort("right_force"))
@@ -490,11 +528,13 @@ def MakeExecutionDiagram(
     builder.Connect(left, forces.get_input_port(0))
     builder.Connect(right, forces.get_input_port(1))
     builder.Connect(monitor.GetOutputPort("formation"), logger.GetInputPort("formation"))
-    builder.Connect(pose, logger.GetInputPort("pose"))
+    builder.Connect(sensed_pose, logger.GetInputPort("pose"))
     builder.Connect(forces.get_output_port(), logger.GetInputPort("forces"))
     diagram = builder.Build()
     diagram.set_name("execution")
-    return diagram, ExecutionHandles(robot, monitor, epp, dec, truth, logger, pose_source)
+    return diagram, ExecutionHandles(
+        robot, monitor, epp, dec, truth, logger, pose_source, localiser
+    )
 
 
 # --------------------------------------------------------------------------- a run
@@ -522,7 +562,7 @@ class ExecutionResult:
         Plans made after an event off the plan.
     compute_time : float
         Wall time in the monitor, planner, Discrete Event Controller and hybrid
-        controller, s.
+        controller (and the support localiser), s.
     wall_time : float
         Wall time of the whole run, s.
     path : str
@@ -539,6 +579,9 @@ class ExecutionResult:
         t, formation, truth, x, y, theta, delta, fl_x, fl_y, fr_x, fr_y every ``check_s``.
     compute : dict
         Wall time per block, s.
+    support_offset : list of float or None
+        The support localiser's final estimate of the supports' offset (Δx, Δy, m), or
+        ``None`` without a localiser.
     """
 
     success: bool
@@ -555,6 +598,7 @@ class ExecutionResult:
     event_log: list
     timeline: Any
     compute: dict
+    support_offset: list | None = None
 
     def summary(self) -> dict[str, Any]:
         """JSON-ready fields (the log as rows of time, from, to, label; no timeline)."""
@@ -589,6 +633,7 @@ def execute(
     meshcat=None,
     monitor=None,
     progress=None,
+    contact_gaps: Mapping[tuple[str, str], float] | None = None,
 ) -> ExecutionResult:
     """Run the closed loop once, to success or failure; never raises on a failed run.
 
@@ -606,6 +651,8 @@ def execute(
         The Process Monitor's algorithm (default from ``config``).
     progress
         Called with (simulated time s, formation label) about once a simulated second.
+    contact_gaps
+        The demonstrations' contact gaps for the support localiser (:attr:`Learned.gaps`).
     """
     import pandas as pd
     from pydrake.systems.analysis import Simulator
@@ -624,6 +671,7 @@ def execute(
         catalogue=catalogue,
         meshcat=meshcat,
         monitor=monitor,
+        contact_gaps=contact_gaps,
     )
     sim = Simulator(diagram)
     root = sim.get_context()
@@ -732,6 +780,12 @@ def execute(
         "dec": h.dec.compute_time_s,
         "controller": ctrl.compute_time_s,
     }
+    support_offset = None
+    if h.localiser is not None:
+        compute["localiser"] = h.localiser.compute_time_s
+        support_offset = [
+            float(v) for v in h.localiser.estimate(h.localiser.GetMyContextFromRoot(root)).offset
+        ]
     lc = h.logger.GetMyContextFromRoot(root)
     try:
         log = list(h.logger.GetOutputPort("events").Eval(lc))
@@ -753,6 +807,7 @@ def execute(
         event_log=log,
         timeline=timeline,
         compute=compute,
+        support_offset=support_offset,
     )
 
 
@@ -775,6 +830,10 @@ class Learned:
         Per-event commands synthesised from the recordings under ``labels``.
     task : TaskModel
         The task model.
+    gaps : dict
+        The gap of each formation's loaded contacts in the demonstrations, m, by
+        (formation id, primitive label) (:func:`~hds_pbd.contact.localisation.demonstrated_gaps`):
+        what the support localiser expects of a contact.
     """
 
     recordings: list
@@ -782,6 +841,7 @@ class Learned:
     demonstrations: Any
     commands: dict
     task: Any
+    gaps: dict = dc.field(default_factory=dict)
 
 
 def learn_from_recordings(
@@ -795,6 +855,7 @@ def learn_from_recordings(
     import tempfile
 
     from hds_pbd.contact.formations import load_spindle_catalogue, spindle_task_path
+    from hds_pbd.contact.localisation import demonstrated_gaps
     from hds_pbd.contact.monitor_api import run_monitor
     from hds_pbd.contact.monitors import make_monitor
     from hds_pbd.control.synthesis import synthesise_commands
@@ -827,7 +888,8 @@ def learn_from_recordings(
     commands = synthesise_commands(
         recs, load_spindle_catalogue(), labels=labels, speed_scale=speed_scale
     )
-    return Learned(recs, labels, demos, commands, task_model)
+    gaps = demonstrated_gaps(recs, labels, load_spindle_catalogue())
+    return Learned(recs, labels, demos, commands, task_model, gaps)
 
 
 def make_planner(
@@ -968,7 +1030,14 @@ def run_trial(spec: Mapping[str, Any]) -> dict[str, Any]:
     perturbation = sample_perturbation(dist, int(spec.get("seed", 0)))
     replay = bool(spec.get("replay")) and bool(spec.get("log_dir"))
     meshcat = start_meshcat_recording() if replay else None
-    result = execute(planner, learned.commands, config, perturbation=perturbation, meshcat=meshcat)
+    result = execute(
+        planner,
+        learned.commands,
+        config,
+        perturbation=perturbation,
+        meshcat=meshcat,
+        contact_gaps=learned.gaps,
+    )
     row = {
         "path_name": name,
         "trial": int(spec.get("trial", 0)),

@@ -265,3 +265,39 @@ def test_compose_execution_script_runs(tmp_path):
     assert lines[1] == "plan: 2-62-20-1"
     assert lines[-1].startswith("0.5 s simulated") and lines[-1].endswith("now in no contact")
     assert any((tmp_path / name).exists() for name in ("loop.svg", "loop.dot"))
+
+
+def test_the_support_localiser_finds_the_supports_offset_in_a_run(learned):
+    # The demonstrations' contacts sink in (a corner on the rebate's wall by ~0.6 mm):
+    # that is what the localiser expects of them.
+    assert learned.gaps[(ID["a-4+d-5"], "a-4")] == pytest.approx(-0.0006, abs=0.0002)
+    offset = (0.0015, -0.0010)
+    config = load_execution_config("quick", localise=True, time_limit_s=9.0)
+    planner = make_planner(learned, "reliability")
+    result = execute(
+        planner,
+        learned.commands,
+        config,
+        perturbation=Perturbation(support_offset=offset, seed=1),
+        contact_gaps=learned.gaps,
+    )
+    assert result.reason != "sensor fault" and not result.reason.startswith("simulation")
+    assert result.compute["localiser"] > 0
+    # By 9 s the head has been in the left rebate against its wall and its upper side.
+    assert ID["a-4+d-5"] in result.realised_path.split("-")
+    np.testing.assert_allclose(result.support_offset, offset, atol=0.0005)
+    json.dumps(result.summary())
+
+
+def test_execution_diagram_with_and_without_the_localiser(learned):
+    from hds_pbd.execution import MakeExecutionDiagram
+
+    planner = make_planner(learned, "time")
+    for localise in (False, True):
+        config = load_execution_config("quick", localise=localise)
+        diagram, h = MakeExecutionDiagram(config, planner, learned.commands)
+        names = {diagram.GetSystems()[i].get_name() for i in range(len(diagram.GetSystems()))}
+        assert ("localiser" in names) is localise
+        assert (h.localiser is not None) is localise
+    with pytest.raises(InputError, match="localise: must be true or false"):
+        load_execution_config(localise="yes")
