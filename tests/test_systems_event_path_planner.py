@@ -183,6 +183,16 @@ def test_a_flicker_costs_no_penalty_when_failures_wait_to_be_confirmed(planner_s
     # While B has not lasted long enough yet, the failure is pending.
     _, value = failures_after([0.0, 0.1], ["A", "B"], 0.12)
     assert value.failures == () and value.pending[0] == ("A", "C")
+    # A flicker is remembered: 0.03 s of B pre-empting A -> C.
+    _, value = failures_after([0.0, 0.1, 0.13], ["A", "B", "A"], 0.3)
+    [(event, seconds)] = value.flickers
+    assert event == ("A", "C") and seconds == pytest.approx(0.03)
+    # Two flickers of 0.03 s add up to more than 0.05 s: A -> C counts as failed once.
+    (path, _, _), value = failures_after(
+        [0.0, 0.1, 0.13, 0.2, 0.23], ["A", "B", "A", "B", "A"], 0.3
+    )
+    assert dict(value.failures)[("A", "C")] == 1 and path[:2] != ("A", "C")
+    assert ("A", "C") not in dict(value.flickers)
     with pytest.raises(ValueError, match="confirm_s"):
         EventPathPlanner(planner, confirm_s=-1.0)
 

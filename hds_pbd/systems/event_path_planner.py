@@ -45,6 +45,10 @@ class PlannerState:
         A pre-emption not yet counted: ``((from, to), since)``, the planned event and when
         the formation that pre-empted it was entered (s); counted once that formation has
         lasted ``confirm_s``, dropped if it ends sooner. ``()`` when none.
+    flickers
+        Time (s) that formations have pre-empted each planned event ``(from, to)`` in
+        pre-emptions that ended before ``confirm_s``: once it adds up to ``confirm_s``
+        the event counts as failed (a flicker that keeps coming back is no flicker).
     """
 
     current: str = ""
@@ -52,6 +56,7 @@ class PlannerState:
     failures: tuple[tuple[tuple[str, str], int], ...] = ()
     stalls: int = 0
     pending: tuple = ()
+    flickers: tuple[tuple[tuple[str, str], float], ...] = ()
 
     def __copy__(self) -> PlannerState:
         return self
@@ -107,8 +112,9 @@ class EventPathPlanner(LeafSystem):
         so that a robot that keeps failing one event tries another way.
     confirm_s
         A pre-empted event counts as failed only once the formation that pre-empted it has
-        lasted this long, s (0: at once). The replan itself is immediate; a flicker of the
-        monitor's reading (there and back within ``confirm_s``) then costs no penalty.
+        lasted this long, s (0: at once), or once its shorter pre-emptions add up to this
+        long. The replan itself is immediate; a single flicker of the monitor's reading
+        (there and back within ``confirm_s``) then costs no penalty.
     """
 
     def __init__(
@@ -220,35 +226,48 @@ class EventPathPlanner(LeafSystem):
         if self._stalls.HasValue(context):
             stalls = int(self._stalls.Eval(context)[0])
         stalled = stalls > held.stalls
-        failures, pending = held.failures, held.pending
+        failures, pending, flickers = held.failures, held.pending, held.flickers
         if pending and current == held.current and t - pending[1] >= self._confirm_s - 1e-12:
-            failures, pending = self._counted(failures, pending[0]), ()  # it lasted: count it
+            # It lasted: count it.
+            failures, pending = self._counted(failures, pending[0]), ()
+            flickers = tuple(kv for kv in flickers if kv[0] != held.pending[0])
         elif pending and current != held.current:
-            pending = ()  # the pre-empting formation ended too soon: a flicker, no failure
+            # The pre-empting formation ended too soon: a flicker, no failure, unless the
+            # flickers of this event add up to ``confirm_s``.
+            event = pending[0]
+            total = dict(flickers).get(event, 0.0) + (t - pending[1])
+            flickers = tuple(kv for kv in flickers if kv[0] != event)
+            if total >= self._confirm_s - 1e-12:
+                failures = self._counted(failures, event)
+            else:
+                flickers = (*flickers, (event, total))
+            pending = ()
         if current == held.current and not stalled:
             if (failures, pending) == (held.failures, held.pending):
                 return EventStatus.DidNothing()
             state.get_mutable_abstract_state(self._plan_index).set_value(
-                dc.replace(held, failures=failures, pending=pending)
+                dc.replace(held, failures=failures, pending=pending, flickers=flickers)
             )
             return EventStatus.Succeeded()
         plan = held.plan
-        if current != held.current and len(plan.path) > 1 and current == plan.path[1]:
+        as_planned = current != held.current and len(plan.path) > 1 and current == plan.path[1]
+        if as_planned and failures == held.failures:
             advanced = Plan(
                 path=plan.path[1:], cost=plan.cost - plan.events[0].cost, events=plan.events[1:]
             )
             state.get_mutable_abstract_state(self._plan_index).set_value(
-                PlannerState(current, advanced, failures, stalls, pending)
+                PlannerState(current, advanced, failures, stalls, pending, flickers)
             )
             return EventStatus.Succeeded()
-        if len(plan.path) > 1 and self._failure_factor != 1.0:
+        # Off the plan (or on it, with a failure just counted: its costs have changed).
+        if not as_planned and len(plan.path) > 1 and self._failure_factor != 1.0:
             failed = (held.current, plan.path[1])
             if stalled or self._confirm_s == 0.0:
                 failures = self._counted(failures, failed)
             else:
                 pending = (failed, t)
         replanned = PlannerState(
-            current, self._plan_from(current, failures), failures, stalls, pending
+            current, self._plan_from(current, failures), failures, stalls, pending, flickers
         )
         state.get_mutable_abstract_state(self._plan_index).set_value(replanned)
         replans = context.get_discrete_state(self._replans_index).get_value()[0]
