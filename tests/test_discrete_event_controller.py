@@ -290,6 +290,13 @@ def test_an_event_shown_only_elsewhere_lets_the_motion_under_way_carry_on():
     assert dec.GetOutputPort("event").Eval(ctx) == (b, c)
     carried = dec.GetOutputPort("command").Eval(ctx)
     assert carried.selection == along.selection and carried.velocity[0] > 0.009
+    assert dec.GetMyContextFromRoot(ctx).get_abstract_state(0).get_value().acting == (a, b)
+    # Once the motion carried on comes within reach of b -> c's demonstration (8 mm off
+    # it), that demonstration is followed.
+    dec.GetInputPort("spindle_pose").FixValue(ctx, [0.005, 0.042, 0.0, 0.0])
+    _update(dec, ctx)
+    assert dec.GetMyContextFromRoot(ctx).get_abstract_state(0).get_value().acting == (b, c)
+    assert dec.GetOutputPort("command").Eval(ctx).selection == PUSH.selection
     # Near b -> c's demonstration, it is followed.
     dec2 = DiscreteEventController({(a, b): ab, (b, c): bc}, CAT, reach_m=0.1)
     ctx2 = dec2.CreateDefaultContext()

@@ -131,11 +131,11 @@ class DiscreteEventController(LeafSystem):
         planner is not told: it replans when the monitor sees where the robot is.
     reach_m
         A demonstrated event is commanded from its demonstrations only when one of them
-        passes within this C-space distance (m) of the robot when the event comes up;
-        otherwise the motion under way carries on (an event shown only in another part of
-        the task says nothing about how to make it here). Off by default: with 10 mm, 3 of
-        6 perturbed runs of the reliability path pushed on into an excessive force, against
-        none without it.
+        passes within this C-space distance (m) of the robot; until then, or until it is
+        done, the motion under way carries on (an event shown only in another part of the
+        task says nothing about how to make it here: a formation is entered early, say,
+        at the start of the motion that the demonstrations made in the formation before).
+        Off by default.
     stall_after_s
         When the steered motion has got no further for this long (s) with no event
         recognised and none left to take as made, it is a stall (see the ``stalls``
@@ -265,6 +265,20 @@ class DiscreteEventController(LeafSystem):
                 # No demonstration of this event passes near here (it was shown elsewhere
                 # in the task): carry on with the motion under way.
                 acting, follow, arrived = held.acting, held.follow, held.arrived_at
+            elif (
+                same
+                and acting != event
+                and pose is not None
+                and np.all(np.isfinite(pose))
+                and (
+                    not math.isnan(held.arrived_at)
+                    or self._follower.distance(self.command_for(*event), pose) <= self._reach_m
+                )
+            ):
+                # The motion carried on has brought the robot within reach of where the
+                # planned event was demonstrated (or is done): make it as it was shown.
+                acting, follow, arrived = event, FollowState(), math.nan
+                same = False  # a new motion: its headway starts afresh
             stored = self.command_for(*acting)
             command = stored.command
             steered = False
@@ -293,7 +307,8 @@ class DiscreteEventController(LeafSystem):
                 else:
                     command = HOLD
             if (
-                not math.isnan(arrived)
+                acting == event
+                and not math.isnan(arrived)
                 and t - arrived >= self._assume_after_s
                 and step + 2 < len(path)
             ):
