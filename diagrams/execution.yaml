@@ -19,6 +19,8 @@ default:
   exploration: false
   cost_model: path-length
   failure_factor: 4.0
+  reach_m: 0.01
+  localise: true
 
 # A short run for tests and smoke checks.
 quick:

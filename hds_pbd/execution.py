@@ -107,6 +107,10 @@ class ExecutionConfig:
     failure_factor : float
         The planner multiplies the cost of a planned event by this each time it fails:
         another event pre-empts it, or it stalls (>= 1; 1: no learning during the run).
+    reach_m : float
+        The Discrete Event Controller's ``reach_m``: a planned event is commanded from its
+        demonstrations only when one of them passes within this C-space distance of the
+        robot (m); otherwise the motion under way carries on (``.inf``: always).
     localise : bool
         Put a :class:`~hds_pbd.systems.SupportLocaliser` between the pose sensor and the
         Process Monitor and Discrete Event Controller: the supports' offset relative to
@@ -132,7 +136,8 @@ class ExecutionConfig:
     cost_model: str = "path-length"
     check_s: float = 0.01
     failure_factor: float = 4.0
-    localise: bool = False
+    reach_m: float = 0.01
+    localise: bool = True
 
     def validate(self, source: str = "ExecutionConfig") -> None:
         """Raise :class:`~hds_pbd.errors.InputError` naming the field at fault."""
@@ -147,6 +152,12 @@ class ExecutionConfig:
                 f"must be a number >= 1, got {self.failure_factor!r}",
                 source,
                 field="failure_factor",
+            )
+        if not (isinstance(self.reach_m, (int, float)) and self.reach_m > 0):
+            raise InputError(
+                f"must be a positive number (.inf: off), got {self.reach_m!r}",
+                source,
+                field="reach_m",
             )
         for name in ("exploration", "localise"):
             if not isinstance(getattr(self, name), bool):
@@ -504,6 +515,7 @@ def MakeExecutionDiagram(
             period_s=config.dec_period_s,
             stall_after_s=config.stall_s,
             undemonstrated=config.undemonstrated,
+            reach_m=config.reach_m,
         ),
     )
     builder.Connect(dec.GetOutputPort("stalls"), epp.GetInputPort("stalls"))
