@@ -7,6 +7,15 @@ dof, a witness pose), ``hds_pbd/data/spindle/task.yaml`` (the task model: the de
 Usage::
 
     python scripts/export_spindle_task.py [--seeds 200] [--seed 0] [--out DIR]
+    python scripts/export_spindle_task.py --no-enumeration   # rewrite from the shipped one
+
+The events are those the sampling saw pass from one formation to the next. With
+``--neighbour-events`` every two formations one primitive apart get one too
+(:func:`hds_pbd.contact.formations.with_neighbour_events`): 582 events instead of 396, and no
+formation left without a way to the goal (19 have no event now). The shipped catalogue
+keeps the sampled ones: the monitors' hysteresis reads the events (a change to a
+non-neighbour needs twice the evidence), and with all neighbours the bundled
+demonstrations are read differently and the dispositions' paths change.
 """
 
 from __future__ import annotations
@@ -25,6 +34,7 @@ from hds_pbd.contact.formations import (
     enumerate_formations,
     keep_ids,
     spindle_data_dir,
+    with_neighbour_events,
 )
 from hds_pbd.contact.sheet import write_contact_sheet
 from hds_pbd.task import task_to_dict
@@ -47,20 +57,37 @@ def main(argv: list[str] | None = None) -> int:
         action="store_true",
         help="keep the earlier catalogue's ids and formations but not its events",
     )
+    parser.add_argument(
+        "--no-enumeration",
+        action="store_true",
+        help="rewrite the files from the --keep-ids catalogue as it is (no sampling)",
+    )
+    parser.add_argument(
+        "--neighbour-events",
+        action="store_true",
+        help="also an event between every two formations one primitive apart",
+    )
     parser.add_argument("--sheet", default=str(ROOT / "diagrams" / "spindle_formations.png"))
     args = parser.parse_args(argv)
     t0 = time.perf_counter()
-    catalogue = enumerate_formations(
-        n_seeds=args.seeds, seed=args.seed, progress=lambda s: print(s, file=sys.stderr)
-    )
     previous = Path(args.keep_ids) if args.keep_ids else None
-    if previous is not None and previous.is_file():
-        catalogue = keep_ids(
-            catalogue,
-            catalogue_from_json(json.loads(previous.read_text())),
-            keep_events=not args.fresh_events,
+    if args.no_enumeration:
+        if previous is None or not previous.is_file():
+            parser.error("--no-enumeration needs an existing --keep-ids catalogue")
+        catalogue = catalogue_from_json(json.loads(previous.read_text()))
+    else:
+        catalogue = enumerate_formations(
+            n_seeds=args.seeds, seed=args.seed, progress=lambda s: print(s, file=sys.stderr)
         )
-        print(f"ids kept from {previous}", file=sys.stderr)
+        if previous is not None and previous.is_file():
+            catalogue = keep_ids(
+                catalogue,
+                catalogue_from_json(json.loads(previous.read_text())),
+                keep_events=not args.fresh_events,
+            )
+            print(f"ids kept from {previous}", file=sys.stderr)
+    if args.neighbour_events:
+        catalogue = with_neighbour_events(catalogue)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "formations.json").write_text(json.dumps(catalogue_to_json(catalogue), indent=1))

@@ -14,6 +14,7 @@ from hds_pbd.contact.formations import (
     keep_ids,
     load_spindle_catalogue,
     spindle_task_path,
+    with_neighbour_events,
 )
 from hds_pbd.contact.geometry import TaskGeometry, constraint_dof
 from hds_pbd.plant.dimensions import DIMENSIONS
@@ -168,3 +169,32 @@ def test_keep_ids_merges_and_keeps_known_ids(small):
     ids = {f.id for f in merged.formations}
     assert set(shipped.events) <= set(merged.events)
     assert all(a in ids and b in ids for a, b in merged.events)
+
+
+def test_neighbour_events_join_every_pair_one_primitive_apart():
+    from hds_pbd.contact.formations import Formation, FormationCatalogue
+
+    def f(fid, prims):
+        label = "+".join(prims) or "no contact"
+        return Formation(id=fid, primitives=prims, label=label, dof=0, witness=(0.0,) * 4)
+
+    # 2: none; 3: a-4; 4: a-4+d-5; 5: d-5; 6: a-4+b-12+d-5 (two apart from 3, one from 4).
+    cat = FormationCatalogue(
+        formations=(
+            f("2", ()),
+            f("3", ("a-4",)),
+            f("4", ("a-4", "d-5")),
+            f("5", ("d-5",)),
+            f("6", ("a-4", "b-12", "d-5")),
+        ),
+        events=(("2", "3"), ("3", "2")),
+    )
+    out = with_neighbour_events(cat)
+    one_way = {("2", "3"), ("2", "5"), ("3", "4"), ("5", "4"), ("4", "6")}
+    assert set(out.events) == one_way | {(b, a) for a, b in one_way}
+    assert out.formations == cat.formations
+    # On the shipped catalogue: a superset of its events, with no formation left isolated.
+    shipped = load_spindle_catalogue()
+    full = with_neighbour_events(shipped)
+    assert set(shipped.events) < set(full.events)
+    assert {a for a, _ in full.events} == {f.id for f in shipped.formations}

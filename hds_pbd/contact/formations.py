@@ -369,6 +369,28 @@ def _catalogue(
     return FormationCatalogue(formations=tuple(formations), events=tuple(ordered), tol=tol)
 
 
+def with_neighbour_events(catalogue: FormationCatalogue) -> FormationCatalogue:
+    """The catalogue with an event between every two formations one primitive apart.
+
+    Sampling finds most events as it passes from one formation to the next, but not all:
+    a formation seen only where the sampling never crossed out of it has no events, and
+    the planner has no way on from it. Every pair whose primitive sets (any member's)
+    differ by one primitive, added or removed, is a neighbouring pair by definition: from
+    the larger one, that contact can always be broken, and from the smaller one made.
+    """
+    sets = [
+        (f.id, frozenset(m)) for f in catalogue.formations for m in f.members or (f.primitives,)
+    ]
+    events = set(catalogue.events)
+    for a, sa in sets:
+        for b, sb in sets:
+            if a != b and len(sb) == len(sa) + 1 and sa < sb:
+                events.add((a, b))
+                events.add((b, a))
+    ordered = tuple(sorted(events, key=lambda e: (int(e[0]), int(e[1]))))
+    return FormationCatalogue(formations=catalogue.formations, events=ordered, tol=catalogue.tol)
+
+
 def keep_ids(
     catalogue: FormationCatalogue, previous: FormationCatalogue, keep_events: bool = True
 ) -> FormationCatalogue:
