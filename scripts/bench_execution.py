@@ -67,7 +67,7 @@ def run_execution(
 ) -> dict:
     config = load_execution_config(controller_period_s=controller_period)
     planner = make_planner(learned, disposition)
-    diagram, h = MakeExecutionDiagram(config, planner, learned.commands)
+    diagram, h = MakeExecutionDiagram(config, planner, learned.commands, contact_gaps=learned.gaps)
     if render:
         from hds_pbd.render import RenderDiagram
 
@@ -100,6 +100,7 @@ def run_execution(
             "planner": h.planner.compute_time_s,
             "dec": h.dec.compute_time_s,
             "controller": h.robot.GetSubsystemByName("controller").compute_time_s,
+            **({"localiser": h.localiser.compute_time_s} if h.localiser is not None else {}),
         },
         "wall": wall,
     }
@@ -117,7 +118,9 @@ def record_execution(learned, disposition: str, duration: float, controller_peri
         One ``AdvanceTo``: chunk ends off the event grid would add zero-length steps.
     """
     config = load_execution_config(controller_period_s=controller_period)
-    diagram, h = MakeExecutionDiagram(config, make_planner(learned, disposition), learned.commands)
+    diagram, h = MakeExecutionDiagram(
+        config, make_planner(learned, disposition), learned.commands, contact_gaps=learned.gaps
+    )
     sim = Simulator(diagram)
     mbp = h.robot.GetSubsystemByName("plant")
     arm = mbp.GetModelInstanceByName(ARM_INSTANCE)

@@ -3,7 +3,9 @@
 What :func:`hds_pbd.execution.MakeExecutionDiagram` does, spelled out for a user who wants
 the blocks in a diagram of their own: the Scorbot holding the spindle under the hybrid
 force-velocity controller (``MakeHybridControlDiagram`` with its command input exported),
-the Process Monitor on the sensed pose and forces, the Event Path Planner for a
+the support localiser (the sensed pose relative to the supports, from the contacts the
+monitor recognises), the Process Monitor on that pose and the sensed forces, the Event
+Path Planner for a
 disposition, and the Discrete Event Controller with the per-event commands synthesised
 from the bundled demonstrations. Renders the diagram to ``diagrams/compose_execution.svg``
 and prints the recognised events.
@@ -27,6 +29,7 @@ from pydrake.systems.analysis import Simulator  # noqa: E402
 from pydrake.systems.framework import DiagramBuilder  # noqa: E402
 
 from hds_pbd.contact.formations import load_spindle_catalogue  # noqa: E402
+from hds_pbd.contact.localisation import SupportOffsetEstimator  # noqa: E402
 from hds_pbd.contact.monitors import make_monitor  # noqa: E402
 from hds_pbd.control.diagram import MakeHybridControlDiagram  # noqa: E402
 from hds_pbd.execution import learn_from_recordings, make_planner  # noqa: E402
@@ -36,6 +39,7 @@ from hds_pbd.systems import (  # noqa: E402
     DiscreteEventController,
     EventPathPlanner,
     ProcessMonitor,
+    SupportLocaliser,
 )
 
 
@@ -65,14 +69,20 @@ def main() -> None:
     dec = builder.AddNamedSystem(
         "dec", DiscreteEventController(learned.commands, catalogue, period_s=0.005)
     )
-    pose = robot.GetOutputPort("sensors.spindle_pose")
+    estimator = SupportOffsetEstimator(
+        catalogue, pose_std=scenario.sensors.pose_std, expected_gaps=learned.gaps
+    )
+    localiser = builder.AddNamedSystem("localiser", SupportLocaliser(estimator, period_s=0.005))
+    builder.Connect(
+        robot.GetOutputPort("sensors.spindle_pose"), localiser.GetInputPort("spindle_pose")
+    )
+    for side in ("left", "right"):
+        force = robot.GetOutputPort(f"sensors.{side}_support_force")
+        builder.Connect(force, monitor.GetInputPort(f"{side}_force"))
+        builder.Connect(force, localiser.GetInputPort(f"{side}_force"))
+    builder.Connect(monitor.GetOutputPort("formation"), localiser.GetInputPort("formation"))
+    pose = localiser.GetOutputPort("corrected_pose")
     builder.Connect(pose, monitor.GetInputPort("spindle_pose"))
-    builder.Connect(
-        robot.GetOutputPort("sensors.left_support_force"), monitor.GetInputPort("left_force")
-    )
-    builder.Connect(
-        robot.GetOutputPort("sensors.right_support_force"), monitor.GetInputPort("right_force")
-    )
     builder.Connect(monitor.GetOutputPort("formation"), planner.GetInputPort("contact_state"))
     builder.Connect(monitor.GetOutputPort("formation"), dec.GetInputPort("formation"))
     builder.Connect(planner.GetOutputPort("event_path"), dec.GetInputPort("event_path"))
@@ -98,6 +108,8 @@ def main() -> None:
         print(f"  {when:6.2f} s  {labels[a]:>16} -> {labels[b]}")
     now = labels[monitor.GetOutputPort("formation").Eval(mc)]
     print(f"{t:.1f} s simulated in {wall:.1f} s wall; now in {now}")
+    dx, dy, std = localiser.GetOutputPort("offset").Eval(localiser.GetMyContextFromRoot(root))
+    print(f"supports' offset estimated at ({1e3 * dx:.2f}, {1e3 * dy:.2f}) mm ± {1e3 * std:.2f} mm")
 
 
 if __name__ == "__main__":

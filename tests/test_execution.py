@@ -263,7 +263,10 @@ def test_compose_execution_script_runs(tmp_path):
     assert done.returncode == 0, done.stderr
     lines = done.stdout.splitlines()
     assert lines[1] == "plan: 2-62-20-1"
-    assert lines[-1].startswith("0.5 s simulated") and lines[-1].endswith("now in no contact")
+    assert lines[-2].startswith("0.5 s simulated") and lines[-2].endswith("now in no contact")
+    # No contact yet: the localiser holds its prior (1.15 mm, a uniform ±2 mm's), grown by
+    # its drift (0.2 mm per √s) over 0.5 s: √(1.155² + 0.2² × 0.5) = 1.16 mm.
+    assert lines[-1] == "supports' offset estimated at (0.00, 0.00) mm ± 1.16 mm"
     assert any((tmp_path / name).exists() for name in ("loop.svg", "loop.dot"))
 
 
