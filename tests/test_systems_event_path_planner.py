@@ -228,3 +228,31 @@ def test_planner_with_factors(planner_system):
     assert base.with_factors({("X", "Y"): 3.0}).plan("A").path == ("A", "C", "G")
     with pytest.raises(ValueError, match=">= 0"):
         base.with_factors({("A", "C"): -1.0})
+
+
+def test_a_dead_end_of_the_task_graph_plans_back_the_way_the_robot_came():
+    import networkx as nx
+
+    from hds_pbd.planner import Planner
+
+    # A -> B -> G; A -> D -> E, and neither D nor E leads on to G.
+    graph = nx.DiGraph()
+    for a, b, c in [("A", "B", 1.0), ("B", "G", 1.0), ("A", "D", 5.0), ("D", "E", 1.0)]:
+        graph.add_edge(a, b, cost=c)
+    planner = Planner(graph, "G")
+    times, states = [0.0, 0.1], ["A", "D"]
+    system = EventPathPlanner(planner, period_s=0.01)
+    diagram, simulator = _diagram(system, times, states)
+    simulator.AdvanceTo(0.15)
+    path, replans, next_state = _read(diagram, simulator)
+    assert path == ("D", "A", "B", "G") and next_state == "A" and replans == 1
+    plan = diagram.GetOutputPort("planner.plan").Eval(simulator.get_context())
+    assert plan.events[0].source == "D" and not plan.events[0].demonstrated
+    assert plan.cost == pytest.approx(2.0)
+    # Without retreats, or from a state the graph does not hold, there is no plan.
+    diagram, simulator = _diagram(EventPathPlanner(planner, retreat=False), times, states)
+    simulator.AdvanceTo(0.15)
+    assert _read(diagram, simulator)[0] == ()
+    diagram, simulator = _diagram(EventPathPlanner(planner), times, ["A", "lost"])
+    simulator.AdvanceTo(0.15)
+    assert _read(diagram, simulator)[0] == ()

@@ -19,7 +19,7 @@ from pydrake.systems.framework import Context, EventStatus, LeafSystem, State
 
 from hds_pbd.costs import CostModel, Weights, plan_from_demonstrations
 from hds_pbd.demos import Demonstrations
-from hds_pbd.planner import NoPathError, Plan, Planner
+from hds_pbd.planner import EventCost, NoPathError, Plan, Planner
 from hds_pbd.task import TaskModel
 
 NO_PLAN = Plan(path=(), cost=float("inf"))
@@ -115,6 +115,11 @@ class EventPathPlanner(LeafSystem):
         lasted this long, s (0: at once), or once its shorter pre-emptions add up to this
         long. The replan itself is immediate; a single flicker of the monitor's reading
         (there and back within ``confirm_s``) then costs no penalty.
+    retreat
+        From a formation of the task that has no way on to the goal (a dead end of the task
+        graph, not an unknown state), plan back to the formation the robot came from and on
+        from there (the event back is undemonstrated; it costs nothing in the plan, being
+        the only way). Off: no plan.
     """
 
     def __init__(
@@ -123,6 +128,7 @@ class EventPathPlanner(LeafSystem):
         period_s: float = 0.01,
         failure_factor: float = 1.0,
         confirm_s: float = 0.0,
+        retreat: bool = True,
     ) -> None:
         super().__init__()
         self.compute_time_s = 0.0  # wall time in updates, s (diagnostics, not state)
@@ -135,6 +141,7 @@ class EventPathPlanner(LeafSystem):
         if not confirm_s >= 0.0:
             raise ValueError(f"confirm_s must be >= 0, got {confirm_s!r}")
         self._confirm_s = float(confirm_s)
+        self._retreat = bool(retreat)
         self._penalised: dict[tuple, Planner] = {}  # a cache: a pure function of the key
         self._contact_state = self.DeclareAbstractInputPort("contact_state", AbstractValue.Make(""))
         self._stalls = self.DeclareVectorInputPort("stalls", 1)
@@ -188,11 +195,22 @@ class EventPathPlanner(LeafSystem):
             self._penalised[failures] = self._planner.with_factors(factors)
         return self._penalised[failures]
 
-    def _plan_from(self, state: str, failures: tuple = ()) -> Plan:
+    def _plan_from(self, state: str, failures: tuple = (), came_from: str = "") -> Plan:
         try:
             return self._planner_for(failures).plan(state)
-        except (KeyError, NoPathError):
+        except KeyError:
             return NO_PLAN
+        except NoPathError:
+            pass
+        # A formation of the task with no way on to the goal (a dead end of the task
+        # graph): back the way the robot came, then on from there.
+        if not self._retreat or not came_from or came_from == state:
+            return NO_PLAN
+        back = self._plan_from(came_from, failures)
+        if not back.path:
+            return NO_PLAN
+        undo = EventCost(source=state, target=came_from, cost=0.0, demonstrated=False)
+        return Plan(path=(state, *back.path), cost=back.cost, events=(undo, *back.events))
 
     def _held(self, context: Context) -> PlannerState:
         return context.get_abstract_state(self._plan_index).get_value()
@@ -267,7 +285,12 @@ class EventPathPlanner(LeafSystem):
             else:
                 pending = (failed, t)
         replanned = PlannerState(
-            current, self._plan_from(current, failures), failures, stalls, pending, flickers
+            current,
+            self._plan_from(current, failures, came_from=held.current),
+            failures,
+            stalls,
+            pending,
+            flickers,
         )
         state.get_mutable_abstract_state(self._plan_index).set_value(replanned)
         replans = context.get_discrete_state(self._replans_index).get_value()[0]
