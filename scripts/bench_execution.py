@@ -23,9 +23,10 @@ with the process's CPU time, steadier than wall time on a loaded machine. The is
 targets: execution RTF >= 1.0, and >= 0.60 of the bare plant's.
 
 Usage: ``python scripts/bench_execution.py [--duration 8] [--repeats 2] [--split]
-[--disposition time] [--render] [--compare-period 0.001]`` (``--render`` also writes
-``diagrams/execution.svg``; ``--compare-period`` adds the execution with the controller at
-another period, in the same run).
+[--disposition time] [--render] [--compare-period 0.001] [--compare-localiser]``
+(``--render`` also writes ``diagrams/execution.svg``; ``--compare-period`` adds the
+execution with the controller at another period, ``--compare-localiser`` the execution
+without the support localiser, in the same run).
 """
 
 from __future__ import annotations
@@ -64,8 +65,9 @@ def run_execution(
     duration: float,
     render: bool,
     controller_period: float,
+    localise: bool = True,
 ) -> dict:
-    config = load_execution_config(controller_period_s=controller_period)
+    config = load_execution_config(controller_period_s=controller_period, localise=localise)
     planner = make_planner(learned, disposition)
     diagram, h = MakeExecutionDiagram(config, planner, learned.commands, contact_gaps=learned.gaps)
     if render:
@@ -231,9 +233,20 @@ def main() -> None:
         default=None,
         help="also run the execution with the controller at this period, s (e.g. 0.001)",
     )
+    parser.add_argument(
+        "--compare-localiser",
+        action="store_true",
+        help="also run the execution without the support localiser",
+    )
     args = parser.parse_args()
     learned = learn_from_recordings()
-    runs: dict[str, list[dict]] = {"execution": [], "bare": [], "torque": [], "compare": []}
+    runs: dict[str, list[dict]] = {
+        "execution": [],
+        "bare": [],
+        "torque": [],
+        "compare": [],
+        "unlocalised": [],
+    }
     if args.split:
         rec = record_execution(learned, args.disposition, args.duration, args.controller_period)
     for k in range(max(1, args.repeats)):
@@ -251,6 +264,17 @@ def main() -> None:
         if args.compare_period is not None:
             runs["compare"].append(
                 run_execution(learned, args.disposition, args.duration, False, args.compare_period)
+            )
+        if args.compare_localiser:
+            runs["unlocalised"].append(
+                run_execution(
+                    learned,
+                    args.disposition,
+                    args.duration,
+                    False,
+                    args.controller_period,
+                    localise=False,
+                )
             )
     ex = max(runs["execution"], key=lambda r: r["rtf"])
     bare = max(runs["bare"], key=lambda r: r["rtf"])
@@ -278,6 +302,8 @@ def main() -> None:
         print(f"  (input replay's largest joint deviation from the execution: {drift:.2e} rad)")
     if args.compare_period is not None:
         row(f"execution, controller every {args.compare_period * 1e3:g} ms", "compare")
+    if args.compare_localiser:
+        row("execution without the support localiser", "unlocalised")
     share = ", ".join(f"{k} {v / ex['wall']:.0%}" for k, v in ex["compute"].items())
     print(f"share of the execution's wall time: {share}")
     print("targets: execution RTF >= 1.0; ratio >= 0.60")
