@@ -305,3 +305,43 @@ def test_an_event_shown_only_elsewhere_lets_the_motion_under_way_carry_on():
     dec2.GetInputPort("formation").FixValue(ctx2, AbstractValue.Make(b))
     _update(dec2, ctx2)
     assert dec2.GetOutputPort("command").Eval(ctx2).selection == PUSH.selection
+
+
+def test_a_blocked_carried_motion_hands_over_to_the_planned_event():
+    far = LINE + [0.0, 0.05, 0.0]  # demonstrated 50 mm away
+    a, b, c, d = ID["no contact"], ID["a-4"], ID["a-4+d-4"], ID["a-4+d-5"]
+
+    def shown_far(source, target):
+        return EventCommand(
+            source,
+            target,
+            PUSH,
+            True,
+            1,
+            aim=(0.02, 0.05, 0.0),
+            approach=(1.0, 0.0),
+            speed=0.01,
+            paths=(thin_path(far, 0.05),),
+        )
+
+    commands = {(a, b): _along_x(a, b), (b, c): shown_far(b, c), (b, d): shown_far(b, d)}
+    dec = DiscreteEventController(commands, CAT, reach_m=0.01, stall_after_s=0.5)
+    ctx = dec.CreateDefaultContext()
+
+    def at(t, formation, path):
+        ctx.SetTime(t)
+        dec.GetInputPort("formation").FixValue(ctx, AbstractValue.Make(formation))
+        dec.GetInputPort("event_path").FixValue(ctx, AbstractValue.Make(path))
+        _update(dec, ctx)
+        return ctx.get_abstract_state(0).get_value()
+
+    dec.GetInputPort("spindle_pose").FixValue(ctx, [0.005, 0.0, 0.0, 0.0])  # never moves
+    assert at(0.0, a, (a, b, c)).acting == (a, b)
+    assert at(0.005, b, (b, c)).acting == (a, b)  # b -> c shown far away: a -> b carries on
+    held = at(0.4, b, (b, c))
+    assert held.acting == (a, b) and held.stalls == 0
+    # 0.5 s with no headway: a stall, and the planned event's own demonstration from now on.
+    held = at(0.6, b, (b, c))
+    assert held.stalls == 1 and held.acting == (b, c) and held.stalled_in == b
+    # The planner replans (b -> d, also shown far away): nothing is carried on in b now.
+    assert at(0.605, b, (b, d)).acting == (b, d)

@@ -59,6 +59,9 @@ class DecState:
         The furthest the follower has come on the current event: (path index, distance to
         the pursued end once past the path, m); and ``headway_at``, when it last got
         further (1 mm or more), s.
+    stalled_in
+        The formation in which the last stall was counted: no motion is carried on over a
+        new event there (see ``reach_m``).
     """
 
     command: TaskCommand = HOLD
@@ -70,6 +73,7 @@ class DecState:
     stalls: int = 0
     headway: tuple[int, float] = (-1, math.inf)
     headway_at: float = math.nan
+    stalled_in: str = ""
 
     def __copy__(self) -> DecState:
         return self
@@ -257,6 +261,7 @@ class DiscreteEventController(LeafSystem):
             if (
                 not same
                 and held.acting
+                and held.stalled_in != current
                 and pose is not None
                 and np.all(np.isfinite(pose))
                 and self.command_for(*event).paths
@@ -319,7 +324,7 @@ class DiscreteEventController(LeafSystem):
                 follow, arrived = FollowState(), math.nan
                 same = False  # a new motion: its headway starts afresh
                 command = self.command_for(*event).command
-            stalls = held.stalls
+            stalls, stalled_in = held.stalls, held.stalled_in
             headway, headway_at = (held.headway, held.headway_at) if same else ((-1, math.inf), t)
             if steered:
                 if follow.index > headway[0] or follow.remaining < headway[1] - 1e-3:
@@ -329,12 +334,27 @@ class DiscreteEventController(LeafSystem):
                     # here. Count it once (the clock restarts) for the planner to penalise.
                     stalls += 1
                     headway_at = t
+                    stalled_in = current
+                    if acting != event:
+                        # The motion carried on is blocked: from now on, the planned
+                        # event's own demonstrations (nothing is carried on any more).
+                        acting, follow, arrived = event, FollowState(), math.nan
+                        headway = (-1, math.inf)
             elif local is not None and t - headway_at >= 2.0 * self._stall_after_s:
                 # A geometric motion has no trajectory to measure headway on: twice the time.
                 stalls += 1
                 headway_at = t
             value = DecState(
-                command, event, follow, step, arrived, acting, stalls, headway, headway_at
+                command,
+                event,
+                follow,
+                step,
+                arrived,
+                acting,
+                stalls,
+                headway,
+                headway_at,
+                stalled_in,
             )
         state.get_mutable_abstract_state(0).set_value(value)
         self.compute_time_s += time.perf_counter() - start
