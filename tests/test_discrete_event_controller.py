@@ -260,21 +260,25 @@ def test_a_motion_that_gets_no_further_is_a_stall_counted_once_per_period():
         DiscreteEventController({}, CAT, stall_after_s=0.0)
 
 
-def test_an_event_shown_only_elsewhere_lets_the_motion_under_way_carry_on():
-    far = LINE + [0.0, 0.05, 0.0]  # demonstrated 50 mm away
-    a, b, c = ID["no contact"], ID["a-4"], ID["a-4+d-4"]
-    ab = _along_x(a, b)
-    bc = EventCommand(
-        b,
-        c,
+def _shown_far(source, target):
+    """A force-controlled event demonstrated only along ``LINE`` moved 50 mm up in y."""
+    return EventCommand(
+        source,
+        target,
         PUSH,
         True,
         1,
         aim=(0.02, 0.05, 0.0),
         approach=(1.0, 0.0),
         speed=0.01,
-        paths=(thin_path(far, 0.05),),
+        paths=(thin_path(LINE + [0.0, 0.05, 0.0], 0.05),),
     )
+
+
+def test_an_event_shown_only_elsewhere_lets_the_motion_under_way_carry_on():
+    a, b, c = ID["no contact"], ID["a-4"], ID["a-4+d-4"]
+    ab = _along_x(a, b)
+    bc = _shown_far(b, c)
     dec = DiscreteEventController({(a, b): ab, (b, c): bc}, CAT, reach_m=0.01)
     ctx = dec.CreateDefaultContext()
     dec.GetInputPort("spindle_pose").FixValue(ctx, [0.005, 0.0, 0.0, 0.0])
@@ -308,23 +312,8 @@ def test_an_event_shown_only_elsewhere_lets_the_motion_under_way_carry_on():
 
 
 def test_a_blocked_carried_motion_hands_over_to_the_planned_event():
-    far = LINE + [0.0, 0.05, 0.0]  # demonstrated 50 mm away
     a, b, c, d = ID["no contact"], ID["a-4"], ID["a-4+d-4"], ID["a-4+d-5"]
-
-    def shown_far(source, target):
-        return EventCommand(
-            source,
-            target,
-            PUSH,
-            True,
-            1,
-            aim=(0.02, 0.05, 0.0),
-            approach=(1.0, 0.0),
-            speed=0.01,
-            paths=(thin_path(far, 0.05),),
-        )
-
-    commands = {(a, b): _along_x(a, b), (b, c): shown_far(b, c), (b, d): shown_far(b, d)}
+    commands = {(a, b): _along_x(a, b), (b, c): _shown_far(b, c), (b, d): _shown_far(b, d)}
     dec = DiscreteEventController(commands, CAT, reach_m=0.01, stall_after_s=0.5)
     ctx = dec.CreateDefaultContext()
 
