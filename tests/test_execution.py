@@ -304,3 +304,7 @@ def test_execution_diagram_with_and_without_the_localiser(learned):
         assert (h.localiser is not None) is localise
     with pytest.raises(InputError, match="localise: must be true or false"):
         load_execution_config(localise="yes")
+    assert load_execution_config().reach_m == 0.01
+    assert math.isinf(load_execution_config(reach_m=math.inf).reach_m)  # off
+    with pytest.raises(InputError, match="reach_m: must be a positive number"):
+        load_execution_config(reach_m=0.0)
