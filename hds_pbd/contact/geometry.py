@@ -475,9 +475,8 @@ class TaskGeometry:
         normal_angles
             Directions of the spindle edges' outward normals ab, bc, cd, da, rad.
         """
-        x, y, th, de = float(q[0]), float(q[1]), float(q[2]), float(q[3])
-        c, s = math.cos(th), math.sin(th)
-        f = [c, s, x, y, 1.0, c * de, s * de, x * c, y * c, x * s, y * s, de]
+        de, c, s = float(q[3]), math.cos(float(q[2])), math.sin(float(q[2]))
+        f = self.distance_features(q)
         inv = 1.0 / (self._shrinking_length - de) if self._shrinking_length else 0.0
         ds = np.array(f + [v * inv for v in f]).dot(self._linear).reshape(2, -1)
         atan2 = math.atan2
@@ -489,6 +488,14 @@ class TaskGeometry:
         pose features ``(c, s, x, y, 1, cδ, sδ, xc, yc, xs, ys, δ)``, shape (12, n_primitives).
         """
         return self._linear[:12, : len(self.primitives)]
+
+    @staticmethod
+    def distance_features(q: Sequence[float]) -> list[float]:
+        """The 12 pose features of :attr:`distance_coefficients` at pose ``q``:
+        ``(c, s, x, y, 1, cδ, sδ, xc, yc, xs, ys, δ)`` with c = cos θ, s = sin θ."""
+        x, y, th, de = float(q[0]), float(q[1]), float(q[2]), float(q[3])
+        c, s = math.cos(th), math.sin(th)
+        return [c, s, x, y, 1.0, c * de, s * de, x * c, y * c, x * s, y * s, de]
 
     @staticmethod
     def feature_jacobian(q: Sequence[float]) -> np.ndarray:

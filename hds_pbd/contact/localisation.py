@@ -219,9 +219,7 @@ class SupportOffsetEstimator:
         if not keep.any():
             return None
         idx, expected = idx[keep], expected[keep]
-        x, y, th, de = (float(v) for v in q[:4])
-        c, s = math.cos(th), math.sin(th)
-        features = np.array([c, s, x, y, 1.0, c * de, s * de, x * c, y * c, x * s, y * s, de])
+        features = np.array(TaskGeometry.distance_features(q))
         coefficients = self._coefficients[:, idx]
         z = features @ coefficients - expected
         jac = (TaskGeometry.feature_jacobian(q) @ coefficients).T  # (n, 4)
