@@ -176,6 +176,15 @@ class SupportOffsetEstimator:
                 [float(gaps.get((f.id, p), default_gap_m)) for p in f.primitives], float
             )
             self._rows[f.id] = (idx, right, expected)
+        # Per formation: whether it has a primitive on the left, on the right support (a
+        # sample whose loaded supports it does not touch gives no measurement).
+        self._sides = {
+            fid: (bool((~r).any()), bool(r.any())) for fid, (_, r, _) in self._rows.items()
+        }
+        self._eye2 = np.eye(2)
+        # The measured primitives' coefficients, expected gaps and model noise, by
+        # (formation, left loaded, right loaded).
+        self._selected: dict[tuple[str, bool, bool], tuple[np.ndarray, ...]] = {}
 
     def initial(self) -> OffsetEstimate:
         """The prior: no offset, ``prior_std`` in each direction."""
@@ -204,28 +213,37 @@ class SupportOffsetEstimator:
             primitive (or is unknown, or the signals are not finite).
         """
         rows = self._rows.get(formation)
-        q = np.asarray(pose, float)
+        if rows is None or rows[0].size == 0:
+            return None
         f = np.asarray(forces, float)
-        if (
-            rows is None
-            or rows[0].size == 0
-            or not (np.all(np.isfinite(q)) and np.all(np.isfinite(f)))
-        ):
+        fx_l, fy_l, fx_r, fy_r = f.tolist()
+        # A NaN force reads unloaded; the finiteness test below returns None for it anyway.
+        loaded_left = math.hypot(fx_l, fy_l) > self.loaded_n
+        loaded_right = math.hypot(fx_r, fy_r) > self.loaded_n
+        has_left, has_right = self._sides[formation]
+        if not ((loaded_left and has_left) or (loaded_right and has_right)):
+            return None  # no primitive on a loaded support
+        q = np.asarray(pose, float)
+        if not (all(map(math.isfinite, q.tolist())) and all(map(math.isfinite, f.tolist()))):
             return None
-        idx, right, expected = rows
-        loaded_left = math.hypot(f[0], f[1]) > self.loaded_n
-        loaded_right = math.hypot(f[2], f[3]) > self.loaded_n
-        keep = np.where(right, loaded_right, loaded_left)
-        if not keep.any():
-            return None
-        idx, expected = idx[keep], expected[keep]
+        key = (formation, loaded_left, loaded_right)
+        selected = self._selected.get(key)
+        if selected is None:  # a pure function of the key: kept, not state
+            idx, right, expected = rows
+            keep = np.where(right, loaded_right, loaded_left)
+            idx, expected = idx[keep], expected[keep]
+            selected = self._selected[key] = (
+                self._coefficients[:, idx],
+                expected,
+                self.model_var * np.eye(len(idx)),
+            )
+        coefficients, expected, model_cov = selected
         features = np.array(TaskGeometry.distance_features(q))
-        coefficients = self._coefficients[:, idx]
         z = features @ coefficients - expected
         jac = (TaskGeometry.feature_jacobian(q) @ coefficients).T  # (n, 4)
         # The supports at +Δ: the gap at the true pose is d(q_s) - ∂d/∂(x, y) Δ.
         h = jac[:, :2]
-        r = (jac * self.pose_var) @ jac.T + self.model_var * np.eye(len(idx))
+        r = (jac * self.pose_var) @ jac.T + model_cov
         return z, h, r
 
     def update(
@@ -240,26 +258,78 @@ class SupportOffsetEstimator:
 
         Returns the new estimate (``estimate`` is not changed).
         """
-        p = estimate.covariance + np.eye(2) * (self.drift_var * max(float(dt), 0.0))
         m = self.measurement(pose, formation, forces)
-        if m is None:
+        p = estimate.covariance + self._eye2 * (self.drift_var * max(float(dt), 0.0))
+        corrected = None if m is None else self._correct(estimate.offset, p, m)
+        if corrected is None:
             return OffsetEstimate(estimate.offset, p, estimate.used)
+        return OffsetEstimate(*corrected, estimate.used + 1)
+
+    def update_vector(
+        self,
+        state: np.ndarray,
+        pose: Sequence[float],
+        formation: str,
+        forces: Sequence[float],
+        dt: float,
+    ) -> np.ndarray:
+        """:meth:`update` on the vector form of :meth:`OffsetEstimate.to_vector`.
+
+        ``from_vector(update_vector(v, ...))`` equals ``update(from_vector(v), ...)`` to the
+        bit; a sample that gives no measurement costs no array work.
+
+        Parameters
+        ----------
+        state
+            (Δx, Δy, Pxx, Pxy, Pyy, used), shape (6,) (not changed).
+        pose, formation, forces, dt
+            As :meth:`update`.
+
+        Returns
+        -------
+        numpy.ndarray, shape (6,)
+            The new estimate's vector.
+        """
+        dx, dy, pxx, pxy, pyy, used = np.asarray(state, float).tolist()
+        m = self.measurement(pose, formation, forces)
+        c = self.drift_var * max(float(dt), 0.0)
+        if m is not None:
+            cov = np.array([[pxx, pxy], [pxy, pyy]])
+            p = cov + self._eye2 * c
+            corrected = self._correct(np.array([dx, dy]), p, m)
+            if corrected is not None:
+                offset, p = corrected
+                return np.array([*offset, p[0, 0], p[0, 1], p[1, 1], float(int(used) + 1)])
+        # As ``covariance + eye(2) * c``: the off-diagonal adds 0.0.
+        return np.array([dx, dy, pxx + c, pxy + 0.0, pyy + c, float(int(used))])
+
+    def _correct(
+        self,
+        offset: np.ndarray,
+        p: np.ndarray,
+        m: tuple[np.ndarray, np.ndarray, np.ndarray],
+    ) -> tuple[np.ndarray, np.ndarray] | None:
+        """The Kalman correction of (``offset``, predicted covariance ``p``) by the
+        measurement ``m``; ``None`` when it is gated out or singular."""
         z, h, r = m
-        innovation = z - h @ estimate.offset
+        innovation = z - h @ offset
         hph = h @ p @ h.T
         try:
             # Gate on one sample's noise; weigh as one of ``correlated_samples``.
             chi2 = float(innovation @ np.linalg.solve(hph + r, innovation))
             if chi2 > _CHI2_999[min(len(z), len(_CHI2_999)) - 1]:
-                return OffsetEstimate(estimate.offset, p, estimate.used)
+                return None
             r = r * self.correlated_samples
             gain = p @ h.T @ np.linalg.inv(hph + r)
         except np.linalg.LinAlgError:
-            return OffsetEstimate(estimate.offset, p, estimate.used)
-        offset = np.clip(estimate.offset + gain @ innovation, -self.max_offset, self.max_offset)
-        i_kh = np.eye(2) - gain @ h
+            return None
+        # np.clip's bounds, as its ufunc computes them (NaN propagates).
+        offset = np.minimum(
+            np.maximum(offset + gain @ innovation, -self.max_offset), self.max_offset
+        )
+        i_kh = self._eye2 - gain @ h
         p = i_kh @ p @ i_kh.T + gain @ r @ gain.T  # Joseph form: stays symmetric, positive
-        return OffsetEstimate(offset, p, estimate.used + 1)
+        return offset, p
 
     @staticmethod
     def corrected(pose: Sequence[float], estimate: OffsetEstimate) -> np.ndarray:

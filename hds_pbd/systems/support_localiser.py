@@ -88,19 +88,20 @@ class SupportLocaliser(LeafSystem):
 
     def _update(self, context: Context, discrete_state: DiscreteValues) -> EventStatus:
         start = time.perf_counter()
-        held = self.estimate(context)
+        held = context.get_discrete_state(self._state).get_value()
         forces = np.concatenate([self._left.Eval(context), self._right.Eval(context)])
-        new = self._estimator.update(
+        new = self._estimator.update_vector(
             held, self._pose.Eval(context), self._formation.Eval(context), forces, self._period
         )
-        discrete_state.get_mutable_vector(self._state).SetFromVector(new.to_vector())
+        discrete_state.get_mutable_vector(self._state).SetFromVector(new)
         self.compute_time_s += time.perf_counter() - start
         return EventStatus.Succeeded()
 
     def _calc_pose(self, context: Context, output: BasicVector) -> None:
-        output.SetFromVector(
-            SupportOffsetEstimator.corrected(self._pose.Eval(context), self.estimate(context))
-        )
+        # SupportOffsetEstimator.corrected, on the state vector (no OffsetEstimate).
+        q = np.array(self._pose.Eval(context), float)
+        q[:2] -= context.get_discrete_state(self._state).get_value()[:2]
+        output.SetFromVector(q)
 
     def _calc_offset(self, context: Context, output: BasicVector) -> None:
         e = self.estimate(context)
