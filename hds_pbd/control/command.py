@@ -87,6 +87,26 @@ class TaskCommand:
         # abstract port; sharing the one instance is safe and saves ~0.1 ms a step.
         return self
 
+    def with_velocity(self, velocity: tuple[float, float, float]) -> TaskCommand:
+        """This command with the velocity set-point ``velocity`` (m/s, m/s, rad/s).
+
+        The same as ``TaskCommand(self.selection, velocity, self.force, self.frame_yaw)``
+        (and the same ``ValueError`` for a bad velocity), without checking this command's
+        fields again: the Discrete Event Controller makes one every update.
+        """
+        if not (
+            type(velocity) is tuple
+            and len(velocity) == 3
+            and all(type(v) is float and math.isfinite(v) for v in velocity)
+        ):
+            return TaskCommand(self.selection, velocity, self.force, self.frame_yaw)
+        new = object.__new__(TaskCommand)
+        object.__setattr__(new, "selection", self.selection)
+        object.__setattr__(new, "velocity", velocity)
+        object.__setattr__(new, "force", self.force)
+        object.__setattr__(new, "frame_yaw", self.frame_yaw)
+        return new
+
     @classmethod
     def hold(cls) -> TaskCommand:
         """Every axis velocity-controlled at zero: hold still."""

@@ -300,8 +300,9 @@ class PathFollower:
         self._window = max(8, int(math.ceil(4.0 * lookahead_m / 0.001)))
 
     def _nearest(self, path: np.ndarray, pose: np.ndarray, start: int = 0) -> tuple[int, float]:
-        d = np.linalg.norm((path[start:] - pose) * self._w, axis=1)
-        k = int(np.argmin(d))
+        r = (path[start:] - pose) * self._w
+        d = _row_norms(r)
+        k = int(d.argmin())
         return start + k, float(d[k])
 
     def distance(self, event: EventCommand, pose: np.ndarray) -> float:
@@ -314,38 +315,47 @@ class PathFollower:
         self, event: EventCommand, pose: np.ndarray, state: FollowState
     ) -> tuple[np.ndarray, bool, FollowState]:
         """The pose to head for (3,), whether it is the final one, and the new state."""
-        pose = np.asarray(pose, float)[:3]
+        goal, final, path, index = self._target(event, np.asarray(pose, float)[:3], state)
+        return goal, final, state if path is None else FollowState(path, index)
+
+    def _target(
+        self, event: EventCommand, pose: np.ndarray, state: FollowState
+    ) -> tuple[np.ndarray, bool, int | None, int]:
+        """:meth:`target` at ``pose`` (3,), with the new state as its (path, index); path
+        ``None`` when the state is unchanged (no paths)."""
         if event.aim is None:
             raise ValueError(f"event {event.source}->{event.target} has no pose to steer to")
-        end = np.array(event.aim) + self.overshoot_m * np.array([*event.approach, 0.0])
         if not event.paths:
-            return end, True, state
-        if state.path < 0:
-            best = min(
+            end = np.array(event.aim) + self.overshoot_m * np.array([*event.approach, 0.0])
+            return end, True, None, 0
+        which, start = state.path, state.index
+        if which < 0:
+            which = min(
                 range(len(event.paths)), key=lambda i: self._nearest(event.paths[i], pose)[1]
             )
-            state = FollowState(best, self._nearest(event.paths[best], pose)[0])
-        path = event.paths[state.path]
+            start = self._nearest(event.paths[which], pose)[0]
+        path = event.paths[which]
         # The paths are thinned to ~1 mm a point: a window of points ahead is enough.
         window = self._window
-        k, _ = self._nearest(path[: state.index + window], pose, state.index)
-        state = FollowState(state.path, k)
-        ahead = np.linalg.norm(np.diff(path[k : k + window] * self._w, axis=0), axis=1).cumsum()
-        j = int(np.searchsorted(ahead, self.lookahead_m))
+        k, _ = self._nearest(path[: start + window], pose, start)
+        scaled = path[k : k + window] * self._w
+        ahead = _row_norms(scaled[1:] - scaled[:-1]).cumsum()  # as np.diff
+        j = int(ahead.searchsorted(self.lookahead_m))
         if j >= len(ahead):
             if k + window < len(path):  # more path beyond the window than the lookahead
-                return path[min(k + window, len(path) - 1)], False, state
-            return self._beyond(path, event), True, state
-        return path[k + 1 + j], False, state
+                return path[min(k + window, len(path) - 1)], False, which, k
+            return self._beyond(path, event), True, which, k
+        return path[k + 1 + j], False, which, k
 
     def _beyond(self, path: np.ndarray, event: EventCommand) -> np.ndarray:
         """The path's end pushed ``overshoot_m`` on along its last few millimetres."""
-        back = np.linalg.norm(np.diff(path[::-1] * self._w, axis=0), axis=1).cumsum()
-        i = min(int(np.searchsorted(back, self.lookahead_m)), len(path) - 2)
+        scaled = path[::-1] * self._w
+        back = _row_norms(scaled[1:] - scaled[:-1]).cumsum()  # as np.diff
+        i = min(int(back.searchsorted(self.lookahead_m)), len(path) - 2)
         if len(path) < 2:
             return np.array(event.aim) + self.overshoot_m * np.array([*event.approach, 0.0])
         d = (path[-1] - path[-2 - i]) * self._w
-        norm = float(np.linalg.norm(d))
+        norm = math.sqrt(d.dot(d))  # as np.linalg.norm of a vector
         if norm < 1e-9:
             return path[-1].copy()
         return path[-1] + self.overshoot_m * d / norm / self._w
@@ -354,30 +364,40 @@ class PathFollower:
         self, event: EventCommand, pose: np.ndarray, state: FollowState
     ) -> tuple[np.ndarray, FollowState]:
         """World velocity set-point (vx m/s, vy m/s, ω rad/s) and the new state."""
-        goal, final, state = self.target(event, pose, state)
-        e = goal - np.asarray(pose, float)[:3]
+        pose = np.asarray(pose, float)[:3]
+        goal, final, path, index = self._target(event, pose, state)
+        if path is None:
+            path, index = state.path, state.index
+        e = goal - pose
         e[2] = math.remainder(e[2], 2.0 * math.pi)
-        dist = float(np.linalg.norm(e * self._w))
-        state = FollowState(state.path, state.index, final, dist)
+        ew = e * self._w
+        dist = math.sqrt(ew.dot(ew))  # as np.linalg.norm of a vector
+        state = FollowState(path, index, final, dist)
         if dist < 1e-9:
             return np.zeros(3), state
         speed = event.speed * (min(1.0, dist / self.slow_m) if final else 1.0)
         v = speed * e / dist
-        v[2] = float(np.clip(speed * e[2] / dist, -self.max_omega, self.max_omega))
+        # As np.clip of the finite rate.
+        v[2] = min(max(float(speed * e[2] / dist), -self.max_omega), self.max_omega)
         return v, state
+
+
+def _row_norms(rows: np.ndarray) -> np.ndarray:
+    """Euclidean norm of each row, shape (n,): ``np.linalg.norm(rows, axis=1)``'s own
+    arithmetic (the sum of squares along the row, then the root), without its dispatch."""
+    return np.sqrt(np.add.reduce(rows * rows, axis=1))
 
 
 def followed_command(event: EventCommand, velocity_world: np.ndarray) -> TaskCommand:
     """The event's command with its velocity axes set to ``velocity_world`` (3,)."""
     c = event.command
-    v = _rotate(c.frame_yaw, np.asarray(velocity_world[:2], float))
-    velocity = tuple(float(v[i]) if c.selection[i] else 0.0 for i in (0, 1))
-    return TaskCommand(
-        selection=c.selection,
-        velocity=(*velocity, float(velocity_world[2])),
-        force=c.force,
-        frame_yaw=c.frame_yaw,
-    )
+    vx, vy, omega = (float(v) for v in velocity_world[:3])
+    yaw = c.frame_yaw
+    cos, sin = math.cos(yaw), math.sin(yaw)
+    # _rotate's arithmetic, on floats.
+    v = (cos * vx + sin * vy, -sin * vx + cos * vy)
+    velocity = tuple(v[i] if c.selection[i] else 0.0 for i in (0, 1))
+    return c.with_velocity((*velocity, omega))
 
 
 def geometric_command(
