@@ -119,16 +119,22 @@ class TaskCommand:
         Computed once per command (the controller reads them every period); treat them as
         read-only. R_WT turns task-frame (x, y) into world; ``None`` when ``frame_yaw`` is 0.
         """
-        rot = None
-        if self.frame_yaw != 0.0:
-            c, s = math.cos(self.frame_yaw), math.sin(self.frame_yaw)
-            rot = np.array([[c, -s], [s, c]])
         return (
             np.array(self.selection, dtype=float),
             np.array(self.velocity),
             np.array(self.force),
-            rot,
+            self.rotation,
         )
+
+    @cached_property
+    def rotation(self) -> np.ndarray | None:
+        """R_WT (2, 2), which turns task-frame (x, y) into world, or ``None`` when
+        ``frame_yaw`` is 0; computed once per command (``arrays[3]`` is this one), without
+        the other arrays (the controller's law reads only this one)."""
+        if self.frame_yaw == 0.0:
+            return None
+        c, s = math.cos(self.frame_yaw), math.sin(self.frame_yaw)
+        return np.array([[c, -s], [s, c]])
 
     @property
     def selection_matrix(self) -> np.ndarray:

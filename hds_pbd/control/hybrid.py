@@ -471,7 +471,7 @@ class HybridLaw:
         integrals : numpy.ndarray, shape (6,)
             After the period (see :func:`update_integrals`).
         """
-        rot = command.arrays[3]
+        rot = command.rotation
         dt = self.dt
         twist = J @ qdot
         w_x, w_y, w_z, v_x, v_y, v_z = twist.tolist()
