@@ -87,8 +87,8 @@ def test_ports(planner_system):
     ]
     assert s.GetInputPort("stalls").size() == 1
     names = [s.get_output_port(i).get_name() for i in range(s.num_output_ports())]
-    assert names == ["event_path", "plan", "next_state", "replans"]
-    assert s.GetOutputPort("replans").size() == 1
+    assert names == ["event_path", "plan", "next_state", "replans", "restarts"]
+    assert s.GetOutputPort("replans").size() == 1 and s.GetOutputPort("restarts").size() == 1
     context = s.CreateDefaultContext()
     assert context.num_abstract_states() == 1 and context.num_discrete_state_groups() == 1
     assert context.get_abstract_state(0).get_value() == PlannerState("", NO_PLAN)
@@ -256,3 +256,85 @@ def test_a_dead_end_of_the_task_graph_plans_back_the_way_the_robot_came():
     diagram, simulator = _diagram(EventPathPlanner(planner), times, ["A", "lost"])
     simulator.AdvanceTo(0.15)
     assert _read(diagram, simulator)[0] == ()
+
+
+def _looping_planner():
+    import networkx as nx
+
+    from hds_pbd.planner import Planner
+
+    # A -> B -> C -> G, each event costing 1; B <-> D a loop that gets nowhere.
+    # Costs to go: A 3, B 2, C 1, D 3.
+    graph = nx.DiGraph()
+    for a, b in [("A", "B"), ("B", "C"), ("C", "G"), ("B", "D"), ("D", "B")]:
+        graph.add_edge(a, b, cost=1.0)
+    return Planner(graph, "G")
+
+
+# Round B <-> D from 0.1 s (the best state, B, reached at 0.1 s), home again at 1.0 s,
+# then round the loop again.
+LOOP_TIMES = [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.7, 0.8, 1.0, 1.1, 1.2, 1.3, 1.4, 1.5]
+LOOP_STATES = ["A", "B", "D", "B", "D", "B", "D", "B", "A", "B", "D", "B", "D", "B"]
+
+
+def _restarts(diagram, simulator):
+    return int(diagram.GetOutputPort("planner.restarts").Eval(simulator.get_context())[0])
+
+
+def _loop_diagram(system):
+    builder = DiagramBuilder()
+    source = builder.AddNamedSystem("monitor", ScriptedStates(LOOP_TIMES, LOOP_STATES))
+    planner = builder.AddNamedSystem("planner", system)
+    builder.Connect(source.get_output_port(), planner.GetInputPort("contact_state"))
+    for name in ("event_path", "replans", "next_state", "plan", "restarts"):
+        builder.ExportOutput(planner.GetOutputPort(name), f"planner.{name}")
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    simulator.Initialize()
+    return diagram, simulator
+
+
+def test_no_progress_for_restart_after_s_sends_the_robot_home_to_start_again():
+    system = EventPathPlanner(
+        _looping_planner(), period_s=0.01, failure_factor=4.0, restart_after_s=0.5
+    )
+    diagram, simulator = _loop_diagram(system)
+    state = system.GetMyContextFromRoot(simulator.get_context()).get_abstract_state(0)
+    simulator.AdvanceTo(0.55)  # 0.45 s without a state nearer than B: not yet
+    assert _read(diagram, simulator)[0] == ("B", "C", "G") and _restarts(diagram, simulator) == 0
+    assert dict(state.get_value().failures)[("B", "C")] == 2  # D pre-empted it twice
+    simulator.AdvanceTo(0.65)  # 0.5 s: home (A), then on from there
+    path, replans, next_state = _read(diagram, simulator)
+    assert path == ("B", "A", "B", "C", "G") and next_state == "A"
+    assert _restarts(diagram, simulator) == 1
+    plan = diagram.GetOutputPort("planner.plan").Eval(simulator.get_context())
+    assert plan.events[0].target == "A" and not plan.events[0].demonstrated
+    # A fresh attempt: the failures are forgotten (B -> C at 4 x 4 would make it 18).
+    assert plan.cost == pytest.approx(3.0) and state.get_value().failures == ()
+    simulator.AdvanceTo(0.75)  # D on the way back: still homeward, no failure counted
+    assert _read(diagram, simulator)[0] == ("D", "A", "B", "C", "G")
+    assert state.get_value().homing and state.get_value().failures == ()
+    simulator.AdvanceTo(1.05)  # home: the plan from there
+    assert _read(diagram, simulator)[0] == ("A", "B", "C", "G")
+    assert not state.get_value().homing
+    # Progress is measured afresh from home: B at 1.1 s is progress, so the loop after
+    # it restarts 0.5 s later, at 1.6 s.
+    simulator.AdvanceTo(1.55)
+    assert _restarts(diagram, simulator) == 1
+    simulator.AdvanceTo(1.65)
+    assert _restarts(diagram, simulator) == 2 and _read(diagram, simulator)[0][:2] == ("B", "A")
+
+
+def test_restarts_are_bounded_and_off_by_default():
+    diagram, simulator = _loop_diagram(
+        EventPathPlanner(_looping_planner(), period_s=0.01, restart_after_s=0.5, max_restarts=1)
+    )
+    simulator.AdvanceTo(1.8)
+    assert _restarts(diagram, simulator) == 1 and _read(diagram, simulator)[0] == ("B", "C", "G")
+    diagram, simulator = _loop_diagram(EventPathPlanner(_looping_planner(), period_s=0.01))
+    simulator.AdvanceTo(1.8)
+    assert _restarts(diagram, simulator) == 0 and _read(diagram, simulator)[0] == ("B", "C", "G")
+    with pytest.raises(ValueError, match="restart_after_s"):
+        EventPathPlanner(_looping_planner(), restart_after_s=0.0)
+    with pytest.raises(ValueError, match="max_restarts"):
+        EventPathPlanner(_looping_planner(), max_restarts=-1)

@@ -11,11 +11,12 @@ system keeps the current plan in its abstract state; at each update it
 from __future__ import annotations
 
 import dataclasses as dc
+import math
 import time
 from dataclasses import dataclass
 
 from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import Context, EventStatus, LeafSystem, State
+from pydrake.systems.framework import BasicVector, Context, EventStatus, LeafSystem, State
 
 from hds_pbd.costs import CostModel, Weights, plan_from_demonstrations
 from hds_pbd.demos import Demonstrations
@@ -49,6 +50,16 @@ class PlannerState:
         Time (s) that formations have pre-empted each planned event ``(from, to)`` in
         pre-emptions that ended before ``confirm_s``: once it adds up to ``confirm_s``
         the event counts as failed (a flicker that keeps coming back is no flicker).
+    home
+        The contact state at initialisation (where the robot starts: no contact).
+    homing
+        Backing out to ``home`` after a restart; cleared once there.
+    best, best_at
+        The lowest cost-to-go (the disposition's own, before failure penalties) of a state
+        reached since the robot last left home, and when it was reached (s); at home,
+        ``inf`` and now.
+    restarts
+        How many times the robot was sent back home to start again.
     """
 
     current: str = ""
@@ -57,6 +68,11 @@ class PlannerState:
     stalls: int = 0
     pending: tuple = ()
     flickers: tuple[tuple[tuple[str, str], float], ...] = ()
+    home: str = ""
+    homing: bool = False
+    best: float = math.inf
+    best_at: float = 0.0
+    restarts: int = 0
 
     def __copy__(self) -> PlannerState:
         return self
@@ -80,6 +96,7 @@ class EventPathPlanner(LeafSystem):
         - plan
         - next_state
         - replans
+        - restarts
 
     Ports
     -----
@@ -99,6 +116,9 @@ class EventPathPlanner(LeafSystem):
     replans (output, vector, shape (1,))
         Number of replans after the first plan (unexpected events, stalls, and states off
         the graph).
+    restarts (output, vector, shape (1,))
+        How many times the robot has been sent back to its starting state (see
+        ``restart_after_s``).
 
     Parameters
     ----------
@@ -120,6 +140,18 @@ class EventPathPlanner(LeafSystem):
         graph, not an unknown state), plan back to the formation the robot came from and on
         from there (the event back is undemonstrated; it costs nothing in the plan, being
         the only way). Off: no plan.
+    restart_after_s
+        When no state nearer the goal (a lower cost-to-go, before failure penalties) than
+        any reached since the robot left home has been reached for this long (s; the
+        time at home does not count), plan back to the starting
+        state (``home``: the state at initialisation) and on from there, as a person who
+        gets nowhere backs out and tries again: the states passed on the way back are not
+        failures, and progress is measured afresh once home. The event back home is
+        undemonstrated (the Discrete Event Controller retraces the way the robot came).
+        The failures counted so far are forgotten: a fresh attempt (what failed may
+        have failed for where the supports were thought to be). ``inf``: never.
+    max_restarts
+        At most this many restarts in a run.
     """
 
     def __init__(
@@ -129,6 +161,8 @@ class EventPathPlanner(LeafSystem):
         failure_factor: float = 1.0,
         confirm_s: float = 0.0,
         retreat: bool = True,
+        restart_after_s: float = math.inf,
+        max_restarts: int = 2,
     ) -> None:
         super().__init__()
         self.compute_time_s = 0.0  # wall time in updates, s (diagnostics, not state)
@@ -142,6 +176,12 @@ class EventPathPlanner(LeafSystem):
             raise ValueError(f"confirm_s must be >= 0, got {confirm_s!r}")
         self._confirm_s = float(confirm_s)
         self._retreat = bool(retreat)
+        if not restart_after_s > 0:
+            raise ValueError(f"restart_after_s must be > 0, got {restart_after_s!r}")
+        self._restart_after_s = float(restart_after_s)
+        if not (isinstance(max_restarts, int) and max_restarts >= 0):
+            raise ValueError(f"max_restarts must be an int >= 0, got {max_restarts!r}")
+        self._max_restarts = max_restarts
         self._penalised: dict[tuple, Planner] = {}  # a cache: a pure function of the key
         self._contact_state = self.DeclareAbstractInputPort("contact_state", AbstractValue.Make(""))
         self._stalls = self.DeclareVectorInputPort("stalls", 1)
@@ -166,6 +206,12 @@ class EventPathPlanner(LeafSystem):
             prerequisites_of_calc={self.abstract_state_ticket(self._plan_index)},
         )
         self.DeclareStateOutputPort("replans", self._replans_index)
+        self.DeclareVectorOutputPort(
+            "restarts",
+            1,
+            self._calc_restarts,
+            prerequisites_of_calc={self.abstract_state_ticket(self._plan_index)},
+        )
         self.DeclareInitializationUnrestrictedUpdateEvent(self._initialize)
         self.DeclarePeriodicUnrestrictedUpdateEvent(period_s, 0.0, self._update)
 
@@ -186,6 +232,16 @@ class EventPathPlanner(LeafSystem):
     def planner(self) -> Planner:
         """The algorithm this system wraps (immutable during a simulation)."""
         return self._planner
+
+    @property
+    def restart_after_s(self) -> float:
+        """How long without progress before a restart, s (``inf``: never)."""
+        return self._restart_after_s
+
+    @property
+    def max_restarts(self) -> int:
+        """At most this many restarts in a run."""
+        return self._max_restarts
 
     def _planner_for(self, failures: tuple) -> Planner:
         if not failures or self._failure_factor == 1.0:
@@ -218,7 +274,14 @@ class EventPathPlanner(LeafSystem):
     def _initialize(self, context: Context, state: State) -> EventStatus:
         current = self._contact_state.Eval(context)
         stalls = int(self._stalls.Eval(context)[0]) if self._stalls.HasValue(context) else 0
-        held = PlannerState(current=current, plan=self._plan_from(current), stalls=stalls)
+        held = PlannerState(
+            current=current,
+            plan=self._plan_from(current),
+            stalls=stalls,
+            home=current,
+            best=math.inf,
+            best_at=context.get_time(),
+        )
         state.get_mutable_abstract_state(self._plan_index).set_value(held)
         state.get_mutable_discrete_state(self._replans_index).set_value([0.0])
         return EventStatus.Succeeded()
@@ -229,6 +292,89 @@ class EventPathPlanner(LeafSystem):
             return self._step(context, state)
         finally:
             self.compute_time_s += time.perf_counter() - start
+
+    def _cost_to_go(self, state: str) -> float:
+        try:
+            return self._planner.cost_to_go(state)
+        except KeyError:
+            return math.inf
+
+    def _homeward(self, state: str, home: str, failures: tuple) -> Plan:
+        """Back to ``home`` (one undemonstrated event), then on from there."""
+        rest = self._plan_from(home, failures)
+        back = EventCost(source=state, target=home, cost=0.0, demonstrated=False)
+        if not rest.path:
+            return Plan(path=(state, home), cost=math.inf, events=(back,))
+        return Plan(path=(state, *rest.path), cost=rest.cost, events=(back, *rest.events))
+
+    def _count_replan(self, context: Context, state: State) -> None:
+        replans = context.get_discrete_state(self._replans_index).get_value()[0]
+        state.get_mutable_discrete_state(self._replans_index).set_value([replans + 1.0])
+
+    def _restart_step(
+        self, context: Context, state: State, held: PlannerState, current: str, stalls: int
+    ) -> tuple[EventStatus | None, PlannerState]:
+        """Restart bookkeeping: an event status when it decided the update, else ``None``
+        and ``held`` with its progress brought up to date."""
+        t = context.get_time()
+        out = state.get_mutable_abstract_state(self._plan_index)
+        if held.homing:
+            if current == held.home:
+                # Home again: on from here, with progress measured afresh.
+                out.set_value(
+                    dc.replace(
+                        held,
+                        current=current,
+                        plan=self._plan_from(current, held.failures),
+                        stalls=stalls,
+                        pending=(),
+                        homing=False,
+                        best=math.inf,
+                        best_at=t,
+                    )
+                )
+                return EventStatus.Succeeded(), held
+            if current != held.current or stalls > held.stalls:
+                # On the way back: neither a failure nor progress; still homeward.
+                plan = self._homeward(current, held.home, held.failures)
+                out.set_value(
+                    dc.replace(held, current=current, plan=plan, stalls=stalls, pending=())
+                )
+                self._count_replan(context, state)
+                return EventStatus.Succeeded(), held
+            return EventStatus.DidNothing(), held
+        best, best_at = held.best, held.best_at
+        if current == held.home:
+            # At home nothing is lost by waiting (the approach through free space): the
+            # clock runs from leaving it, and the first state out counts as progress.
+            best, best_at = math.inf, t
+        elif current != held.current:
+            cost = self._cost_to_go(current)
+            if cost < best - 1e-9:
+                best, best_at = cost, t
+        if (
+            current != held.home
+            and t - best_at >= self._restart_after_s - 1e-12
+            and held.restarts < self._max_restarts
+        ):
+            out.set_value(
+                dc.replace(
+                    held,
+                    current=current,
+                    plan=self._homeward(current, held.home, ()),
+                    failures=(),
+                    stalls=stalls,
+                    pending=(),
+                    flickers=(),
+                    homing=True,
+                    best=math.inf,
+                    best_at=t,
+                    restarts=held.restarts + 1,
+                )
+            )
+            self._count_replan(context, state)
+            return EventStatus.Succeeded(), held
+        return None, dc.replace(held, best=best, best_at=best_at)
 
     @staticmethod
     def _counted(failures: tuple, event: tuple[str, str]) -> tuple:
@@ -243,6 +389,10 @@ class EventPathPlanner(LeafSystem):
         stalls = held.stalls
         if self._stalls.HasValue(context):
             stalls = int(self._stalls.Eval(context)[0])
+        if self._restart_after_s < math.inf and held.home:
+            status, held = self._restart_step(context, state, held, current, stalls)
+            if status is not None:
+                return status
         stalled = stalls > held.stalls
         failures, pending, flickers = held.failures, held.pending, held.flickers
         if pending and current == held.current and t - pending[1] >= self._confirm_s - 1e-12:
@@ -274,7 +424,14 @@ class EventPathPlanner(LeafSystem):
                 path=plan.path[1:], cost=plan.cost - plan.events[0].cost, events=plan.events[1:]
             )
             state.get_mutable_abstract_state(self._plan_index).set_value(
-                PlannerState(current, advanced, failures, stalls, pending, flickers)
+                dc.replace(
+                    held,
+                    current=current,
+                    plan=advanced,
+                    stalls=stalls,
+                    pending=pending,
+                    flickers=flickers,
+                )
             )
             return EventStatus.Succeeded()
         # Off the plan (or on it, with a failure just counted: its costs have changed).
@@ -284,17 +441,17 @@ class EventPathPlanner(LeafSystem):
                 failures = self._counted(failures, failed)
             else:
                 pending = (failed, t)
-        replanned = PlannerState(
-            current,
-            self._plan_from(current, failures, came_from=held.current),
-            failures,
-            stalls,
-            pending,
-            flickers,
+        replanned = dc.replace(
+            held,
+            current=current,
+            plan=self._plan_from(current, failures, came_from=held.current),
+            failures=failures,
+            stalls=stalls,
+            pending=pending,
+            flickers=flickers,
         )
         state.get_mutable_abstract_state(self._plan_index).set_value(replanned)
-        replans = context.get_discrete_state(self._replans_index).get_value()[0]
-        state.get_mutable_discrete_state(self._replans_index).set_value([replans + 1.0])
+        self._count_replan(context, state)
         return EventStatus.Succeeded()
 
     def _calc_plan(self, context: Context, output: AbstractValue) -> None:
@@ -302,6 +459,9 @@ class EventPathPlanner(LeafSystem):
 
     def _calc_event_path(self, context: Context, output: AbstractValue) -> None:
         output.set_value(self._held(context).plan.path)
+
+    def _calc_restarts(self, context: Context, output: BasicVector) -> None:
+        output.SetFromVector([float(self._held(context).restarts)])
 
     def _calc_next_state(self, context: Context, output: AbstractValue) -> None:
         output.set_value(self._held(context).plan.next_state or "")
