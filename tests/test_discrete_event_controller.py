@@ -334,3 +334,85 @@ def test_a_blocked_carried_motion_hands_over_to_the_planned_event():
     assert held.stalls == 1 and held.acting == (b, c) and held.stalled_in == b
     # The planner replans (b -> d, also shown far away): nothing is carried on in b now.
     assert at(0.605, b, (b, d)).acting == (b, d)
+
+
+def _held(ctx):
+    return ctx.get_abstract_state(0).get_value()
+
+
+def test_the_way_back_home_retraces_the_trail_since_the_robot_left_it():
+    home, b, c = ID["no contact"], ID["a-4"], ID["seated"]
+    dec = DiscreteEventController({}, CAT, retrace_speed=0.02, trail_step_m=0.001, trail_filter_s=0)
+    ctx = dec.CreateDefaultContext()
+    dec.GetInputPort("event_path").FixValue(ctx, AbstractValue.Make((home, b, c)))
+    dec.GetInputPort("formation").FixValue(ctx, AbstractValue.Make(home))
+    dec.GetInputPort("spindle_pose").FixValue(ctx, [0.0, 0.0, 0.0, 0.0])
+    _update(dec, ctx)
+    assert _held(ctx).home == home and _held(ctx).trail.shape == (1, 3)
+    # Out of home along +x then +y, 1.5 mm a step: one trail point per step (and none
+    # for a step under trail_step_m).
+    dec.GetInputPort("formation").FixValue(ctx, AbstractValue.Make(b))
+    dec.GetInputPort("event_path").FixValue(ctx, AbstractValue.Make((b, c)))
+    poses = [(0.0015 * k, 0.0) for k in range(1, 8)] + [(0.0105, 0.0015 * k) for k in (1, 2)]
+    for x, y in poses:
+        dec.GetInputPort("spindle_pose").FixValue(ctx, [x, y, 0.0, 0.0])
+        _update(dec, ctx)
+    dec.GetInputPort("spindle_pose").FixValue(ctx, [0.0105, 0.0035, 0.0, 0.0])
+    _update(dec, ctx)  # 0.5 mm on: no new point
+    trail = _held(ctx).trail
+    assert trail.shape == (10, 3)
+    np.testing.assert_allclose(trail[-1], [0.0105, 0.003, 0.0])
+    assert _held(ctx).retrace is None
+    # Sent home: back along the trail (mostly -y, the way it came), at retrace_speed.
+    dec.GetInputPort("event_path").FixValue(ctx, AbstractValue.Make((b, home, b, c)))
+    dec.GetInputPort("spindle_pose").FixValue(ctx, [0.0105, 0.003, 0.0, 0.0])
+    _update(dec, ctx)
+    command = dec.GetOutputPort("command").Eval(ctx)
+    assert dec.GetOutputPort("event").Eval(ctx) == (b, home)
+    v = np.array(command.velocity)
+    assert command.selection == (1, 1, 1)
+    assert np.linalg.norm(v[:2]) == pytest.approx(0.02)
+    assert v[1] < -0.85 * 0.02 and v[0] <= 0.0  # 4 mm ahead: 3 mm down, 1 mm back in x
+    retrace = _held(ctx).retrace
+    assert retrace is not None and not retrace.demonstrated
+    np.testing.assert_allclose(retrace.aim, [0.0, 0.0, 0.0])
+    np.testing.assert_allclose(retrace.paths[0], trail[::-1])
+    # Lower down, the way back turns to -x; the trail is not extended on the way back.
+    dec.GetInputPort("spindle_pose").FixValue(ctx, [0.0105, -0.0001, 0.0, 0.0])
+    _update(dec, ctx)
+    v = np.array(dec.GetOutputPort("command").Eval(ctx).velocity)
+    assert v[0] < -0.9 * 0.02 and _held(ctx).trail.shape == (10, 3)
+    # Home: the trail starts again where the robot is.
+    dec.GetInputPort("formation").FixValue(ctx, AbstractValue.Make(home))
+    dec.GetInputPort("event_path").FixValue(ctx, AbstractValue.Make((home, b, c)))
+    dec.GetInputPort("spindle_pose").FixValue(ctx, [0.004, 0.0, 0.0, 0.0])
+    _update(dec, ctx)
+    assert _held(ctx).trail.shape == (1, 3) and _held(ctx).retrace is None
+    with pytest.raises(ValueError, match="retrace_speed"):
+        DiscreteEventController({}, CAT, retrace_speed=0.0)
+    with pytest.raises(ValueError, match="trail_step_m"):
+        DiscreteEventController({}, CAT, trail_step_m=-1.0)
+    with pytest.raises(ValueError, match="trail_filter_s"):
+        DiscreteEventController({}, CAT, trail_filter_s=-0.1)
+
+
+def test_the_trail_of_a_robot_standing_still_under_sensor_noise_stays_put():
+    home, b = ID["no contact"], ID["a-4"]
+    rng = np.random.default_rng(3)
+    trails = {}
+    for filter_s in (0.0, 0.05):
+        dec = DiscreteEventController({}, CAT, trail_step_m=0.001, trail_filter_s=filter_s)
+        ctx = dec.CreateDefaultContext()
+        dec.GetInputPort("event_path").FixValue(ctx, AbstractValue.Make((home, b)))
+        dec.GetInputPort("formation").FixValue(ctx, AbstractValue.Make(home))
+        dec.GetInputPort("spindle_pose").FixValue(ctx, [0.0, 0.0, 0.0, 0.0])
+        _update(dec, ctx)
+        dec.GetInputPort("formation").FixValue(ctx, AbstractValue.Make(b))
+        dec.GetInputPort("event_path").FixValue(ctx, AbstractValue.Make((b,)))
+        for _ in range(400):  # 2 s at 5 ms; noise 0.5 mm, 0.5 degrees
+            noise = rng.normal(0.0, [0.0005, 0.0005, np.radians(0.5)])
+            dec.GetInputPort("spindle_pose").FixValue(ctx, [*noise, 0.0])
+            _update(dec, ctx)
+        trails[filter_s] = len(_held(ctx).trail)
+    # Raw poses scatter a point every few samples; filtered, the robot stays one point.
+    assert trails[0.05] == 1 and trails[0.0] > 20

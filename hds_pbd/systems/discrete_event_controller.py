@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
+import dataclasses as dc
 import math
 import time
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -62,6 +63,18 @@ class DecState:
     stalled_in
         The formation in which the last stall was counted: no motion is carried on over a
         new event there (see ``reach_m``).
+    home
+        The formation at initialisation (where the robot started).
+    trail
+        The sensed poses (x m, y m, θ rad) since the robot last left ``home``, about one
+        per ``trail_step_m`` of C-space travel, shape (n, 3): the way back home.
+    retrace
+        The command of the event back home while it is commanded (the trail reversed),
+        else ``None``.
+    smoothed
+        The sensed pose (x, y, θ) low-pass filtered over ``trail_filter_s``, from which
+        the trail is taken (raw poses would scatter points where the robot stands still),
+        or ``None`` before the first finite pose.
     """
 
     command: TaskCommand = HOLD
@@ -74,6 +87,10 @@ class DecState:
     headway: tuple[int, float] = (-1, math.inf)
     headway_at: float = math.nan
     stalled_in: str = ""
+    home: str = ""
+    trail: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)), compare=False)
+    retrace: EventCommand | None = field(default=None, compare=False)
+    smoothed: np.ndarray | None = field(default=None, compare=False)
 
     def __copy__(self) -> DecState:
         return self
@@ -151,6 +168,16 @@ class DiscreteEventController(LeafSystem):
         (:func:`~hds_pbd.control.synthesis.geometric_command`); ``"local"``, from the
         contact geometry at the sensed pose each update
         (:func:`~hds_pbd.control.synthesis.local_geometric_command`).
+        Either way, an event back to the formation the robot started in (the planner's
+        restart, or the way out of a dead end) retraces the trail of sensed poses since
+        the robot last left it.
+    retrace_speed
+        Speed along that trail, m/s.
+    trail_step_m
+        Spacing of the trail's poses, C-space m (yaw weighs by the follower's half length).
+    trail_filter_s
+        Time constant of the first-order filter of the sensed pose the trail is taken
+        from, s (0: unfiltered).
 
     Attributes
     ----------
@@ -170,6 +197,9 @@ class DiscreteEventController(LeafSystem):
         reach_m: float = math.inf,
         stall_after_s: float = 2.0,
         undemonstrated: str = "witness",
+        retrace_speed: float = 0.01,
+        trail_step_m: float = 0.002,
+        trail_filter_s: float = 0.05,
     ) -> None:
         super().__init__()
         if not period_s > 0:
@@ -196,6 +226,23 @@ class DiscreteEventController(LeafSystem):
                 f"got {undemonstrated!r}"
             )
         self._local = undemonstrated == "local"
+        if not retrace_speed > 0:
+            raise ValueError(
+                f"DiscreteEventController retrace_speed must be > 0, got {retrace_speed!r}"
+            )
+        self._retrace_speed = float(retrace_speed)
+        if not trail_step_m > 0:
+            raise ValueError(
+                f"DiscreteEventController trail_step_m must be > 0, got {trail_step_m!r}"
+            )
+        self._trail_step_m = float(trail_step_m)
+        if not trail_filter_s >= 0:
+            raise ValueError(
+                f"DiscreteEventController trail_filter_s must be >= 0, got {trail_filter_s!r}"
+            )
+        self._alpha = min(1.0, period_s / trail_filter_s) if trail_filter_s > 0 else 1.0
+        self._trail_w = np.array([1.0, 1.0, self._follower._w[2]])
+        self._trail_max = 5000
         self._fallback: dict[tuple[str, str], EventCommand] = {}
         self._geometry = TaskGeometry() if self._local else None
         self.compute_time_s = 0.0
@@ -235,12 +282,74 @@ class DiscreteEventController(LeafSystem):
             self._fallback[key] = geometric_command(self._catalogue, source, target)
         return self._fallback[key]
 
+    def _retrace_command(self, source: str, home: str, trail: np.ndarray) -> EventCommand:
+        """The way back home: the trail of poses since the robot left it, reversed."""
+        path = np.ascontiguousarray(trail[::-1])
+        d = path[-1, :2] - path[-2, :2]
+        norm = float(np.hypot(d[0], d[1]))
+        approach = (float(d[0] / norm), float(d[1] / norm)) if norm > 1e-9 else (0.0, 0.0)
+        return EventCommand(
+            source=source,
+            target=home,
+            command=HOLD,
+            demonstrated=False,
+            aim=(float(path[-1, 0]), float(path[-1, 1]), float(path[-1, 2])),
+            approach=approach,
+            speed=self._retrace_speed,
+            paths=(path,),
+        )
+
+    def _trail(
+        self, held: DecState, home: str, current: str, pose: np.ndarray | None
+    ) -> np.ndarray:
+        """The trail with this update's pose: restarted at home, not extended on the way
+        back, extended by a point once the pose is ``trail_step_m`` from the last one."""
+        if pose is None or not np.all(np.isfinite(pose)):
+            return held.trail
+        if current == home:
+            return np.asarray(pose[:3], float).reshape(1, 3)
+        trail = held.trail
+        if held.retrace is not None:
+            return trail
+        if len(trail) == 0:
+            return np.asarray(pose[:3], float).reshape(1, 3)
+        step = (pose[:3] - trail[-1]) * self._trail_w
+        if float(step @ step) < self._trail_step_m**2:
+            return trail
+        if len(trail) >= self._trail_max:
+            trail = trail[1:]
+        return np.vstack([trail, np.asarray(pose[:3], float).reshape(1, 3)])
+
     def _update(self, context: Context, state: State) -> EventStatus:
         start = time.perf_counter()
         current = self._formation.Eval(context)
         path = self._path.Eval(context)
         held: DecState = context.get_abstract_state(0).get_value()
         t = context.get_time()
+        home = held.home or current
+        pose = np.asarray(self._pose.Eval(context)) if self._pose.HasValue(context) else None
+        smoothed = held.smoothed
+        if pose is not None and np.all(np.isfinite(pose)):
+            p = np.asarray(pose[:3], float)
+            smoothed = p if smoothed is None else smoothed + self._alpha * (p - smoothed)
+        trail = self._trail(held, home, current, smoothed)
+        value = self._decide(held, current, path, t, home, trail, pose)
+        if value.home != home or value.trail is not trail or value.smoothed is not smoothed:
+            value = dc.replace(value, home=home, trail=trail, smoothed=smoothed)
+        state.get_mutable_abstract_state(0).set_value(value)
+        self.compute_time_s += time.perf_counter() - start
+        return EventStatus.Succeeded()
+
+    def _decide(
+        self,
+        held: DecState,
+        current: str,
+        path: tuple[str, ...],
+        t: float,
+        home: str,
+        trail: np.ndarray,
+        pose: np.ndarray | None,
+    ) -> DecState:
         if len(path) == 1 and path[0] == current:
             value = DecState(command=RELEASE, stalls=held.stalls)
         elif len(path) < 2:
@@ -257,10 +366,23 @@ class DiscreteEventController(LeafSystem):
             event = (path[step], path[step + 1])
             follow, arrived = (held.follow, held.arrived_at) if same else (FollowState(), math.nan)
             acting = held.acting if same else event
-            pose = np.asarray(self._pose.Eval(context)) if self._pose.HasValue(context) else None
-            if (
+            # Back home (a restart, or out of a dead end): the way the robot came.
+            homeward = event[1] == home and event[0] != home and len(trail) >= 2
+            retrace = None
+            if homeward:
+                if same and held.acting == event and held.retrace is not None:
+                    retrace = held.retrace
+                else:  # a new motion along the trail (none was carried on over it)
+                    retrace = self._retrace_command(event[0], home, trail)
+                    follow, arrived = FollowState(), math.nan
+                    same = False  # its headway starts afresh
+                acting = event
+            if homeward:
+                pass
+            elif (
                 not same
                 and held.acting
+                and held.retrace is None  # the way back home is never carried on
                 and held.stalled_in != current
                 and pose is not None
                 and np.all(np.isfinite(pose))
@@ -284,12 +406,13 @@ class DiscreteEventController(LeafSystem):
                 # planned event was demonstrated (or is done): make it as it was shown.
                 acting, follow, arrived = event, FollowState(), math.nan
                 same = False  # a new motion: its headway starts afresh
-            stored = self.command_for(*acting)
+            stored = retrace if retrace is not None else self.command_for(*acting)
             command = stored.command
             steered = False
             local = None
             if (
                 self._local
+                and retrace is None
                 and acting not in self._commands
                 and pose is not None
                 and np.all(np.isfinite(pose))
@@ -324,6 +447,7 @@ class DiscreteEventController(LeafSystem):
                 follow, arrived = FollowState(), math.nan
                 same = False  # a new motion: its headway starts afresh
                 command = self.command_for(*event).command
+                retrace = None
             stalls, stalled_in = held.stalls, held.stalled_in
             headway, headway_at = (held.headway, held.headway_at) if same else ((-1, math.inf), t)
             if steered:
@@ -355,10 +479,11 @@ class DiscreteEventController(LeafSystem):
                 headway,
                 headway_at,
                 stalled_in,
+                home,
+                trail,
+                retrace if acting == event else None,
             )
-        state.get_mutable_abstract_state(0).set_value(value)
-        self.compute_time_s += time.perf_counter() - start
-        return EventStatus.Succeeded()
+        return value
 
     def _calc_command(self, context: Context, output: AbstractValue) -> None:
         output.set_value(context.get_abstract_state(0).get_value().command)
