@@ -20,6 +20,8 @@ default:
   cost_model: path-length
   failure_factor: 4.0
   reach_m: 0.01
+  restart_s: 8.0
+  max_restarts: 2
   localise: true
 
 # A short run for tests and smoke checks.

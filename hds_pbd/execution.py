@@ -111,6 +111,14 @@ class ExecutionConfig:
         The Discrete Event Controller's ``reach_m``: a planned event is commanded from its
         demonstrations only when one of them passes within this C-space distance of the
         robot (m); otherwise the motion under way carries on (``.inf``: always).
+    restart_s : float
+        The Event Path Planner's ``restart_after_s``: after this long without reaching a
+        formation nearer the goal than any before, the robot retraces its way back to
+        where it started and tries again (with what the support localiser has learned
+        meanwhile), s; ``.inf``: never. Shorter than ``stuck_s``, which then counts
+        afresh from the return.
+    max_restarts : int
+        At most this many restarts per run.
     localise : bool
         Put a :class:`~hds_pbd.systems.SupportLocaliser` between the pose sensor and the
         Process Monitor and Discrete Event Controller: the supports' offset relative to
@@ -137,12 +145,16 @@ class ExecutionConfig:
     check_s: float = 0.01
     failure_factor: float = 4.0
     reach_m: float = 0.01
+    restart_s: float = 8.0
+    max_restarts: int = 2
     localise: bool = True
 
     def validate(self, source: str = "ExecutionConfig") -> None:
         """Raise :class:`~hds_pbd.errors.InputError` naming the field at fault."""
         for f in dc.fields(self):
             value = getattr(self, f.name)
+            if f.name == "restart_s":
+                continue
             if f.name.endswith(("_s", "_n", "scale")) and not (
                 isinstance(value, (int, float)) and math.isfinite(value) and value > 0
             ):
@@ -158,6 +170,22 @@ class ExecutionConfig:
                 f"must be a positive number (.inf: off), got {self.reach_m!r}",
                 source,
                 field="reach_m",
+            )
+        if not (isinstance(self.restart_s, (int, float)) and self.restart_s > 0):
+            raise InputError(
+                f"must be a positive number (.inf: never), got {self.restart_s!r}",
+                source,
+                field="restart_s",
+            )
+        if not (
+            isinstance(self.max_restarts, int)
+            and not isinstance(self.max_restarts, bool)
+            and self.max_restarts >= 0
+        ):
+            raise InputError(
+                f"must be a whole number >= 0, got {self.max_restarts!r}",
+                source,
+                field="max_restarts",
             )
         for name in ("exploration", "localise"):
             if not isinstance(getattr(self, name), bool):
@@ -504,6 +532,8 @@ def MakeExecutionDiagram(
             period_s=config.planner_period_s,
             failure_factor=config.failure_factor,
             confirm_s=config.confirm_s,
+            restart_after_s=config.restart_s,
+            max_restarts=config.max_restarts,
         ),
     )
     builder.Connect(monitor.GetOutputPort("formation"), epp.GetInputPort("contact_state"))
@@ -563,7 +593,8 @@ class ExecutionResult:
         seated.
     reason : str
         ``"seated"``, or why it failed: ``"time limit"``, ``"stuck in <formation>"``,
-        ``"no progress (<formations visited>)"``,
+        ``"no progress (<formations visited>)"``, ``"no way back to <start> (...)"``
+        (a restart that did not get home within ``stuck_s``),
         ``"excessive force"``, ``"no plan from <formation>"``, ``"sensor fault"``,
         ``"simulation fault: ..."``, ``"false goal"`` (recognised seated, truth not).
     execution_time : float
@@ -594,6 +625,8 @@ class ExecutionResult:
     support_offset : list of float or None
         The support localiser's final estimate of the supports' offset (Δx, Δy, m), or
         ``None`` without a localiser.
+    restarts : int
+        How often the robot went back to its start to try again (``restart_s``).
     """
 
     success: bool
@@ -611,6 +644,7 @@ class ExecutionResult:
     timeline: Any
     compute: dict
     support_offset: list | None = None
+    restarts: int = 0
 
     def summary(self) -> dict[str, Any]:
         """JSON-ready fields (the log as rows of time, from, to, label; no timeline)."""
@@ -723,6 +757,8 @@ def execute(
 
     max_force = 0.0
     initial_plan = ""
+    restarts_port = h.planner.GetOutputPort("restarts")
+    restarts, homing, home = 0, False, None
     try:
         sim.Initialize()
         initial_plan = "-".join(h.planner.GetOutputPort("event_path").Eval(pc))
@@ -730,6 +766,7 @@ def execute(
             reason = f"no plan from {form_port.Eval(mc)}"
         t = 0.0
         next_progress = 1.0
+        home = form_port.Eval(mc)
         while initial_plan:
             t = min(t + config.check_s, config.time_limit_s)
             sim.AdvanceTo(t)
@@ -766,8 +803,21 @@ def execute(
             elif t - last_change > config.stuck_s:
                 reason = f"stuck in {labels.get(form, form)}"
                 break
+            count = int(restarts_port.Eval(pc)[0])
+            if count != restarts:
+                # Sent back to start again: progress counts afresh from the return home.
+                restarts, homing, last_progress = count, True, t
+                visited_since = [form]
+            if homing and form == home:
+                homing, best_cost, last_progress = False, cost_to_go(form), t
+                visited_since = [form]
             cost = cost_to_go(form)
-            if cost < best_cost - 1e-9:
+            if homing:
+                if t - last_progress > config.stuck_s:
+                    seen = ", ".join(labels.get(f, f) for f in visited_since)
+                    reason = f"no way back to {labels.get(home, home)} ({seen})"
+                    break
+            elif cost < best_cost - 1e-9:
                 best_cost, last_progress, visited_since = cost, t, [form]
             elif t - last_progress > config.stuck_s:
                 reason = f"no progress ({', '.join(labels.get(f, f) for f in visited_since)})"
@@ -804,6 +854,7 @@ def execute(
     except Exception:
         log = []
     replans = int(h.planner.GetOutputPort("replans").Eval(pc)[0]) if initial_plan else 0
+    restarts = int(restarts_port.Eval(pc)[0]) if initial_plan else 0
     return ExecutionResult(
         success=success,
         reason=reason,
@@ -820,6 +871,7 @@ def execute(
         timeline=timeline,
         compute=compute,
         support_offset=support_offset,
+        restarts=restarts,
     )
 
 

@@ -308,3 +308,20 @@ def test_execution_diagram_with_and_without_the_localiser(learned):
     assert math.isinf(load_execution_config(reach_m=math.inf).reach_m)  # off
     with pytest.raises(InputError, match="reach_m: must be a positive number"):
         load_execution_config(reach_m=0.0)
+
+
+def test_restart_config_reaches_the_planner_and_is_checked(learned):
+    from hds_pbd.execution import MakeExecutionDiagram
+
+    config = load_execution_config()
+    assert (config.restart_s, config.max_restarts) == (8.0, 2)
+    assert math.isinf(load_execution_config(restart_s=math.inf).restart_s)  # never
+    for bad in (0.0, -1.0, "soon"):
+        with pytest.raises(InputError, match="restart_s: must be a positive number"):
+            load_execution_config(restart_s=bad)
+    for bad in (-1, 1.5, True):
+        with pytest.raises(InputError, match="max_restarts: must be a whole number"):
+            load_execution_config(max_restarts=bad)
+    quick = load_execution_config("quick", restart_s=3.0, max_restarts=1)
+    _, h = MakeExecutionDiagram(quick, make_planner(learned, "time"), learned.commands)
+    assert h.planner.restart_after_s == 3.0 and h.planner.max_restarts == 1
