@@ -53,6 +53,17 @@ def _rows():
             "path": ["2-5-1"] * 3 + [""] + ["2-21-1"] * 3,
             "error": [False, False, True, False, False, False, False],
             "infra_failure": [False, False, False, True, False, False, False],
+            # Two time trials went back to the start (one of them twice); the
+            # infrastructure failure's restart is not counted; unreadable JSON is none.
+            "extra": [
+                '{"restarts": 1}',
+                '{"restarts": 0}',
+                '{"restarts": 2}',
+                '{"restarts": 1}',
+                "",
+                "not json",
+                '{"max_force": 3.0}',
+            ],
         }
     )
 
@@ -70,6 +81,7 @@ def test_summary_counts_means_and_spreads():
     assert t["exec_time_all_mean"] == pytest.approx(38.0)
     assert t["events_mean"] == pytest.approx(25 / 3)
     assert t["compute_time_mean"] == pytest.approx(1.2)
+    assert t["restarted"] == 2 and s.loc["even"]["restarted"] == 0
     assert t["compute_time_std"] == pytest.approx(0.2)
     e = s.loc["even"]
     assert (e["n"], e["successes"]) == (3, 1)

@@ -7,6 +7,7 @@ counted in ``errors`` too).
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Sequence
 
@@ -32,6 +33,7 @@ SUMMARY_COLUMNS = (
     "events_std",
     "replans_mean",
     "replans_std",
+    "restarted",
     "compute_time_mean",
     "compute_time_std",
     "wall_time_mean",
@@ -40,7 +42,20 @@ SUMMARY_COLUMNS = (
 )
 """The columns of :func:`summarise`. ``exec_time_*`` are over successful trials,
 ``exec_time_all_*`` over all counted trials; ``*_std`` are sample standard deviations
-(ddof 1, NaN for fewer than 2 values)."""
+(ddof 1, NaN for fewer than 2 values). ``restarted`` counts the trials in which the
+robot went back to its start to try again (``restarts`` > 0 in a row's ``extra`` JSON)."""
+
+
+def _restarts(extra: object) -> int:
+    """``restarts`` from a row's ``extra`` JSON (0 when absent or unreadable)."""
+    if isinstance(extra, str) and extra:
+        try:
+            value = json.loads(extra)
+        except ValueError:
+            return 0
+        if isinstance(value, dict) and isinstance(value.get("restarts"), (int, float)):
+            return int(value["restarts"])
+    return 0
 
 
 def wilson_interval(successes: int, n: int, z: float = Z_95) -> tuple[float, float]:
@@ -135,8 +150,9 @@ def summarise(results: pd.DataFrame, order: Sequence[str] | None = None) -> pd.D
         for c in ("events", "replans", "compute_time"):
             row[f"{c}_mean"], row[f"{c}_std"] = _mean_std(col(counted, c))
         row["wall_time_mean"] = _mean_std(col(counted, "wall_time"))[0]
+        row["restarted"] = int(sum(_restarts(x) > 0 for x in col(counted, "extra")))
         rows.append(row)
     out = pd.DataFrame(rows, columns=list(SUMMARY_COLUMNS))
-    for c in ("n", "successes", "errors", "infra_failures"):
+    for c in ("n", "successes", "restarted", "errors", "infra_failures"):
         out[c] = out[c].astype(np.int64)
     return out
