@@ -338,3 +338,32 @@ def test_restarts_are_bounded_and_off_by_default():
         EventPathPlanner(_looping_planner(), restart_after_s=0.0)
     with pytest.raises(ValueError, match="max_restarts"):
         EventPathPlanner(_looping_planner(), max_restarts=-1)
+
+
+def test_a_dead_end_entered_from_a_dead_end_restarts_when_restarts_are_on():
+    import networkx as nx
+
+    from hds_pbd.planner import Planner
+
+    # A -> B -> G; A -> D -> E: from E the way back leads to D, itself a dead end.
+    graph = nx.DiGraph()
+    for a, b, c in [("A", "B", 1.0), ("B", "G", 1.0), ("A", "D", 5.0), ("D", "E", 1.0)]:
+        graph.add_edge(a, b, cost=c)
+    planner = Planner(graph, "G")
+    times = [0.0, 0.1, 0.2]
+    diagram, simulator = _diagram(EventPathPlanner(planner), times, ["A", "D", "E"])
+    simulator.AdvanceTo(0.25)
+    assert _read(diagram, simulator)[0] == ()  # restarts off: no plan
+    system = EventPathPlanner(planner, restart_after_s=10.0)
+    diagram, simulator = _diagram(system, times, ["A", "D", "E"])
+    simulator.AdvanceTo(0.15)
+    assert _read(diagram, simulator)[0] == ("D", "A", "B", "G")  # the way back from D
+    simulator.AdvanceTo(0.25)
+    assert _read(diagram, simulator)[0] == ("E", "A", "B", "G")  # home at once, not 10 s
+    held = system.GetMyContextFromRoot(simulator.get_context()).get_abstract_state(0)
+    assert held.get_value().homing and held.get_value().restarts == 1
+    # An unknown state (a lost monitor) is no state of the task: still no plan.
+    system = EventPathPlanner(planner, restart_after_s=10.0)
+    diagram, simulator = _diagram(system, times, ["A", "D", "lost"])
+    simulator.AdvanceTo(0.25)
+    assert _read(diagram, simulator)[0] == ()

@@ -149,7 +149,9 @@ class EventPathPlanner(LeafSystem):
         failures, and progress is measured afresh once home. The event back home is
         undemonstrated (the Discrete Event Controller retraces the way the robot came).
         The failures counted so far are forgotten: a fresh attempt (what failed may
-        have failed for where the supports were thought to be). ``inf``: never.
+        have failed for where the supports were thought to be). A formation of the task
+        with no plan from it, not even back the way the robot came, restarts at once.
+        ``inf``: never.
     max_restarts
         At most this many restarts in a run.
     """
@@ -357,21 +359,7 @@ class EventPathPlanner(LeafSystem):
             and t - best_at >= self._restart_after_s - 1e-12
             and held.restarts < self._max_restarts
         ):
-            out.set_value(
-                dc.replace(
-                    held,
-                    current=current,
-                    plan=self._homeward(current, held.home, ()),
-                    failures=(),
-                    stalls=stalls,
-                    pending=(),
-                    flickers=(),
-                    homing=True,
-                    best=math.inf,
-                    best_at=t,
-                    restarts=held.restarts + 1,
-                )
-            )
+            out.set_value(self._restarted(dc.replace(held, stalls=stalls), current, t))
             self._count_replan(context, state)
             return EventStatus.Succeeded(), held
         return None, dc.replace(held, best=best, best_at=best_at)
@@ -450,9 +438,41 @@ class EventPathPlanner(LeafSystem):
             pending=pending,
             flickers=flickers,
         )
+        if not replanned.plan.path and self._may_restart(held, current):
+            # A formation of the task with no way on, even back the way the robot came
+            # (a dead end entered from another): start again from home rather than stop.
+            replanned = self._restarted(replanned, current, context.get_time())
         state.get_mutable_abstract_state(self._plan_index).set_value(replanned)
         self._count_replan(context, state)
         return EventStatus.Succeeded()
+
+    def _may_restart(self, held: PlannerState, current: str) -> bool:
+        """Whether a restart from ``current`` is allowed: restarts on and left, a home to go
+        to, and ``current`` a state of the task (an unknown one means a lost monitor)."""
+        if not (self._restart_after_s < math.inf and held.home and current != held.home):
+            return False
+        if held.restarts >= self._max_restarts:
+            return False
+        try:
+            self._planner.cost_to_go(current)
+        except KeyError:
+            return False
+        return True
+
+    def _restarted(self, held: PlannerState, current: str, t: float) -> PlannerState:
+        """``held`` sent home to start again (failures forgotten, progress afresh)."""
+        return dc.replace(
+            held,
+            current=current,
+            plan=self._homeward(current, held.home, ()),
+            failures=(),
+            pending=(),
+            flickers=(),
+            homing=True,
+            best=math.inf,
+            best_at=t,
+            restarts=held.restarts + 1,
+        )
 
     def _calc_plan(self, context: Context, output: AbstractValue) -> None:
         output.set_value(self._held(context).plan)
