@@ -1,5 +1,7 @@
 """DiscreteEventController: the next event's command, in a small Diagram with the planner."""
 
+import math
+
 import numpy as np
 import pytest
 from pydrake.common.value import AbstractValue
@@ -342,7 +344,9 @@ def _held(ctx):
 
 def test_the_way_back_home_retraces_the_trail_since_the_robot_left_it():
     home, b, c = ID["no contact"], ID["a-4"], ID["seated"]
-    dec = DiscreteEventController({}, CAT, retrace_speed=0.02, trail_step_m=0.001, trail_filter_s=0)
+    dec = DiscreteEventController(
+        {}, CAT, retrace_speed=0.02, trail_step_m=0.001, trail_filter_s=0, home_hold_s=0
+    )
     ctx = dec.CreateDefaultContext()
     dec.GetInputPort("event_path").FixValue(ctx, AbstractValue.Make((home, b, c)))
     dec.GetInputPort("formation").FixValue(ctx, AbstractValue.Make(home))
@@ -416,3 +420,29 @@ def test_the_trail_of_a_robot_standing_still_under_sensor_noise_stays_put():
         trails[filter_s] = len(_held(ctx).trail)
     # Raw poses scatter a point every few samples; filtered, the robot stays one point.
     assert trails[0.05] == 1 and trails[0.0] > 20
+    with pytest.raises(ValueError, match="home_hold_s"):
+        DiscreteEventController({}, CAT, home_hold_s=-1.0)
+
+
+def test_a_moments_misread_of_home_does_not_start_the_trail_again():
+    home, b = ID["no contact"], ID["a-4"]
+    dec = DiscreteEventController({}, CAT, trail_step_m=0.001, trail_filter_s=0)
+    ctx = dec.CreateDefaultContext()
+    dec.GetInputPort("event_path").FixValue(ctx, AbstractValue.Make((b,)))
+
+    def at(t, formation, x):
+        ctx.SetTime(t)
+        dec.GetInputPort("formation").FixValue(ctx, AbstractValue.Make(formation))
+        dec.GetInputPort("spindle_pose").FixValue(ctx, [x, 0.0, 0.0, 0.0])
+        _update(dec, ctx)
+        return len(_held(ctx).trail)
+
+    assert at(0.0, home, 0.0) == 1  # the first pose
+    assert at(0.3, home, 0.001) == 1  # home for 0.3 s: the trail starts here
+    for k in range(1, 6):
+        at(0.3 + 0.005 * k, b, 0.001 + 0.0015 * k)
+    assert len(_held(ctx).trail) == 6
+    assert at(0.4, home, 0.011) == 7  # read home for a moment: extended, not restarted
+    assert at(0.45, b, 0.0125) == 8 and math.isnan(_held(ctx).home_since)
+    assert at(0.5, home, 0.014) == 9 and _held(ctx).home_since == 0.5
+    assert at(0.75, home, 0.014) == 1  # home for 0.25 s: afresh

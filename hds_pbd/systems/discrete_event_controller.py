@@ -75,6 +75,8 @@ class DecState:
         The sensed pose (x, y, θ) low-pass filtered over ``trail_filter_s``, from which
         the trail is taken (raw poses would scatter points where the robot stands still),
         or ``None`` before the first finite pose.
+    home_since
+        When the robot's latest stay in ``home`` began (NaN while elsewhere), s.
     """
 
     command: TaskCommand = HOLD
@@ -91,6 +93,7 @@ class DecState:
     trail: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)), compare=False)
     retrace: EventCommand | None = field(default=None, compare=False)
     smoothed: np.ndarray | None = field(default=None, compare=False)
+    home_since: float = math.nan
 
     def __copy__(self) -> DecState:
         return self
@@ -98,6 +101,10 @@ class DecState:
     def __deepcopy__(self, memo: dict) -> DecState:
         # Immutable: Drake copies abstract state at every update; sharing is safe.
         return self
+
+
+def _same_time(a: float, b: float) -> bool:
+    return a == b or (math.isnan(a) and math.isnan(b))
 
 
 class DiscreteEventController(LeafSystem):
@@ -178,6 +185,10 @@ class DiscreteEventController(LeafSystem):
     trail_filter_s
         Time constant of the first-order filter of the sensed pose the trail is taken
         from, s (0: unfiltered).
+    home_hold_s
+        The trail starts afresh only once the start formation has been read this long, s:
+        a moment's misread of no contact while in contact would otherwise start it in
+        contact, and the way back would end there.
 
     Attributes
     ----------
@@ -200,6 +211,7 @@ class DiscreteEventController(LeafSystem):
         retrace_speed: float = 0.01,
         trail_step_m: float = 0.002,
         trail_filter_s: float = 0.05,
+        home_hold_s: float = 0.2,
     ) -> None:
         super().__init__()
         if not period_s > 0:
@@ -241,6 +253,11 @@ class DiscreteEventController(LeafSystem):
                 f"DiscreteEventController trail_filter_s must be >= 0, got {trail_filter_s!r}"
             )
         self._alpha = min(1.0, period_s / trail_filter_s) if trail_filter_s > 0 else 1.0
+        if not home_hold_s >= 0:
+            raise ValueError(
+                f"DiscreteEventController home_hold_s must be >= 0, got {home_hold_s!r}"
+            )
+        self._home_hold_s = float(home_hold_s)
         self._trail_w = np.array([1.0, 1.0, self._follower._w[2]])
         self._trail_max = 5000
         self._fallback: dict[tuple[str, str], EventCommand] = {}
@@ -300,13 +317,14 @@ class DiscreteEventController(LeafSystem):
         )
 
     def _trail(
-        self, held: DecState, home: str, current: str, pose: np.ndarray | None
+        self, held: DecState, home: str, current: str, pose: np.ndarray | None, at_home: float
     ) -> np.ndarray:
-        """The trail with this update's pose: restarted at home, not extended on the way
-        back, extended by a point once the pose is ``trail_step_m`` from the last one."""
+        """The trail with this update's pose: restarted once home has lasted
+        ``home_hold_s`` (``at_home`` s so far), not extended on the way back, extended by a
+        point once the pose is ``trail_step_m`` from the last one."""
         if pose is None or not np.all(np.isfinite(pose)):
             return held.trail
-        if current == home:
+        if current == home and at_home >= self._home_hold_s - 1e-12:
             return np.asarray(pose[:3], float).reshape(1, 3)
         trail = held.trail
         if held.retrace is not None:
@@ -332,10 +350,20 @@ class DiscreteEventController(LeafSystem):
         if pose is not None and np.all(np.isfinite(pose)):
             p = np.asarray(pose[:3], float)
             smoothed = p if smoothed is None else smoothed + self._alpha * (p - smoothed)
-        trail = self._trail(held, home, current, smoothed)
+        home_since = math.nan
+        if current == home:
+            home_since = held.home_since if not math.isnan(held.home_since) else t
+        trail = self._trail(held, home, current, smoothed, t - home_since)
         value = self._decide(held, current, path, t, home, trail, pose)
-        if value.home != home or value.trail is not trail or value.smoothed is not smoothed:
-            value = dc.replace(value, home=home, trail=trail, smoothed=smoothed)
+        if (
+            value.home != home
+            or value.trail is not trail
+            or value.smoothed is not smoothed
+            or not _same_time(value.home_since, home_since)
+        ):
+            value = dc.replace(
+                value, home=home, trail=trail, smoothed=smoothed, home_since=home_since
+            )
         state.get_mutable_abstract_state(0).set_value(value)
         self.compute_time_s += time.perf_counter() - start
         return EventStatus.Succeeded()
