@@ -759,7 +759,6 @@ def execute(
     initial_plan = ""
     restarts_port = h.planner.GetOutputPort("restarts")
     restarts, homing, home = 0, False, None
-    home_since, last_home = None, None
     try:
         sim.Initialize()
         initial_plan = "-".join(h.planner.GetOutputPort("event_path").Eval(pc))
@@ -809,10 +808,7 @@ def execute(
                 # Sent back to start again: progress counts afresh from the return home.
                 restarts, homing, last_progress = count, True, t
                 visited_since = [form]
-            home_since = (home_since if form == last_home else t) if form == home else None
-            last_home = form
-            if homing and home_since is not None and t - home_since >= config.confirm_s - 1e-9:
-                # Home for confirm_s, as the planner counts it: the way back has ended.
+            if homing and form == home:
                 homing, best_cost, last_progress = False, cost_to_go(form), t
                 visited_since = [form]
             cost = cost_to_go(form)
