@@ -367,27 +367,3 @@ def test_a_dead_end_entered_from_a_dead_end_restarts_when_restarts_are_on():
     diagram, simulator = _diagram(system, times, ["A", "D", "lost"])
     simulator.AdvanceTo(0.25)
     assert _read(diagram, simulator)[0] == ()
-
-
-def test_the_way_back_ends_only_once_home_has_lasted_confirm_s():
-    # Round B <-> D from 0.1 s: restart at 0.6 s; home (A) read for 0.05 s at 0.7 s, then
-    # D again, then home from 0.9 s for good.
-    times = [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.7, 0.75, 0.9]
-    states = ["A", "B", "D", "B", "D", "B", "A", "D", "A"]
-    system = EventPathPlanner(_looping_planner(), period_s=0.01, confirm_s=0.1, restart_after_s=0.5)
-    builder = DiagramBuilder()
-    source = builder.AddNamedSystem("monitor", ScriptedStates(times, states))
-    builder.AddNamedSystem("planner", system)
-    builder.Connect(source.get_output_port(), system.GetInputPort("contact_state"))
-    simulator = Simulator(builder.Build())
-    simulator.Initialize()
-    held = system.GetMyContextFromRoot(simulator.get_context()).get_abstract_state(0)
-    simulator.AdvanceTo(0.72)
-    assert held.get_value().homing and held.get_value().plan.path == ("A", "B", "C", "G")
-    simulator.AdvanceTo(0.8)  # the moment at home was a misread: still on the way back
-    assert held.get_value().homing and held.get_value().plan.path[:2] == ("D", "A")
-    simulator.AdvanceTo(0.95)  # home for 0.05 s: not yet
-    assert held.get_value().homing
-    simulator.AdvanceTo(1.02)  # home for 0.1 s: back, progress afresh
-    assert not held.get_value().homing and held.get_value().restarts == 1
-    assert held.get_value().plan.path == ("A", "B", "C", "G")

@@ -60,9 +60,6 @@ class PlannerState:
         ``inf`` and now.
     restarts
         How many times the robot was sent back home to start again.
-    home_since
-        While homing, when the robot's latest stay at home began (s): the way back ends
-        once it has lasted ``confirm_s``.
     """
 
     current: str = ""
@@ -76,7 +73,6 @@ class PlannerState:
     best: float = math.inf
     best_at: float = 0.0
     restarts: int = 0
-    home_since: float = math.nan
 
     def __copy__(self) -> PlannerState:
         return self
@@ -150,8 +146,7 @@ class EventPathPlanner(LeafSystem):
         time at home does not count), plan back to the starting
         state (``home``: the state at initialisation) and on from there, as a person who
         gets nowhere backs out and tries again: the states passed on the way back are not
-        failures, and progress is measured afresh once home (for ``confirm_s``: a
-        misread of home on the way back does not end it). The event back home is
+        failures, and progress is measured afresh once home. The event back home is
         undemonstrated (the Discrete Event Controller retraces the way the robot came).
         The failures counted so far are forgotten: a fresh attempt (what failed may
         have failed for where the supports were thought to be). A formation of the task
@@ -327,24 +322,6 @@ class EventPathPlanner(LeafSystem):
         out = state.get_mutable_abstract_state(self._plan_index)
         if held.homing:
             if current == held.home:
-                since = held.home_since if held.current == held.home else t
-                if t - since < self._confirm_s - 1e-12:
-                    # Home, but not for ``confirm_s`` yet (a misread on the way back would
-                    # end it in contact): plan on from here, still homing.
-                    if current == held.current:
-                        return EventStatus.DidNothing(), held
-                    plan = self._plan_from(current, held.failures)
-                    out.set_value(
-                        dc.replace(
-                            held,
-                            current=current,
-                            plan=plan,
-                            stalls=stalls,
-                            pending=(),
-                            home_since=since,
-                        )
-                    )
-                    return EventStatus.Succeeded(), held
                 # Home again: on from here, with progress measured afresh.
                 out.set_value(
                     dc.replace(
