@@ -405,8 +405,6 @@ class DiscreteEventController(LeafSystem):
                     follow, arrived = FollowState(), math.nan
                     same = False  # its headway starts afresh
                 acting = event
-            if homeward:
-                pass
             elif (
                 not same
                 and held.acting

@@ -56,8 +56,8 @@ class PlannerState:
         Backing out to ``home`` after a restart; cleared once there.
     best, best_at
         The lowest cost-to-go (the disposition's own, before failure penalties) of a state
-        reached since the robot last left home, and when it was reached (s); at home,
-        ``inf`` and now.
+        reached since the robot last left home, and when it was reached (s); ``inf`` at
+        home, so that the first state out counts as progress.
     restarts
         How many times the robot was sent back home to start again.
     """
