@@ -354,7 +354,7 @@ class DiscreteEventController(LeafSystem):
         if current == home:
             home_since = held.home_since if not math.isnan(held.home_since) else t
         trail = self._trail(held, home, current, smoothed, t - home_since)
-        value = self._decide(held, current, path, t, home, trail, pose)
+        value = self._decide(held, current, path, t, home, trail, pose, smoothed, home_since)
         if (
             value.home != home
             or value.trail is not trail
@@ -377,7 +377,11 @@ class DiscreteEventController(LeafSystem):
         home: str,
         trail: np.ndarray,
         pose: np.ndarray | None,
+        smoothed: np.ndarray | None,
+        home_since: float,
     ) -> DecState:
+        """This update's state; the main branch builds it whole (home, trail, filter) so
+        that the common case needs no second copy in :meth:`_update`."""
         if len(path) == 1 and path[0] == current:
             value = DecState(command=RELEASE, stalls=held.stalls)
         elif len(path) < 2:
@@ -508,6 +512,8 @@ class DiscreteEventController(LeafSystem):
                 home,
                 trail,
                 retrace if acting == event else None,
+                smoothed,
+                home_since,
             )
         return value
 
