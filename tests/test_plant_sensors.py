@@ -198,6 +198,8 @@ def test_cached_readings_follow_their_inputs(plant):
                 ]
             )
             np.testing.assert_allclose(reading, expected + noise, atol=1e-15)
+            # The 4-vector port is the same reading to the bit.
+            np.testing.assert_array_equal(force.GetOutputPort("forces").Eval(context), reading)
     assert force.HasDirectFeedthrough(0, 0) and pose.HasDirectFeedthrough(0, 0)
 
 
@@ -221,3 +223,32 @@ def test_a_scenarios_noise_block_reaches_the_sensors():
     np.testing.assert_allclose(
         readings[1], noise_sample(s.seed, 0.0105, s.period, np.asarray(s.pose_std)), atol=1e-12
     )
+
+
+def test_measured_pose_and_split_forces_follow_the_plant():
+    """In a diagram, ``measured_pose`` (its own calculation) equals true pose + noise, and the
+    force split's outputs equal the sensor's left and right ports to the bit, step by step."""
+    from pydrake.systems.analysis import Simulator
+
+    from hds_pbd.plant.builders import AddSpindleSensors, AddSupportForceSplit
+
+    builder = DiagramBuilder()
+    scenario = load_plant_scenario("free_spindle")
+    plant, _ = MakeFreeSpindlePlant(scenario, builder)
+    pose, force = AddSpindleSensors(scenario, builder, plant)
+    split = AddSupportForceSplit(builder, force)
+    assert split.get_name() == "support_force_split"
+    diagram = builder.Build()
+    sim = Simulator(diagram)
+    root = sim.get_mutable_context()
+    pc, fc, sc = (s.GetMyContextFromRoot(root) for s in (pose, force, split))
+    std = np.asarray(scenario.sensors.pose_std)
+    for t in (0.01, 0.2, 0.35):
+        sim.AdvanceTo(t)
+        measured = pose.GetOutputPort("measured_pose").Eval(pc)
+        noise = noise_sample(scenario.sensors.seed, t, scenario.sensors.period, std)
+        np.testing.assert_array_equal(measured, pose.GetOutputPort("true_pose").Eval(pc) + noise)
+        for k, side in enumerate(("left", "right")):
+            np.testing.assert_array_equal(
+                split.get_output_port(k).Eval(sc), force.GetOutputPort(f"{side}_force").Eval(fc)
+            )

@@ -16,6 +16,7 @@ from hds_pbd.plant.builders import (
     ARM_INSTANCE,
     AddSpindleSensors,
     AddSpindleVisualization,
+    AddSupportForceSplit,
     MakeScorbotSpindlePlant,
 )
 from hds_pbd.plant.config import PlantScenario
@@ -131,12 +132,10 @@ def MakeHybridControlDiagram(
             controller.GetOutputPort("desired_state"), plant.get_desired_state_input_port(arm)
         )
     builder.Connect(plant.get_state_output_port(arm), controller.GetInputPort("scorbot_state"))
-    builder.Connect(
-        force.GetOutputPort("left_force"), controller.GetInputPort("left_support_force")
-    )
-    builder.Connect(
-        force.GetOutputPort("right_force"), controller.GetInputPort("right_support_force")
-    )
+    split = AddSupportForceSplit(builder, force)
+    left, right = split.get_output_port(0), split.get_output_port(1)
+    builder.Connect(left, controller.GetInputPort("left_support_force"))
+    builder.Connect(right, controller.GetInputPort("right_support_force"))
     builder.Connect(controller.GetOutputPort("joint_torques"), plant.get_actuation_input_port(arm))
     if command is None:
         builder.ExportInput(controller.GetInputPort("command"), "controller.command")
@@ -156,8 +155,8 @@ def MakeHybridControlDiagram(
         builder.Connect(offset.get_output_port(), adder.get_input_port(1))
         measured = adder.get_output_port()
     builder.ExportOutput(measured, "sensors.spindle_pose")
-    builder.ExportOutput(force.GetOutputPort("left_force"), "sensors.left_support_force")
-    builder.ExportOutput(force.GetOutputPort("right_force"), "sensors.right_support_force")
+    builder.ExportOutput(left, "sensors.left_support_force")
+    builder.ExportOutput(right, "sensors.right_support_force")
     builder.ExportOutput(pose.GetOutputPort("true_pose"), "truth.spindle_pose")
     builder.ExportOutput(controller.GetOutputPort("joint_torques"), "controller.joint_torques")
     builder.ExportOutput(controller.GetOutputPort("task_velocity"), "controller.task_velocity")

@@ -14,7 +14,7 @@ config
     (``diagrams/plant.yaml``).
 builders
     ``MakeScorbotSpindlePlant``, ``MakeFreeSpindlePlant``, ``AddSpindleSensors``,
-    ``MakeSpindlePlantDiagram``.
+    ``AddSupportForceSplit``, ``MakeSpindlePlantDiagram``.
 sensors
     ``SpindlePoseSensor`` and ``SupportForceSensor`` LeafSystems.
 motions
@@ -32,6 +32,7 @@ from typing import Any
 _HOME = {
     "AddSpindleSensors": "builders",
     "AddSpindleVisualization": "builders",
+    "AddSupportForceSplit": "builders",
     "MakeFreeSpindlePlant": "builders",
     "MakeScorbotSpindlePlant": "builders",
     "MakeSpindlePlant": "builders",
@@ -60,6 +61,7 @@ __all__ = [
     "DIMENSIONS",
     "AddSpindleSensors",
     "AddSpindleVisualization",
+    "AddSupportForceSplit",
     "ConfigureParser",
     "MakeFreeSpindlePlant",
     "MakeParser",

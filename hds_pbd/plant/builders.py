@@ -31,7 +31,7 @@ from pydrake.multibody.tree import (
 )
 from pydrake.systems.controllers import InverseDynamics
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import MatrixGain
+from pydrake.systems.primitives import Demultiplexer, MatrixGain
 
 from hds_pbd.plant.config import PlantScenario
 from hds_pbd.plant.dimensions import DIMENSIONS, TaskDimensions
@@ -49,6 +49,7 @@ __all__ = [
     "HAND_INSTANCE",
     "AddSpindleSensors",
     "AddSpindleVisualization",
+    "AddSupportForceSplit",
     "MakeFreeSpindlePlant",
     "MakeScorbotSpindlePlant",
     "MakeSpindlePlant",
@@ -300,6 +301,18 @@ def AddSpindleSensors(
     return pose, force
 
 
+def AddSupportForceSplit(builder: DiagramBuilder, force: SupportForceSensor) -> Demultiplexer:
+    """Split the load cells' ``forces`` (4,) into the left (output 0) and right (output 1)
+    readings, (x, y) N each, with Drake's ``Demultiplexer`` (named ``"support_force_split"``).
+
+    The same numbers as the sensor's own ``left_force`` and ``right_force`` ports, at one
+    Python call per evaluation instead of three: what the closed loop reads.
+    """
+    split = builder.AddNamedSystem("support_force_split", Demultiplexer([2, 2]))
+    builder.Connect(force.GetOutputPort("forces"), split.get_input_port(0))
+    return split
+
+
 def hold_desired_state(
     scenario: PlantScenario, pose: np.ndarray | None = None, dims: TaskDimensions = DIMENSIONS
 ) -> np.ndarray:
@@ -382,9 +395,10 @@ def MakeSpindlePlantDiagram(
     builder.ExportInput(plant.get_desired_state_input_port(instance), "plant.desired_state")
     if scenario.kind == "free_spindle" or not scenario.arm.gravity_compensation:
         builder.ExportInput(plant.get_actuation_input_port(instance), "plant.actuation")
+    split = AddSupportForceSplit(builder, force)
     builder.ExportOutput(pose.GetOutputPort("measured_pose"), "sensors.spindle_pose")
-    builder.ExportOutput(force.GetOutputPort("left_force"), "sensors.left_support_force")
-    builder.ExportOutput(force.GetOutputPort("right_force"), "sensors.right_support_force")
+    builder.ExportOutput(split.get_output_port(0), "sensors.left_support_force")
+    builder.ExportOutput(split.get_output_port(1), "sensors.right_support_force")
     builder.ExportOutput(pose.GetOutputPort("true_pose"), "truth.spindle_pose")
     builder.ExportOutput(plant.get_state_output_port(), "plant.state")
     builder.ExportOutput(plant.get_contact_results_output_port(), "plant.contact_results")

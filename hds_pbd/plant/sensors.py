@@ -152,7 +152,8 @@ class SpindlePoseSensor(LeafSystem):
     noise_block : int
         Periods of noise drawn at once (see the module docstring); 1 = the per-period stream.
 
-    The pose is computed once per change of the inputs (a cache entry both outputs read).
+    ``true_pose`` reads a cache entry of the pose; ``measured_pose`` computes the pose in its
+    own calculation (one Python call per evaluation; the same numbers).
     """
 
     def __init__(
@@ -183,8 +184,13 @@ class SpindlePoseSensor(LeafSystem):
             {self._body_poses.ticket(), self._state.ticket()},
         )
         pose_ticket = self._pose_cache.ticket()
+        # The measured pose is computed in its own calculation (not from the cache entry that
+        # true_pose reads): one Python call per evaluation instead of two.
         self.DeclareVectorOutputPort(
-            "measured_pose", 4, self._calc_measured, {pose_ticket, self.time_ticket()}
+            "measured_pose",
+            4,
+            self._calc_measured,
+            {self._body_poses.ticket(), self._state.ticket(), self.time_ticket()},
         )
         self.DeclareVectorOutputPort("true_pose", 4, self._calc_true, {pose_ticket})
 
@@ -193,16 +199,19 @@ class SpindlePoseSensor(LeafSystem):
         """Periods of noise drawn at once."""
         return self._noise._block
 
-    def _calc_pose(self, context: Context, value: AbstractValue) -> None:
+    def _true(self, context: Context) -> np.ndarray:
         M = self._body_poses.Eval(context)[self._tube_index].GetAsMatrix34()
         delta = self._state.Eval(context)[self._cap_q_index]
-        value.set_value(np.array([M[0, 3], M[1, 3], math.atan2(M[1, 0], M[0, 0]), delta]))
+        return np.array([M[0, 3], M[1, 3], math.atan2(M[1, 0], M[0, 0]), delta])
+
+    def _calc_pose(self, context: Context, value: AbstractValue) -> None:
+        value.set_value(self._true(context))
 
     def _calc_true(self, context: Context, output: BasicVector) -> None:
         output.SetFromVector(self._pose_cache.Eval(context))
 
     def _calc_measured(self, context: Context, output: BasicVector) -> None:
-        output.SetFromVector(self._pose_cache.Eval(context) + self._noise.at(context.get_time()))
+        output.SetFromVector(self._true(context) + self._noise.at(context.get_time()))
 
 
 class SupportForceSensor(LeafSystem):
@@ -221,6 +230,10 @@ class SupportForceSensor(LeafSystem):
     ------------
     left_force, right_force : vector (2,)
         World x, y force on the left / right support plus noise, N.
+    forces : vector (4,)
+        Both readings, (left x, left y, right x, right y), N: one Python call per
+        evaluation where the two ports above take three (split it with a
+        ``Demultiplexer``, as :func:`~hds_pbd.plant.builders.AddSupportForceSplit` does).
 
     Parameters
     ----------
@@ -235,7 +248,8 @@ class SupportForceSensor(LeafSystem):
     noise_block : int
         Periods of noise drawn at once (see the module docstring); 1 = the per-period stream.
 
-    Both readings are computed together, once per step (a cache entry both outputs read).
+    ``left_force`` and ``right_force`` read one cache entry (both readings computed together,
+    once per step); ``forces`` computes them in its own calculation.
     """
 
     def __init__(
@@ -277,17 +291,26 @@ class SupportForceSensor(LeafSystem):
         ticket = {self._forces.ticket()}
         self.DeclareVectorOutputPort("left_force", 2, self._calc_left, ticket)
         self.DeclareVectorOutputPort("right_force", 2, self._calc_right, ticket)
+        self.DeclareVectorOutputPort(
+            "forces", 4, self._calc_both, {self._reactions.ticket(), self.time_ticket()}
+        )
 
     @property
     def noise_block(self) -> int:
         """Periods of noise drawn at once."""
         return self._noise._block
 
-    def _calc_forces(self, context: Context, value: AbstractValue) -> None:
+    def _readings(self, context: Context) -> np.ndarray:
         reactions = self._reactions.Eval(context)
         f_left = self._minus_R_left @ reactions[self._left_index].translational()
         f_right = self._minus_R_right @ reactions[self._right_index].translational()
-        value.set_value(f_left + f_right + self._noise.at(context.get_time()))
+        return f_left + f_right + self._noise.at(context.get_time())
+
+    def _calc_forces(self, context: Context, value: AbstractValue) -> None:
+        value.set_value(self._readings(context))
+
+    def _calc_both(self, context: Context, output: BasicVector) -> None:
+        output.SetFromVector(self._readings(context))
 
     def _calc_left(self, context: Context, output: BasicVector) -> None:
         output.SetFromVector(self._forces.Eval(context)[:2])
