@@ -18,7 +18,10 @@ contact:
   is the Python systems' cost, input replay vs bare plant that of the arm's actuation.
 
 RTF = simulated s / wall s of ``Simulator.AdvanceTo``; best of ``--repeats`` (the variants
-take turns in every repeat, so that a change of machine load hits both). RTFcpu is the same
+take turns in every repeat, so that a change of machine load hits both). The execution and
+the bare plant of each repeat run back to back, so their ratio per repeat is also printed,
+with its median: on a shared machine whose speed drifts by ±20 % between runs it is the
+steadier figure. RTFcpu is the same
 with the process's CPU time, steadier than wall time on a loaded machine. The issue's
 targets: execution RTF >= 1.0, and >= 0.60 of the bare plant's.
 
@@ -304,6 +307,12 @@ def main() -> None:
         row(f"execution, controller every {args.compare_period * 1e3:g} ms", "compare")
     if args.compare_localiser:
         row("execution without the support localiser", "unlocalised")
+    paired = sorted(e["rtf"] / b["rtf"] for e, b in zip(runs["execution"], runs["bare"]))
+    print(
+        "execution / bare plant run back to back, per repeat: "
+        + " ".join(f"{r:.2f}" for r in paired)
+        + f" (median {float(np.median(paired)):.2f})"
+    )
     share = ", ".join(f"{k} {v / ex['wall']:.0%}" for k, v in ex["compute"].items())
     print(f"share of the execution's wall time: {share}")
     print("targets: execution RTF >= 1.0; ratio >= 0.60")
