@@ -9,7 +9,7 @@ The execution diagram (:func:`MakeExecutionDiagram`) wires::
 The Process Monitor sees the sensed pose and support forces only; the planner replans from
 the recognised formation whenever an event off the plan occurs; the Discrete Event
 Controller issues the command synthesised from the demonstrations for the next planned
-event. A ground-truth labeller runs beside the loop for scoring only (nothing in the loop
+event. A ground-truth labeller scores the run from outside the diagram (nothing in the loop
 reads it).
 
 :func:`execute` runs one trial and returns an :class:`ExecutionResult`: success (the goal
@@ -384,6 +384,9 @@ class ExecutionHandles:
     planner: Any
     dec: Any
     truth: Any
+    """A :class:`~hds_pbd.systems.GroundTruthFormation` used outside the diagram (its
+    ``formation`` method on the robot's ``truth.spindle_pose`` and ``plant.contact_results``):
+    scoring only, and a Python system in the diagram would cost the simulator every step."""
     logger: Any
     pose_source: Any = None
     """The system whose output 0 (or ``sensors.spindle_pose``) is the sensed pose."""
@@ -449,7 +452,8 @@ def MakeExecutionDiagram(
     -------
     (Diagram, ExecutionHandles)
         Subsystems ``robot`` (plant, sensors, hybrid controller), ``monitor``,
-        ``planner``, ``dec``, ``truth`` (scoring only), ``event_log``.
+        ``planner``, ``dec``, ``event_log`` (and ``localiser``); the handles' ``truth``
+        labeller (scoring only) is outside the diagram.
     """
     from pydrake.systems.framework import DiagramBuilder
 
@@ -553,13 +557,10 @@ def MakeExecutionDiagram(
     builder.Connect(epp.GetOutputPort("event_path"), dec.GetInputPort("event_path"))
     builder.Connect(pose, dec.GetInputPort("spindle_pose"))
     builder.Connect(dec.GetOutputPort("command"), robot.GetInputPort("controller.command"))
-    # Scoring only: the formation in force from the simulator's privileged state.
-    plant = robot_diagram.GetSubsystemByName("plant")
-    truth = builder.AddNamedSystem("truth", GroundTruthFormation(plant))
-    builder.Connect(robot.GetOutputPort("truth.spindle_pose"), truth.GetInputPort("true_pose"))
-    builder.Connect(
-        robot.GetOutputPort("plant.contact_results"), truth.GetInputPort("contact_results")
-    )
+    # Scoring only: the formation in force from the simulator's privileged state. Kept out of
+    # the diagram (the run labels the plant's outputs with it): every Python system in a
+    # diagram costs the simulator a call at every step, whether or not it is read.
+    truth = GroundTruthFormation(robot_diagram.GetSubsystemByName("plant"))
     labels = {f.id: f.label for f in catalogue.formations}
     logger = builder.AddNamedSystem(
         "event_log", ContactEventLogger(period_s=config.monitor_period_s, labels=labels)
@@ -724,7 +725,6 @@ def execute(
     rc = h.robot.GetMyContextFromRoot(root)
     mc = h.monitor.GetMyContextFromRoot(root)
     pc = h.planner.GetMyContextFromRoot(root)
-    tc = h.truth.GetMyContextFromRoot(root)
     if h.pose_source is h.robot:
         pose_port, pose_ctx = h.robot.GetOutputPort("sensors.spindle_pose"), rc
     else:
@@ -733,7 +733,8 @@ def execute(
     left_port = h.robot.GetOutputPort("sensors.left_support_force")
     right_port = h.robot.GetOutputPort("sensors.right_support_force")
     form_port = h.monitor.GetOutputPort("formation")
-    truth_port = h.truth.get_output_port(0)
+    true_pose_port = h.robot.GetOutputPort("truth.spindle_pose")
+    contacts_port = h.robot.GetOutputPort("plant.contact_results")
     goal = planner.goal
     rows: list[tuple] = []
     reason = "time limit"
@@ -773,7 +774,7 @@ def execute(
             pose = np.asarray(pose_port.Eval(pose_ctx))
             fl, fr = np.asarray(left_port.Eval(rc)), np.asarray(right_port.Eval(rc))
             form = form_port.Eval(mc)
-            truth = truth_port.Eval(tc)
+            truth = h.truth.formation(true_pose_port.Eval(rc), contacts_port.Eval(rc))
             rows.append((t, form, truth, *pose, *fl, *fr))
             if not (
                 np.all(np.isfinite(pose)) and np.all(np.isfinite(fl)) and np.all(np.isfinite(fr))

@@ -198,6 +198,8 @@ def test_ground_truth_from_the_simulator_contact_results():
     assert truth.GetOutputPort("formation").Eval(ctx) == ID["seated"]
     results = truth.GetInputPort("contact_results").Eval(ctx)
     assert truth.loaded_sides(results) == ["left", "right"]
+    # The same label from outside the diagram, on the same inputs.
+    assert truth.formation(truth.GetInputPort("true_pose").Eval(ctx), results) == ID["seated"]
 
 
 def test_compose_monitor_script_writes_the_event_log(tmp_path):

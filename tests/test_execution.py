@@ -302,6 +302,8 @@ def test_execution_diagram_with_and_without_the_localiser(learned):
         names = {diagram.GetSystems()[i].get_name() for i in range(len(diagram.GetSystems()))}
         assert ("localiser" in names) is localise
         assert (h.localiser is not None) is localise
+        # The ground-truth labeller scores from outside: no Python system costs a step.
+        assert "truth" not in names and hasattr(h.truth, "formation")
     with pytest.raises(InputError, match="localise: must be true or false"):
         load_execution_config(localise="yes")
     assert load_execution_config().reach_m == 0.01

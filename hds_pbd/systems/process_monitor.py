@@ -186,6 +186,10 @@ class GroundTruthFormation(LeafSystem):
                     total[side] += info.contact_force()
         return [s for s in ("left", "right") if np.linalg.norm(total[s]) > self._min_force]
 
+    def formation(self, true_pose: np.ndarray, results: ContactResults) -> str:
+        """The formation in force at ``true_pose`` (4,) with these contact results: what the
+        ``formation`` output computes from its inputs, for a caller outside a diagram."""
+        return self._labeller.label(true_pose, self.loaded_sides(results))
+
     def _calc(self, context: Context, output: AbstractValue) -> None:
-        sides = self.loaded_sides(self._contacts.Eval(context))
-        output.set_value(self._labeller.label(self._pose.Eval(context), sides))
+        output.set_value(self.formation(self._pose.Eval(context), self._contacts.Eval(context)))
