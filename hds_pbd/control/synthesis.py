@@ -296,8 +296,27 @@ class PathFollower:
         self.slow_m = slow_m
         self.max_omega = max_omega
         self._w = np.array([1.0, 1.0, half_length])
+        self._half_length = float(self._w[2])
         # Points searched ahead per update (paths hold ~1 point per mm of travel).
         self._window = max(8, int(math.ceil(4.0 * lookahead_m / 0.001)))
+        # Per demonstrated path (by identity): its rows and segment lengths, see _geometry.
+        self._paths: dict[int, list] = {}
+
+    def _geometry(self, path: np.ndarray) -> list:
+        """``[path, rows, segments, beyond]`` of a path, computed once per path object (the
+        paths of an :class:`EventCommand` are never changed): its rows as lists of floats,
+        the C-space length of each of its segments (the values of ``_row_norms`` of the
+        scaled path's differences, row by row, as :meth:`_target` had them for a window)
+        and :meth:`_beyond`'s point as floats with the (lookahead, overshoot) it was made
+        with, or ``None`` until asked for."""
+        entry = self._paths.get(id(path))
+        if entry is None or entry[0] is not path:
+            if len(self._paths) >= 256:  # e.g. many retraced trails: start afresh
+                self._paths.clear()
+            scaled = path * self._w
+            segments = _row_norms(scaled[1:] - scaled[:-1]).tolist()  # as np.diff
+            entry = self._paths[id(path)] = [path, path.tolist(), segments, None]
+        return entry
 
     def _nearest(self, path: np.ndarray, pose: np.ndarray, start: int = 0) -> tuple[int, float]:
         r = (path[start:] - pose) * self._w
@@ -323,11 +342,18 @@ class PathFollower:
     ) -> tuple[np.ndarray, bool, int | None, int]:
         """:meth:`target` at ``pose`` (3,), with the new state as its (path, index); path
         ``None`` when the state is unchanged (no paths)."""
+        goal, final, path, index = self._pursued(event, pose, state)
+        return np.array(goal), final, path, index
+
+    def _pursued(
+        self, event: EventCommand, pose: np.ndarray, state: FollowState
+    ) -> tuple[list[float] | tuple[float, ...], bool, int | None, int]:
+        """:meth:`_target` with the pose to head for as three floats (not to be changed)."""
         if event.aim is None:
             raise ValueError(f"event {event.source}->{event.target} has no pose to steer to")
         if not event.paths:
             end = np.array(event.aim) + self.overshoot_m * np.array([*event.approach, 0.0])
-            return end, True, None, 0
+            return end.tolist(), True, None, 0
         which, start = state.path, state.index
         if which < 0:
             which = min(
@@ -335,17 +361,24 @@ class PathFollower:
             )
             start = self._nearest(event.paths[which], pose)[0]
         path = event.paths[which]
+        entry = self._geometry(path)
         # The paths are thinned to ~1 mm a point: a window of points ahead is enough.
         window = self._window
         k, _ = self._nearest(path[: start + window], pose, start)
-        scaled = path[k : k + window] * self._w
-        ahead = _row_norms(scaled[1:] - scaled[:-1]).cumsum()  # as np.diff
-        j = int(ahead.searchsorted(self.lookahead_m))
-        if j >= len(ahead):
-            if k + window < len(path):  # more path beyond the window than the lookahead
-                return path[min(k + window, len(path) - 1)], False, which, k
-            return self._beyond(path, event), True, which, k
-        return path[k + 1 + j], False, which, k
+        # The first point whose travel from the k-th reaches the lookahead: as the cumsum
+        # of the window's segment lengths, searched (left) for ``lookahead_m``.
+        lookahead = self.lookahead_m
+        ahead = entry[2][k : k + window - 1]
+        travel = 0.0
+        for j, length in enumerate(ahead):
+            travel += length
+            if not travel < lookahead:
+                return entry[1][k + 1 + j], False, which, k
+        if k + window < len(path):  # more path beyond the window than the lookahead
+            return entry[1][min(k + window, len(path) - 1)], False, which, k
+        if entry[3] is None or entry[3][0] != (lookahead, self.overshoot_m):
+            entry[3] = ((lookahead, self.overshoot_m), self._beyond(path, event).tolist())
+        return entry[3][1], True, which, k
 
     def _beyond(self, path: np.ndarray, event: EventCommand) -> np.ndarray:
         """The path's end pushed ``overshoot_m`` on along its last few millimetres."""
@@ -364,22 +397,34 @@ class PathFollower:
         self, event: EventCommand, pose: np.ndarray, state: FollowState
     ) -> tuple[np.ndarray, FollowState]:
         """World velocity set-point (vx m/s, vy m/s, ω rad/s) and the new state."""
+        v, state = self._steer(event, pose, state)
+        return np.array(v), state
+
+    def _steer(
+        self, event: EventCommand, pose: np.ndarray, state: FollowState
+    ) -> tuple[tuple[float, float, float], FollowState]:
+        """:meth:`velocity` with the set-point as three floats: the same arithmetic,
+        element by element, on Python floats (3-vectors cost NumPy more in dispatch than in
+        arithmetic)."""
         pose = np.asarray(pose, float)[:3]
-        goal, final, path, index = self._target(event, pose, state)
+        goal, final, path, index = self._pursued(event, pose, state)
         if path is None:
             path, index = state.path, state.index
-        e = goal - pose
-        e[2] = math.remainder(e[2], 2.0 * math.pi)
-        ew = e * self._w
-        dist = math.sqrt(ew.dot(ew))  # as np.linalg.norm of a vector
+        x, y, theta = pose.tolist()
+        e_x = goal[0] - x
+        e_y = goal[1] - y
+        e_theta = math.remainder(goal[2] - theta, 2.0 * math.pi)
+        # C-space weights (1, 1, half_length); the norm as np.linalg.norm of a vector
+        # (its dot product, summed left to right).
+        w_theta = e_theta * self._half_length
+        dist = math.sqrt(e_x * e_x + e_y * e_y + w_theta * w_theta)
         state = FollowState(path, index, final, dist)
         if dist < 1e-9:
-            return np.zeros(3), state
+            return (0.0, 0.0, 0.0), state
         speed = event.speed * (min(1.0, dist / self.slow_m) if final else 1.0)
-        v = speed * e / dist
         # As np.clip of the finite rate.
-        v[2] = min(max(float(speed * e[2] / dist), -self.max_omega), self.max_omega)
-        return v, state
+        omega = min(max(speed * e_theta / dist, -self.max_omega), self.max_omega)
+        return (speed * e_x / dist, speed * e_y / dist, omega), state
 
 
 def _row_norms(rows: np.ndarray) -> np.ndarray:
@@ -390,14 +435,24 @@ def _row_norms(rows: np.ndarray) -> np.ndarray:
 
 def followed_command(event: EventCommand, velocity_world: np.ndarray) -> TaskCommand:
     """The event's command with its velocity axes set to ``velocity_world`` (3,)."""
-    c = event.command
     vx, vy, omega = (float(v) for v in velocity_world[:3])
+    return _followed(event, vx, vy, omega)
+
+
+def _followed(event: EventCommand, vx: float, vy: float, omega: float) -> TaskCommand:
+    """:func:`followed_command` of the world velocity (``vx``, ``vy``, ``omega``)."""
+    c = event.command
     yaw = c.frame_yaw
     cos, sin = math.cos(yaw), math.sin(yaw)
     # _rotate's arithmetic, on floats.
-    v = (cos * vx + sin * vy, -sin * vx + cos * vy)
-    velocity = tuple(v[i] if c.selection[i] else 0.0 for i in (0, 1))
-    return c.with_velocity((*velocity, omega))
+    selection = c.selection
+    return c.with_velocity(
+        (
+            cos * vx + sin * vy if selection[0] else 0.0,
+            -sin * vx + cos * vy if selection[1] else 0.0,
+            omega,
+        )
+    )
 
 
 def geometric_command(

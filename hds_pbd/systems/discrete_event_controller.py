@@ -19,7 +19,7 @@ from hds_pbd.control.synthesis import (
     EventCommand,
     FollowState,
     PathFollower,
-    followed_command,
+    _followed,
     geometric_command,
     local_geometric_command,
 )
@@ -258,7 +258,7 @@ class DiscreteEventController(LeafSystem):
                 f"DiscreteEventController home_hold_s must be >= 0, got {home_hold_s!r}"
             )
         self._home_hold_s = float(home_hold_s)
-        self._trail_w = np.array([1.0, 1.0, self._follower._w[2]])
+        self._trail_w = (1.0, 1.0, float(self._follower._w[2]))
         self._trail_max = 5000
         self._fallback: dict[tuple[str, str], EventCommand] = {}
         self._geometry = TaskGeometry() if self._local else None
@@ -317,12 +317,19 @@ class DiscreteEventController(LeafSystem):
         )
 
     def _trail(
-        self, held: DecState, home: str, current: str, pose: np.ndarray | None, at_home: float
+        self,
+        held: DecState,
+        home: str,
+        current: str,
+        pose: np.ndarray | None,
+        at_home: float,
+        point: tuple[float, float, float] | None,
     ) -> np.ndarray:
         """The trail with this update's pose: restarted once home has lasted
         ``home_hold_s`` (``at_home`` s so far), not extended on the way back, extended by a
-        point once the pose is ``trail_step_m`` from the last one."""
-        if pose is None or not np.all(np.isfinite(pose)):
+        point once the pose is ``trail_step_m`` from the last one. ``point`` is ``pose`` as
+        three floats, ``None`` unless ``pose`` is given and finite."""
+        if point is None:
             return held.trail
         if current == home and at_home >= self._home_hold_s - 1e-12:
             return np.asarray(pose[:3], float).reshape(1, 3)
@@ -331,8 +338,12 @@ class DiscreteEventController(LeafSystem):
             return trail
         if len(trail) == 0:
             return np.asarray(pose[:3], float).reshape(1, 3)
-        step = (pose[:3] - trail[-1]) * self._trail_w
-        if float(step @ step) < self._trail_step_m**2:
+        # (pose - last) * trail_w, and its dot product (left to right), on floats.
+        x, y, theta = trail[-1].tolist()
+        d_x = point[0] - x
+        d_y = point[1] - y
+        d_theta = (point[2] - theta) * self._trail_w[2]
+        if d_x * d_x + d_y * d_y + d_theta * d_theta < self._trail_step_m**2:
             return trail
         if len(trail) >= self._trail_max:
             trail = trail[1:]
@@ -346,15 +357,37 @@ class DiscreteEventController(LeafSystem):
         t = context.get_time()
         home = held.home or current
         pose = np.asarray(self._pose.Eval(context)) if self._pose.HasValue(context) else None
+        # Whether the pose is given and finite (np.all(np.isfinite(pose)), on floats).
+        finite = False
+        if pose is not None:
+            x, y, theta, depth = pose.tolist()
+            isfinite = math.isfinite
+            finite = isfinite(x) and isfinite(y) and isfinite(theta) and isfinite(depth)
         smoothed = held.smoothed
-        if pose is not None and np.all(np.isfinite(pose)):
-            p = np.asarray(pose[:3], float)
-            smoothed = p if smoothed is None else smoothed + self._alpha * (p - smoothed)
+        point = None  # the filtered pose as floats, when finite
+        if finite:
+            if smoothed is None:
+                smoothed = np.asarray(pose[:3], float)
+                point = (x, y, theta)
+            else:
+                # smoothed + alpha * (p - smoothed), element by element.
+                a = self._alpha
+                s_x, s_y, s_theta = smoothed.tolist()
+                point = (s_x + a * (x - s_x), s_y + a * (y - s_y), s_theta + a * (theta - s_theta))
+                smoothed = np.array(point)
+        elif smoothed is not None:
+            point = tuple(smoothed.tolist())
+        if point is not None and not (
+            math.isfinite(point[0]) and math.isfinite(point[1]) and math.isfinite(point[2])
+        ):
+            point = None
         home_since = math.nan
         if current == home:
             home_since = held.home_since if not math.isnan(held.home_since) else t
-        trail = self._trail(held, home, current, smoothed, t - home_since)
-        value = self._decide(held, current, path, t, home, trail, pose, smoothed, home_since)
+        trail = self._trail(held, home, current, smoothed, t - home_since, point)
+        value = self._decide(
+            held, current, path, t, home, trail, pose, finite, smoothed, home_since
+        )
         if (
             value.home != home
             or value.trail is not trail
@@ -377,11 +410,13 @@ class DiscreteEventController(LeafSystem):
         home: str,
         trail: np.ndarray,
         pose: np.ndarray | None,
+        finite: bool,
         smoothed: np.ndarray | None,
         home_since: float,
     ) -> DecState:
         """This update's state; the main branch builds it whole (home, trail, filter) so
-        that the common case needs no second copy in :meth:`_update`."""
+        that the common case needs no second copy in :meth:`_update`. ``finite``: whether
+        ``pose`` is given and finite."""
         if len(path) == 1 and path[0] == current:
             value = DecState(command=RELEASE, stalls=held.stalls)
         elif len(path) < 2:
@@ -414,8 +449,7 @@ class DiscreteEventController(LeafSystem):
                 and held.acting
                 and held.retrace is None  # the way back home is never carried on
                 and held.stalled_in != current
-                and pose is not None
-                and np.all(np.isfinite(pose))
+                and finite
                 and self.command_for(*event).paths
                 and self._follower.distance(self.command_for(*event), pose) > self._reach_m
             ):
@@ -425,8 +459,7 @@ class DiscreteEventController(LeafSystem):
             elif (
                 same
                 and acting != event
-                and pose is not None
-                and np.all(np.isfinite(pose))
+                and finite
                 and (
                     not math.isnan(held.arrived_at)
                     or self._follower.distance(self.command_for(*event), pose) <= self._reach_m
@@ -440,13 +473,7 @@ class DiscreteEventController(LeafSystem):
             command = stored.command
             steered = False
             local = None
-            if (
-                self._local
-                and retrace is None
-                and acting not in self._commands
-                and pose is not None
-                and np.all(np.isfinite(pose))
-            ):
+            if self._local and retrace is None and acting not in self._commands and finite:
                 # Never demonstrated: from the contact geometry where the robot is.
                 local = local_geometric_command(
                     self._catalogue, *acting, pose, geometry=self._geometry
@@ -454,10 +481,11 @@ class DiscreteEventController(LeafSystem):
             if local is not None:
                 command = local
             elif pose is not None and stored.aim is not None:
-                if np.all(np.isfinite(pose)):
+                if finite:
                     steered = True
-                    v, follow = self._follower.velocity(stored, pose, follow)
-                    command = followed_command(stored, v)
+                    # PathFollower.velocity and followed_command, on floats.
+                    v, follow = self._follower._steer(stored, pose, follow)
+                    command = _followed(stored, *v)
                     if follow.final and follow.remaining < self._follower.slow_m:
                         arrived = t if math.isnan(arrived) else arrived
                     else:
