@@ -94,17 +94,29 @@ class TaskCommand:
         (and the same ``ValueError`` for a bad velocity), without checking this command's
         fields again: the Discrete Event Controller makes one every update.
         """
+        if type(velocity) is not tuple or len(velocity) != 3:
+            return TaskCommand(self.selection, velocity, self.force, self.frame_yaw)
+        vx, vy, omega = velocity
+        isfinite = math.isfinite
         if not (
-            type(velocity) is tuple
-            and len(velocity) == 3
-            and all(type(v) is float and math.isfinite(v) for v in velocity)
+            type(vx) is float
+            and type(vy) is float
+            and type(omega) is float
+            and isfinite(vx)
+            and isfinite(vy)
+            and isfinite(omega)
         ):
             return TaskCommand(self.selection, velocity, self.force, self.frame_yaw)
         new = object.__new__(TaskCommand)
-        object.__setattr__(new, "selection", self.selection)
-        object.__setattr__(new, "velocity", velocity)
-        object.__setattr__(new, "force", self.force)
-        object.__setattr__(new, "frame_yaw", self.frame_yaw)
+        # The fields, and R_WT already computed (it depends on frame_yaw only: the hybrid
+        # controller reads it from every new command).
+        new.__dict__.update(
+            selection=self.selection,
+            velocity=velocity,
+            force=self.force,
+            frame_yaw=self.frame_yaw,
+            rotation=self.rotation,
+        )
         return new
 
     @classmethod
