@@ -319,8 +319,8 @@ class EventPathPlanner(LeafSystem):
         """Restart bookkeeping: an event status when it decided the update, else ``None``
         and ``held`` with its progress brought up to date."""
         t = context.get_time()
-        out = state.get_mutable_abstract_state(self._plan_index)
         if held.homing:
+            out = state.get_mutable_abstract_state(self._plan_index)
             if current == held.home:
                 # Home again: on from here, with progress measured afresh.
                 out.set_value(
@@ -359,10 +359,26 @@ class EventPathPlanner(LeafSystem):
             and t - best_at >= self._restart_after_s - 1e-12
             and held.restarts < self._max_restarts
         ):
+            out = state.get_mutable_abstract_state(self._plan_index)
             out.set_value(self._restarted(dc.replace(held, stalls=stalls), current, t))
             self._count_replan(context, state)
             return EventStatus.Succeeded(), held
-        return None, dc.replace(held, best=best, best_at=best_at)
+        if best is held.best and best_at is held.best_at:
+            return None, held  # no progress to record (the common case)
+        # dc.replace(held, best=best, best_at=best_at), without its field-by-field dispatch.
+        return None, PlannerState(
+            held.current,
+            held.plan,
+            held.failures,
+            held.stalls,
+            held.pending,
+            held.flickers,
+            held.home,
+            held.homing,
+            best,
+            best_at,
+            held.restarts,
+        )
 
     @staticmethod
     def _counted(failures: tuple, event: tuple[str, str]) -> tuple:
