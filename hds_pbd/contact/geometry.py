@@ -475,10 +475,19 @@ class TaskGeometry:
         normal_angles
             Directions of the spindle edges' outward normals ab, bc, cd, da, rad.
         """
-        de, c, s = float(q[3]), math.cos(float(q[2])), math.sin(float(q[2]))
-        f = self.distance_features(q)
-        inv = 1.0 / (self._shrinking_length - de) if self._shrinking_length else 0.0
-        ds = np.array(f + [v * inv for v in f]).dot(self._linear).reshape(2, -1)
+        # The features of distance_features, each coordinate read once (in the order that
+        # decides which bad coordinate raises first).
+        de = float(q[3])
+        th = float(q[2])
+        c, s = math.cos(th), math.sin(th)
+        x, y = float(q[0]), float(q[1])
+        cd, sd, xc, yc, xs, ys = c * de, s * de, x * c, y * c, x * s, y * s
+        shrinking = self._shrinking_length
+        inv = 1.0 / (shrinking - de) if shrinking else 0.0
+        f = (c, s, x, y, 1.0, cd, sd, xc, yc, xs, ys, de)
+        f_inv = (c * inv, s * inv, x * inv, y * inv, 1.0 * inv, cd * inv, sd * inv)
+        f_inv += (xc * inv, yc * inv, xs * inv, ys * inv, de * inv)
+        ds = np.array(f + f_inv).dot(self._linear).reshape(2, -1)
         atan2 = math.atan2
         return ds, [atan2(s * mx + c * my, c * mx - s * my) for mx, my in self._local_normals]
 
