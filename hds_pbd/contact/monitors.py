@@ -219,6 +219,11 @@ class _Feasible:
     occam_owner
         Occam rows per member set, shape (m, r), 0/1 times the config's ``occam``;
         ``None`` when there are none.
+    m2
+        ``2 m``: the groups of the member sets (before the Occam rows').
+    no_position
+        With no candidates, the position misfit of each member set (zeros, shape (m,));
+        otherwise ``None``.
     """
 
     __slots__ = (
@@ -237,6 +242,8 @@ class _Feasible:
         "groups",
         "gaps",
         "occam_owner",
+        "m2",
+        "no_position",
     )
 
     def __init__(self, monitor: GeometricMonitor, candidate: np.ndarray) -> None:
@@ -248,6 +255,8 @@ class _Feasible:
             where.setdefault(fid, []).append(pos)
         self.at = {fid: (p[0] if len(p) == 1 else np.array(p)) for fid, p in where.items()}
         self.near = np.flatnonzero(candidate)
+        self.m2 = 2 * len(members)
+        self.no_position = None if len(self.near) else np.zeros(len(members))
         self.coef = np.ascontiguousarray(monitor.geometry.distance_coefficients[:, self.near])
         right = monitor._right[self.near]
         self.sink = -monitor.config.sink_spread * np.stack([~right, right]).astype(float)
@@ -388,11 +397,22 @@ class GeometricMonitor:
             self._relative[at + n_prim : at + n_rows, 1:5] = np.eye(len(SPINDLE_EDGES))
             self._relative[at : at + n_rows, 5 + side] = -1.0
         self._signs = np.array([[1.0], [-1.0]])
+        # Per-sample constants as 0-d arrays (the same numbers as the Python floats, which a
+        # ufunc would convert at every call).
+        self._inv_var = 1.0 / self._sigma_f**2
+        self._inv_var2 = np.array([self._inv_var, self._inv_var])
+        self._zero = np.array(0.0)
+        self._two_pi = np.array(2 * np.pi)
+        self._pi = np.array(np.pi)
+        self._half_pi = np.array(np.pi / 2)
+        self._half_cone_0d = np.array(self._half_cone)
+        self._two_half_cones = np.array(2 * self._half_cone)
+        self._exclusion_cap = np.array(self.config.exclusion_cap)
         # Kept results of functions of their keys alone (no state: answers do not depend
         # on what they hold): feasible member sets per set of candidates, candidate
         # bounds per distance sigma.
         self._feasible: dict[bytes, _Feasible] = {}
-        self._bounds: dict[float, tuple[np.ndarray, np.ndarray]] = {}
+        self._bounds: dict[float, tuple[np.ndarray, ...]] = {}
         self._sigma_at: dict[float, float] = {}
         self._pose_sd: dict[float, np.ndarray] = {}
         self._inv_spread2 = 1.0 / self.config.contact_spread**2
@@ -431,8 +451,10 @@ class GeometricMonitor:
             raw *= math.sqrt(a / (2.0 - a))
         return raw + 1e-4
 
-    def _bounds_for(self, sig: float) -> tuple[np.ndarray, np.ndarray]:
-        """Open bounds on (distance, s) of a candidate primitive at distance sigma ``sig``."""
+    def _bounds_for(self, sig: float) -> tuple[np.ndarray, ...]:
+        """Open bounds on (distance, s) of a candidate primitive at distance sigma ``sig``,
+        then, as 0-d arrays, ``sig``, ``2 contact_gap / sig`` and ``-max_overlap / sig``
+        (the scale and kinks of the position misfit of each primitive alone)."""
         found = self._bounds.get(sig)
         if found is None:
             cfg = self.config
@@ -442,6 +464,9 @@ class GeometricMonitor:
             found = (
                 np.array([[-(reach + cfg.max_overlap)], [-reach / 0.1]]),
                 np.array([[reach], [1.0 + reach / 0.1]]),
+                np.array(sig),
+                np.array(2.0 * cfg.contact_gap / sig),
+                np.array(-cfg.max_overlap / sig),
             )
             if len(self._bounds) >= 64:
                 self._bounds.clear()
@@ -508,12 +533,13 @@ class GeometricMonitor:
     ) -> tuple[_Feasible, np.ndarray]:
         """The position-feasible member sets and their scores, at sample spacing ``dt`` (s)."""
         cfg = self.config
-        if dt not in self._pose_sd:
+        sig = self._sigma_at.get(dt)
+        if sig is None:
             self._noise_for(dt)
-        sig = self._sigma_at[dt]
+            sig = self._sigma_at[dt]
         ds, normal_angles = self.geometry.distances_linear(pose)
-        lo, hi = self._bounds_for(sig)
-        near = (ds > lo) & (ds < hi)
+        bounds = self._bounds.get(sig) or self._bounds_for(sig)
+        near = (ds > bounds[0]) & (ds < bounds[1])
         candidate = near[0] & near[1]
         feasible = self._feasible.get(candidate.tobytes()) or self._feasible_for(candidate)
         # Position misfit, as a Gaussian test on the candidates' signed distances d, whose
@@ -530,52 +556,57 @@ class GeometricMonitor:
         # primitives should be in contact (distance 0, or sunk in by up to max_overlap); a
         # nearby primitive it leaves out should be apart: the two costs cross at
         # ``contact_gap``.
-        d = ds[0, feasible.near]
         if cfg.correlated:
+            d = ds[0].take(feasible.near)
             quad, gain, var = self._gaussian(feasible, pose, dt)
             r = d * feasible.mask + feasible.depth  # (m, n), 0 where left out
             pos = np.einsum("mi,mij,mj->m", r, quad, r)
             predicted = d + np.einsum("mij,mj->mi", gain, r)
             short = np.maximum(cfg.contact_gap - predicted, 0.0)
             pos += np.minimum((feasible.left_out * short * short / var).sum(1), cfg.exclusion_cap)
+        elif feasible.no_position is not None:  # no candidates: no misfit (zeros)
+            pos = feasible.no_position
         else:
-            z = d / sig
-            exc = np.maximum(2.0 * cfg.contact_gap / sig - z, 0.0)
+            zero = self._zero
+            z = ds[0].take(feasible.near) / bounds[2]
+            exc = np.maximum(bounds[3] - z, zero)
             exc *= exc
-            zin = z - np.maximum(np.minimum(z, 0.0), -cfg.max_overlap / sig)
-            pos = feasible.mask.dot(zin * zin) + np.minimum(
-                feasible.left_out.dot(exc), cfg.exclusion_cap
+            zin = z - np.maximum(np.minimum(z, zero), bounds[4])
+            zin *= zin
+            pos = feasible.mask.dot(zin) + np.minimum(
+                feasible.left_out.dot(exc), self._exclusion_cap
             )
         fx_l, fy_l, fx_r, fy_r = np.asarray(forces, dtype=float).reshape(4).tolist()
         mag_l, mag_r = math.hypot(fx_l, fy_l), math.hypot(fx_r, fy_r)
-        inv_var = 1.0 / self._sigma_f**2
+        inv_var = self._inv_var
         if feasible.angles is None:  # no member set touches: all force is misfit
             return feasible, pos + (mag_l * mag_l + mag_r * mag_r) * inv_var
         # Force misfit per support: inside the hull of the friction cones of the
         # formation's primitives there and at least min_force; none on an untouched support.
         angles = np.array([1.0, *normal_angles, math.atan2(fy_l, fx_l), math.atan2(fy_r, fx_r)])
-        off = feasible.angles.dot(angles) % (2 * np.pi) - np.pi  # wrapped to [-π, π)
-        h = self._half_cone
-        # Per group, max(lo - h, -(hi + h)): how far the force is outside the cones' hull.
-        lo_signed = (off * self._signs).ravel()[feasible.groups].min(0) - h  # (2, groups)
-        outside = np.maximum(lo_signed[0], lo_signed[1])
-        m = len(feasible.members)
+        off = feasible.angles.dot(angles) % self._two_pi - self._pi  # wrapped to [-π, π)
+        # Per group, max(lo - h, -(hi + h)) (= max(lo, -hi) - h): how far the force is
+        # outside the cones' hull.
+        lo_signed = (off * self._signs).ravel().take(feasible.groups).min(0)  # (2, groups)
+        outside = np.maximum(lo_signed[0], lo_signed[1]) - self._half_cone_0d
+        m2 = feasible.m2
         least = self._min_force
         short_l, short_r = max(least - mag_l, 0.0), max(least - mag_r, 0.0)
         per = np.array(
             [[mag_l, mag_r], [short_l * short_l, short_r * short_r], [mag_l**2, mag_r**2]]
         )
-        excess = np.minimum(np.maximum(outside[: 2 * m].reshape(m, 2), 0.0), np.pi / 2)
+        excess = np.minimum(np.maximum(outside[:m2].reshape(-1, 2), self._zero), self._half_pi)
         dist = per[0] * np.sin(excess)
-        per_side = np.where(feasible.has, dist * dist + per[1], per[2])
-        score = pos + per_side.dot(np.array([inv_var, inv_var]))
+        dist *= dist
+        dist += per[1]
+        score = pos + np.where(feasible.has, dist, per[2]).dot(self._inv_var2)
         if feasible.gaps is None:
             return feasible, score
         # Occam: a primitive whose friction cone is apart from the others' on its support,
         # and without which the force is still explained, carries no load: not a contact.
-        gap = np.abs(feasible.gaps.dot(angles) % (2 * np.pi) - np.pi)
-        apart = gap.reshape(-1, len(outside) - 2 * m).min(0) > 2 * h
-        return feasible, score + feasible.occam_owner.dot((outside[2 * m :] <= 0.0) & apart)
+        gap = np.abs(feasible.gaps.dot(angles) % self._two_pi - self._pi)
+        apart = gap.reshape(-1, len(outside) - m2).min(0) > self._two_half_cones
+        return feasible, score + feasible.occam_owner.dot((outside[m2:] <= self._zero) & apart)
 
     def _member_scores(
         self, pose: np.ndarray, forces: np.ndarray, dt: float | None = None
