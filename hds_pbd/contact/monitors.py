@@ -247,26 +247,28 @@ class _Feasible:
     )
 
     def __init__(self, monitor: GeometricMonitor, candidate: np.ndarray) -> None:
-        members = np.flatnonzero(monitor._maskf @ (~candidate) == 0)
+        members = np.flatnonzero(monitor._maskf.dot(~candidate) == 0)
         self.members = members
-        self.ids = [monitor._ids[k] for k in members]
+        member_list = members.tolist()
+        all_ids = monitor._ids
+        self.ids = [all_ids[k] for k in member_list]
         where: dict[str, list[int]] = {}
         for pos, fid in enumerate(self.ids):
             where.setdefault(fid, []).append(pos)
         self.at = {fid: (p[0] if len(p) == 1 else np.array(p)) for fid, p in where.items()}
-        self.near = np.flatnonzero(candidate)
+        near = self.near = np.flatnonzero(candidate)
         self.m2 = 2 * len(members)
-        self.no_position = None if len(self.near) else np.zeros(len(members))
-        self.coef = np.ascontiguousarray(monitor.geometry.distance_coefficients[:, self.near])
-        right = monitor._right[self.near]
-        self.sink = -monitor.config.sink_spread * np.stack([~right, right]).astype(float)
-        self.mask = np.ascontiguousarray(monitor._maskf[np.ix_(members, self.near)])
+        self.no_position = None if len(near) else np.zeros(len(members))
+        self.coef = np.ascontiguousarray(monitor.geometry.distance_coefficients[:, near])
+        right = monitor._right[near]
+        self.sink = -monitor.config.sink_spread * np.array([~right, right], dtype=float)
+        self.mask = np.ascontiguousarray(monitor._maskf.take(members, 0).take(near, 1))
         self.left_out = 1.0 - self.mask
         # Expected sinking in of each included primitive: less when it shares a face with
         # another included one (two vertices on one edge: a face pressed flat) than at a
         # point (a vertex of the spindle's rim or a support's corner carries its load).
         cfg = monitor.config
-        face = (self.mask @ monitor._face_partner[np.ix_(self.near, self.near)]) > 0
+        face = (self.mask @ monitor._face_partner.take(near, 0).take(near, 1)) > 0
         self.depth = self.mask * np.where(face, cfg.shared_depth, cfg.contact_depth)
         self.gauss: dict[tuple, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self.has = monitor._side_has[members]
@@ -275,24 +277,30 @@ class _Feasible:
             return
         sides = monitor._side_angles[members]
         groups = [sides.reshape(-1, sides.shape[-1])]
-        rows = np.flatnonzero(np.isin(monitor._occam_member, members))
+        chosen = np.zeros(len(all_ids), dtype=bool)
+        chosen[members] = True
+        rows = np.flatnonzero(chosen[monitor._occam_member])
         if len(rows):
-            position = np.full(len(monitor._ids), -1)
+            position = np.full(len(all_ids), -1)
             position[members] = np.arange(len(members))
             owner = np.zeros((len(members), len(rows)))
             owner[position[monitor._occam_member[rows]], np.arange(len(rows))] = 1.0
             self.occam_owner = monitor.config.occam * owner
             groups.append(monitor._occam_partners[rows])
         flat = np.concatenate(groups)
-        used = np.unique(flat)
+        # The rows used, in order, and each one's place among them.
+        is_used = np.zeros(len(monitor._relative), dtype=bool)
+        is_used[flat] = True
+        used = np.flatnonzero(is_used)
+        place = np.zeros(len(monitor._relative), dtype=used.dtype)
+        place[used] = np.arange(len(used))
         self.angles = monitor._relative[used]
-        local = np.searchsorted(used, flat).T  # (width, groups)
+        local = place[flat].T  # (width, groups)
         self.groups = np.ascontiguousarray(np.stack([local, local + len(used)], 1))
         if len(rows):
-            partners = monitor._relative[monitor._occam_partners[rows].T]  # (width, r, 7)
-            gaps = monitor._relative[monitor._occam_angle[rows]] - partners
-            gaps[..., 0] += np.pi
-            self.gaps = np.ascontiguousarray(gaps.reshape(-1, gaps.shape[-1]))
+            self.gaps = np.ascontiguousarray(
+                monitor._occam_gaps[:, rows].reshape(-1, monitor._occam_gaps.shape[-1])
+            )
 
 
 class GeometricMonitor:
@@ -396,6 +404,11 @@ class GeometricMonitor:
             self._relative[at + n_prim : at + n_rows, 0] = np.pi
             self._relative[at + n_prim : at + n_rows, 1:5] = np.eye(len(SPINDLE_EDGES))
             self._relative[at : at + n_rows, 5 + side] = -1.0
+        # Per Occam row and partner: the angle between their force directions, plus π, as
+        # a linear map of the sample's angles, shape (width, rows, 7).
+        partners = self._relative[self._occam_partners.T]
+        self._occam_gaps = self._relative[self._occam_angle] - partners
+        self._occam_gaps[..., 0] += np.pi
         self._signs = np.array([[1.0], [-1.0]])
         # Per-sample constants as 0-d arrays (the same numbers as the Python floats, which a
         # ufunc would convert at every call).
