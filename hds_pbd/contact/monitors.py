@@ -224,6 +224,12 @@ class _Feasible:
     no_position
         With no candidates, the position misfit of each member set (zeros, shape (m,));
         otherwise ``None``.
+    twice, signs
+        Indices that repeat the u used rows twice, and 1.0 then -1.0 for each, shape (2 u,)
+        (the signed angles of ``groups``, flattened).
+    per_side
+        Per member set and support, the index of each of the three per-support force
+        terms in their (3, 2) array, shape (3, m, 2).
     """
 
     __slots__ = (
@@ -244,6 +250,9 @@ class _Feasible:
         "occam_owner",
         "m2",
         "no_position",
+        "twice",
+        "signs",
+        "per_side",
     )
 
     def __init__(self, monitor: GeometricMonitor, candidate: np.ndarray) -> None:
@@ -273,6 +282,7 @@ class _Feasible:
         self.gauss: dict[tuple, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self.has = monitor._side_has[members]
         self.angles = self.groups = self.gaps = self.occam_owner = None
+        self.twice = self.signs = self.per_side = None
         if not self.has.any():
             return
         sides = monitor._side_angles[members]
@@ -295,6 +305,9 @@ class _Feasible:
         place = np.zeros(len(monitor._relative), dtype=used.dtype)
         place[used] = np.arange(len(used))
         self.angles = monitor._relative[used]
+        self.twice = np.concatenate([np.arange(len(used))] * 2)
+        self.signs = np.repeat([1.0, -1.0], len(used))
+        self.per_side = np.broadcast_to(np.arange(6).reshape(3, 1, 2), (3, len(members), 2)).copy()
         local = place[flat].T  # (width, groups)
         self.groups = np.ascontiguousarray(np.stack([local, local + len(used)], 1))
         if len(rows):
@@ -409,7 +422,6 @@ class GeometricMonitor:
         partners = self._relative[self._occam_partners.T]
         self._occam_gaps = self._relative[self._occam_angle] - partners
         self._occam_gaps[..., 0] += np.pi
-        self._signs = np.array([[1.0], [-1.0]])
         # Per-sample constants as 0-d arrays (the same numbers as the Python floats, which a
         # ufunc would convert at every call).
         self._inv_var = 1.0 / self._sigma_f**2
@@ -465,18 +477,20 @@ class GeometricMonitor:
         return raw + 1e-4
 
     def _bounds_for(self, sig: float) -> tuple[np.ndarray, ...]:
-        """Open bounds on (distance, s) of a candidate primitive at distance sigma ``sig``,
-        then, as 0-d arrays, ``sig``, ``2 contact_gap / sig`` and ``-max_overlap / sig``
-        (the scale and kinks of the position misfit of each primitive alone)."""
+        """Open bounds on (distance, s) of a candidate primitive at distance sigma ``sig``
+        (shape (2, n_primitives)), then, as 0-d arrays, ``sig``, ``2 contact_gap / sig``
+        and ``-max_overlap / sig`` (the scale and kinks of the position misfit of each
+        primitive alone)."""
         found = self._bounds.get(sig)
         if found is None:
             cfg = self.config
             # Near contact, with the contact point near the edge. Compliant contact sinks
             # in: up to max_overlap below zero is still contact.
             reach = cfg.position_sigmas * sig + cfg.contact_tol
-            found = (
-                np.array([[-(reach + cfg.max_overlap)], [-reach / 0.1]]),
-                np.array([[reach], [1.0 + reach / 0.1]]),
+            n_prim = len(self.geometry.primitives)
+            found = (  # the bounds for every primitive (no broadcasting per sample)
+                np.repeat(np.array([[-(reach + cfg.max_overlap)], [-reach / 0.1]]), n_prim, 1),
+                np.repeat(np.array([[reach], [1.0 + reach / 0.1]]), n_prim, 1),
                 np.array(sig),
                 np.array(2.0 * cfg.contact_gap / sig),
                 np.array(-cfg.max_overlap / sig),
@@ -600,7 +614,8 @@ class GeometricMonitor:
         off = feasible.angles.dot(angles) % self._two_pi - self._pi  # wrapped to [-π, π)
         # Per group, max(lo - h, -(hi + h)) (= max(lo, -hi) - h): how far the force is
         # outside the cones' hull.
-        lo_signed = (off * self._signs).ravel().take(feasible.groups).min(0)  # (2, groups)
+        signed = off.take(feasible.twice) * feasible.signs  # off, then -off (as off * -1)
+        lo_signed = signed.take(feasible.groups).min(0)  # (2, groups)
         outside = np.maximum(lo_signed[0], lo_signed[1]) - self._half_cone_0d
         m2 = feasible.m2
         least = self._min_force
@@ -609,10 +624,11 @@ class GeometricMonitor:
             [[mag_l, mag_r], [short_l * short_l, short_r * short_r], [mag_l**2, mag_r**2]]
         )
         excess = np.minimum(np.maximum(outside[:m2].reshape(-1, 2), self._zero), self._half_pi)
-        dist = per[0] * np.sin(excess)
+        mag, short2, mag2 = per.take(feasible.per_side)  # each row of per, (m, 2)
+        dist = mag * np.sin(excess)
         dist *= dist
-        dist += per[1]
-        score = pos + np.where(feasible.has, dist, per[2]).dot(self._inv_var2)
+        dist += short2
+        score = pos + np.where(feasible.has, dist, mag2).dot(self._inv_var2)
         if feasible.gaps is None:
             return feasible, score
         # Occam: a primitive whose friction cone is apart from the others' on its support,
