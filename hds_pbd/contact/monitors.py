@@ -201,8 +201,8 @@ class _Feasible:
     mask, left_out
         Which of them each member set includes, and which it leaves out, shape (m, n),
         0/1.
-    has
-        Whether each member set touches each support, shape (m, 2).
+    has, lacks
+        Whether each member set touches each support, and whether not, shape (m, 2).
     angles
         Rows of the used force directions relative to their support's force, plus π, as
         a linear map of the sample's angles ``(1, normals ab..da, force left, right)``,
@@ -253,6 +253,7 @@ class _Feasible:
         "twice",
         "signs",
         "per_side",
+        "lacks",
     )
 
     def __init__(self, monitor: GeometricMonitor, candidate: np.ndarray) -> None:
@@ -281,6 +282,7 @@ class _Feasible:
         self.depth = self.mask * np.where(face, cfg.shared_depth, cfg.contact_depth)
         self.gauss: dict[tuple, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self.has = monitor._side_has[members]
+        self.lacks = ~self.has
         self.angles = self.groups = self.gaps = self.occam_owner = None
         self.twice = self.signs = self.per_side = None
         if not self.has.any():
@@ -628,7 +630,8 @@ class GeometricMonitor:
         dist = mag * np.sin(excess)
         dist *= dist
         dist += short2
-        score = pos + np.where(feasible.has, dist, mag2).dot(self._inv_var2)
+        np.copyto(dist, mag2, where=feasible.lacks)  # as np.where(has, dist, mag2)
+        score = pos + dist.dot(self._inv_var2)
         if feasible.gaps is None:
             return feasible, score
         # Occam: a primitive whose friction cone is apart from the others' on its support,
