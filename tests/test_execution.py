@@ -327,3 +327,35 @@ def test_restart_config_reaches_the_planner_and_is_checked(learned):
     quick = load_execution_config("quick", restart_s=3.0, max_restarts=1)
     _, h = MakeExecutionDiagram(quick, make_planner(learned, "time"), learned.commands)
     assert h.planner.restart_after_s == 3.0 and h.planner.max_restarts == 1
+
+
+def test_the_loop_reads_each_sensor_once_a_period(learned, monkeypatch):
+    """Every block updates in one pass with the plant's step (the controller and localiser
+    too), so each sensor is computed once per 5 ms period, not again after the step."""
+    from pydrake.systems.analysis import Simulator
+
+    from hds_pbd.execution import MakeExecutionDiagram
+    from hds_pbd.plant.sensors import SpindlePoseSensor, SupportForceSensor
+
+    calls = {"pose": [], "forces": []}
+    for key, cls, name in (
+        ("pose", SpindlePoseSensor, "_calc_measured"),
+        ("forces", SupportForceSensor, "_calc_both"),
+    ):
+        original = getattr(cls, name)
+
+        def counted(self, context, output, original=original, key=key):
+            calls[key].append(round(context.get_time(), 6))
+            return original(self, context, output)
+
+        monkeypatch.setattr(cls, name, counted)
+    config = load_execution_config("quick")
+    diagram, h = MakeExecutionDiagram(config, make_planner(learned, "time"), learned.commands)
+    sim = Simulator(diagram)
+    sim.Initialize()
+    calls["pose"].clear()
+    calls["forces"].clear()
+    sim.AdvanceTo(0.1)
+    periods = [round(k * config.monitor_period_s, 6) for k in range(20)]  # 0.1: next call
+    assert calls["pose"] == periods
+    assert calls["forces"] == periods

@@ -3,8 +3,15 @@
 The control law is :mod:`hds_pbd.control.hybrid`; this system supplies it with the task
 Jacobian, the task velocity, the spindle's attitude and the gravity torques, computed on its
 own contact-free model of the arm (:func:`~hds_pbd.control.controller_plant.
-MakeScorbotControllerPlant`), and holds the result like a digital controller: one periodic
-discrete update per period computes the torques, which the output holds until the next one.
+MakeScorbotControllerPlant`), and holds the result like a digital controller: one update per
+period computes the torques, which the output holds until the next one.
+
+The periodic update is an unrestricted update (it writes only the discrete state): in a
+diagram with the plant's sampled output ports, the plant's own step is one too, so the
+controller runs in the same pass as the step and the other HDS blocks and reads the sensors
+they read, at the start of the period (the torques then act from the next step). As a
+discrete update it would run after the step and have the sensors computed a second time
+every period.
 
 It also holds the arm state it sampled (``desired_state``). Wired to the plant's desired-state
 input with the actuators' PD gains ``kp = 0``, ``kd = intersample_damping()``
@@ -24,7 +31,14 @@ from bisect import bisect_right
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.multibody.tree import JacobianWrtVariable
-from pydrake.systems.framework import BasicVector, Context, DiscreteValues, EventStatus, LeafSystem
+from pydrake.systems.framework import (
+    BasicVector,
+    Context,
+    DiscreteValues,
+    EventStatus,
+    LeafSystem,
+    State,
+)
 
 from hds_pbd.control.command import TaskCommand
 from hds_pbd.control.controller_plant import MakeScorbotControllerPlant, effort_limits
@@ -132,7 +146,7 @@ class HybridForceVelocityController(LeafSystem):
         self.DeclareVectorOutputPort("task_velocity", 3, self._calc_task_velocity)
         self.DeclareStateOutputPort("desired_state", self._sample_index)
         self.DeclareInitializationDiscreteUpdateEvent(self._update)
-        self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._update)
+        self.DeclarePeriodicUnrestrictedUpdateEvent(self._period, 0.0, self._periodic)
         self.DeclareForcedDiscreteUpdateEvent(self._update)  # one update on request (tests)
 
     @property
@@ -180,6 +194,9 @@ class HybridForceVelocityController(LeafSystem):
             ctx, JacobianWrtVariable.kV, self._frame_S, self._origin, self._world, self._world
         )
         return J, self._frame_S.CalcPoseInWorld(ctx).GetAsMatrix34()
+
+    def _periodic(self, context: Context, state: State) -> EventStatus:
+        return self._update(context, state.get_mutable_discrete_state())
 
     def _update(self, context: Context, discrete_state: DiscreteValues) -> EventStatus:
         start = time.perf_counter()

@@ -6,7 +6,14 @@ import time
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import BasicVector, Context, DiscreteValues, EventStatus, LeafSystem
+from pydrake.systems.framework import (
+    BasicVector,
+    Context,
+    DiscreteValues,
+    EventStatus,
+    LeafSystem,
+    State,
+)
 
 from hds_pbd.contact.localisation import OffsetEstimate, SupportOffsetEstimator
 
@@ -20,7 +27,9 @@ class SupportLocaliser(LeafSystem):
     Its ``corrected_pose`` output is the sensed pose less that offset: the pose relative
     to the supports as the model and the demonstrations have them, which the Process
     Monitor and the Discrete Event Controller read. Only sensor signals and the monitor's
-    output go in.
+    output go in. The periodic update is an unrestricted one (it writes only the discrete
+    state), so that it reads the sensors in the same pass as the other HDS blocks (see
+    :class:`~hds_pbd.systems.HybridForceVelocityController`).
 
     Ports
     -----
@@ -65,7 +74,7 @@ class SupportLocaliser(LeafSystem):
         self._right = self.DeclareVectorInputPort("right_force", 2)
         self._formation = self.DeclareAbstractInputPort("formation", AbstractValue.Make(""))
         self._state = self.DeclareDiscreteState(self._estimator.initial().to_vector())
-        self.DeclarePeriodicDiscreteUpdateEvent(period_s, 0.0, self._update)
+        self.DeclarePeriodicUnrestrictedUpdateEvent(period_s, 0.0, self._periodic)
         state_ticket = self.discrete_state_ticket(self._state)
         self.DeclareVectorOutputPort(
             "corrected_pose",
@@ -85,6 +94,9 @@ class SupportLocaliser(LeafSystem):
     def estimate(self, context: Context) -> OffsetEstimate:
         """The current estimate held in ``context``."""
         return OffsetEstimate.from_vector(context.get_discrete_state(self._state).get_value())
+
+    def _periodic(self, context: Context, state: State) -> EventStatus:
+        return self._update(context, state.get_mutable_discrete_state())
 
     def _update(self, context: Context, discrete_state: DiscreteValues) -> EventStatus:
         start = time.perf_counter()
