@@ -365,20 +365,7 @@ class EventPathPlanner(LeafSystem):
             return EventStatus.Succeeded(), held
         if best is held.best and best_at is held.best_at:
             return None, held  # no progress to record (the common case)
-        # dc.replace(held, best=best, best_at=best_at), without its field-by-field dispatch.
-        return None, PlannerState(
-            held.current,
-            held.plan,
-            held.failures,
-            held.stalls,
-            held.pending,
-            held.flickers,
-            held.home,
-            held.homing,
-            best,
-            best_at,
-            held.restarts,
-        )
+        return None, dc.replace(held, best=best, best_at=best_at)
 
     @staticmethod
     def _counted(failures: tuple, event: tuple[str, str]) -> tuple:
