@@ -397,10 +397,10 @@ class PathFollower:
         self, event: EventCommand, pose: np.ndarray, state: FollowState
     ) -> tuple[np.ndarray, FollowState]:
         """World velocity set-point (vx m/s, vy m/s, ω rad/s) and the new state."""
-        v, state = self._steer(event, pose, state)
+        v, state = self.steer(event, pose, state)
         return np.array(v), state
 
-    def _steer(
+    def steer(
         self, event: EventCommand, pose: np.ndarray, state: FollowState
     ) -> tuple[tuple[float, float, float], FollowState]:
         """:meth:`velocity` with the set-point as three floats: the same arithmetic,
@@ -436,11 +436,14 @@ def _row_norms(rows: np.ndarray) -> np.ndarray:
 def followed_command(event: EventCommand, velocity_world: np.ndarray) -> TaskCommand:
     """The event's command with its velocity axes set to ``velocity_world`` (3,)."""
     vx, vy, omega = (float(v) for v in velocity_world[:3])
-    return _followed(event, vx, vy, omega)
+    return followed_velocity_command(event, vx, vy, omega)
 
 
-def _followed(event: EventCommand, vx: float, vy: float, omega: float) -> TaskCommand:
-    """:func:`followed_command` of the world velocity (``vx``, ``vy``, ``omega``)."""
+def followed_velocity_command(
+    event: EventCommand, vx: float, vy: float, omega: float
+) -> TaskCommand:
+    """:func:`followed_command` of the world velocity given as floats (``vx`` m/s, ``vy``
+    m/s, ``omega`` rad/s), e.g. from :meth:`PathFollower.steer`: no array in between."""
     c = event.command
     yaw = c.frame_yaw
     cos, sin = math.cos(yaw), math.sin(yaw)

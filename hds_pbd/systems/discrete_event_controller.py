@@ -19,7 +19,7 @@ from hds_pbd.control.synthesis import (
     EventCommand,
     FollowState,
     PathFollower,
-    _followed,
+    followed_velocity_command,
     geometric_command,
     local_geometric_command,
 )
@@ -484,8 +484,8 @@ class DiscreteEventController(LeafSystem):
                 if finite:
                     steered = True
                     # PathFollower.velocity and followed_command, on floats.
-                    v, follow = self._follower._steer(stored, pose, follow)
-                    command = _followed(stored, *v)
+                    v, follow = self._follower.steer(stored, pose, follow)
+                    command = followed_velocity_command(stored, *v)
                     if follow.final and follow.remaining < self._follower.slow_m:
                         arrived = t if math.isnan(arrived) else arrived
                     else:
