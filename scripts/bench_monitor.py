@@ -2,12 +2,13 @@
 
 Simulates held-out motions of the free spindle (hydroelastic contact, 1 ms steps): the
 scripted insertion (hds_pbd.plant.motions) with other tilts, squeezes and speeds, and a
-spindle held seated for 2 s; records the sensors at 1 kHz with the given noise (default
-0.5 mm, 0.5°, 0.2 mm on δ, 0.2 N) and the ground truth; adds any recordings given on the
-command line (e.g. the shipped demonstrations); then runs each monitor offline and prints
-per-sample accuracy, event-detection delay, missed and spurious events, and compute time
-per sample, as a ratio to the plant's own simulation time per sample measured in the
-same run. With ``--compare`` it also runs the monitors of another copy of
+spindle held seated for 2 s (the monitor started in the seated formation, as one running
+since before the hold, and in the task's start); records the sensors at 1 kHz with the
+given noise (default 0.5 mm, 0.5°, 0.2 mm on δ, 0.2 N) and the ground truth; adds any
+recordings given on the command line (e.g. the shipped demonstrations); then runs each
+monitor offline and prints per-sample accuracy, event-detection delay, missed and spurious
+events, and compute time per sample, as a ratio to the plant's own simulation time per
+sample measured in the same run. With ``--compare`` it also runs the monitors of another copy of
 ``hds_pbd/contact/monitors.py`` (say, an earlier version saved elsewhere) on the same
 motions, in alternating rounds, and prints their time per sample as a ratio and whether
 they recognise the same formation at every sample.
@@ -49,9 +50,17 @@ NOISE = {"pose_std": [5e-4, 5e-4, math.radians(0.5), 2e-4], "force_std": 0.2}
 
 
 def simulate(
-    name: str, *, duration: float, tilt: float | None, squeeze: float, seed: int, noise: dict
+    name: str,
+    *,
+    duration: float,
+    tilt: float | None,
+    squeeze: float,
+    seed: int,
+    noise: dict,
+    true_poses: list | None = None,
 ) -> tuple[Recording, float]:
-    """One motion as a recording at 1 kHz; returns it and the wall time per sample (s)."""
+    """One motion as a recording at 1 kHz; returns it and the wall time per sample (s).
+    With ``true_poses`` (a list), each sample's noise-free pose (4,) is appended to it."""
     held = tilt is None
     start = DIMENSIONS.goal_pose if held else DIMENSIONS.start_pose
     scenario = load_plant_scenario("free_spindle")
@@ -100,14 +109,16 @@ def simulate(
         f[k, :2] = force.GetOutputPort("left_force").Eval(ctx[force])
         f[k, 2:] = force.GetOutputPort("right_force").Eval(ctx[force])
         labels.append(truth.GetOutputPort("formation").Eval(ctx[truth]))
+        if true_poses is not None:
+            true_poses.append(pose.GetOutputPort("true_pose").Eval(ctx[pose]).copy())
     rec = make_recording(t, q, f, truth=labels, header={"motion": name, "seed": seed}, source=name)
     return rec, wall / n
 
 
-def score(rec: Recording, kind: str) -> dict:
+def score(rec: Recording, kind: str, start: str | None = None) -> dict:
     monitor = make_monitor(kind, NOISE)
     t0 = time.perf_counter()
-    labels = run_monitor(monitor, rec.times, rec.poses, rec.forces)
+    labels = run_monitor(monitor, rec.times, rec.poses, rec.forces, start=start)
     per_sample = (time.perf_counter() - t0) / len(rec)
     return _scores(rec, labels, per_sample)
 
@@ -201,7 +212,11 @@ def main(argv: list[str] | None = None) -> int:
     print(f"\nplant simulation: {base * 1e6:.0f} µs of wall time per 1 ms sample (baseline)")
     for kind in kinds:
         rows = [(rec.source, score(rec, kind)) for rec in recs]
-        still_score = score(still, kind)
+        # Held still: the monitor starts in the formation held (as one running since
+        # before the hold); started in the task's start (no contact), its acquisition of
+        # the seated spindle is one event more.
+        still_score = score(still, kind, start=still.truth[0])
+        acquired = score(still, kind)
         print(f"\n{kind} monitor")
         print(
             f"{'motion':<46} {'accuracy':>8} {'delay ms':>8} {'missed':>6} "
@@ -225,8 +240,9 @@ def main(argv: list[str] | None = None) -> int:
         )
         print(
             f"held still seated 2 s: accuracy {still_score['accuracy']:.4f}, "
-            f"spurious events {still_score['spurious']}; monitor cost per sample = "
-            f"{cost / base:.2f} × the plant's"
+            f"spurious events {still_score['spurious']} (started in no contact: "
+            f"{acquired['spurious']}, accuracy {acquired['accuracy']:.4f}); monitor cost "
+            f"per sample = {cost / base:.2f} × the plant's"
         )
         if other is not None:
             c = compare([*recs, still], kind, other, args.rounds)

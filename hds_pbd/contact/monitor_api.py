@@ -6,6 +6,7 @@ state in its Context and a recorded time series can be replayed offline with the
 
 from __future__ import annotations
 
+import dataclasses as dc
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Protocol
@@ -74,18 +75,28 @@ class ContactMonitor(Protocol):
 
 
 def run_monitor(
-    monitor: ContactMonitor, times: Sequence[float], poses: np.ndarray, forces: np.ndarray
+    monitor: ContactMonitor,
+    times: Sequence[float],
+    poses: np.ndarray,
+    forces: np.ndarray,
+    start: str | None = None,
 ) -> list[str]:
     """The recognised formation at every sample of a recorded series.
 
     Parameters
     ----------
+    monitor
+        The algorithm.
     times
         Sample times, s, shape (n,).
     poses
         Shape (n, 4).
     forces
         Shape (n, 4).
+    start
+        The formation the monitor is in before the first sample (default: its
+        ``initial_state``, the task's start), as for a monitor running since before the
+        series began.
 
     Returns
     -------
@@ -93,6 +104,8 @@ def run_monitor(
         ``state.current`` after each sample, length n.
     """
     state = monitor.initial_state()
+    if start is not None:
+        state = dc.replace(state, current=start)
     out = []
     poses = np.asarray(poses, dtype=float)
     forces = np.asarray(forces, dtype=float)
