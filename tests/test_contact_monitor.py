@@ -1,6 +1,8 @@
 """The geometric Process Monitor, the ground-truth labeller, and their LeafSystems."""
 
 import math
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,7 +14,12 @@ from hds_pbd.contact.formations import load_spindle_catalogue
 from hds_pbd.contact.geometry import TaskGeometry
 from hds_pbd.contact.labelling import FormationLabeller
 from hds_pbd.contact.monitor_api import MonitorState, run_monitor
-from hds_pbd.contact.monitors import GeometricMonitor, NoiseModel, make_monitor
+from hds_pbd.contact.monitors import (
+    GeometricMonitor,
+    GeometricMonitorConfig,
+    NoiseModel,
+    make_monitor,
+)
 from hds_pbd.demonstrator import default_demonstrations_dir
 from hds_pbd.errors import InputError
 from hds_pbd.plant.dimensions import DIMENSIONS
@@ -72,6 +79,31 @@ def test_force_picks_between_formations_the_pose_allows():
     assert scores[ID["a-4"]] < scores[ID["no contact"]] - 50
 
 
+@pytest.mark.parametrize("force", [2.0, 5.0])
+def test_end_face_test_switches_where_the_sink_model_says_the_upper_vertex_touches(force):
+    """Hand-computed: with the head leaning on the rebate floor by vertex a and force F on
+    that support, d counts as touching while its height over a, Δ, is at most
+    ``contact_gap + k F^alpha (Δ/w)^beta``; the score of leaving d out then exceeds that of
+    a-4+d-4 by the margin squared in its standard deviation, and the other way above."""
+    cfg = GeometricMonitorConfig()
+    k, alpha, beta = cfg.face_sink
+    width = 2 * SP.radius
+    decay = 1 - np.exp(-cfg.sample_period / cfg.filter_tau)
+    sigma = np.hypot(width * np.sqrt(decay / (2 - decay)) * np.radians(0.5), cfg.face_std)
+    a, d = G.index["a-4"], G.index["d-4"]
+    seen = []
+    for theta in np.linspace(-0.02, -0.002, 10):
+        q = head_on_floor(theta=theta)
+        dist = G.distances_one(q)[0]
+        delta = dist[d] - dist[a]
+        margin = (cfg.contact_gap + k * force**alpha * (delta / width) ** beta - delta) / sigma
+        scores = MONITOR.scores(q, np.array([-force, 0.0, 0.0, 0.0]))
+        gap = scores[ID["a-4"]] - scores[ID["a-4+d-4"]]
+        assert gap == pytest.approx(np.sign(margin) * margin**2, rel=1e-9, abs=1e-9)
+        seen.append(np.sign(margin))
+    assert {-1.0, 1.0} <= set(seen)  # both sides of the threshold were tried
+
+
 def test_hysteresis_holds_a_noisy_constant_signal():
     rng = np.random.default_rng(7)
     noise = NoiseModel()
@@ -88,6 +120,9 @@ def test_hysteresis_holds_a_noisy_constant_signal():
     # most evidence_cap (no contact and a-4 are neighbours).
     cfg = MONITOR.config
     assert changes[0] >= math.ceil(cfg.threshold / cfg.evidence_cap) - 1
+    # Started in a-4 (a monitor running since before the series began): no event at all.
+    started = run_monitor(MONITOR, times, poses, forces, start=ID["a-4"])
+    assert set(started) == {ID["a-4"]}
 
 
 def test_step_keeps_state_immutable_and_filtered():
@@ -106,9 +141,9 @@ def test_recognised_path_on_a_default_demonstration():
     labels = run_monitor(make_monitor("geometric", rec.header["noise"]), *_signals(rec))
     changes = [k for k in range(1, len(labels)) if labels[k] != labels[k - 1]]
     path = [CAT.by_id(labels[k]).label for k in [0, *changes]]
-    assert path == ["no contact", "a-4+d-5", "a-4", "seated"]
-    assert changes == [643, 1126, 1331]
-    assert np.mean(np.array(labels) == rec.truth) == pytest.approx(0.8581, abs=1e-4)
+    assert path == ["no contact", "a-4+d-5", "a-4", "a-4+d-4", "seated"]
+    assert changes == [643, 1126, 1154, 1329]
+    assert np.mean(np.array(labels) == rec.truth) == pytest.approx(0.9747, abs=1e-4)
     # The feasible member sets it keeps per set of candidate primitives change no answer.
     uncached = make_monitor("geometric", rec.header["noise"])
     uncached.feasible_cache_size = 1
@@ -236,19 +271,57 @@ def test_compose_monitor_script_writes_the_event_log(tmp_path):
     assert "recognised: 2-" in done.stdout and "ground truth: 2-" in done.stdout
 
 
-def test_correlated_position_test_reads_a_default_demonstration_better():
-    """The Gaussian test on correlated distances tells a face pressed flat (a-4+d-4) from
-    one of its vertices, which the test of each primitive alone reads as a-4 or d-4."""
+def test_face_pressed_flat_told_from_one_of_its_vertices_on_a_default_demonstration():
+    """The Gaussian test on correlated distances, and the end-face test of the default
+    monitor, tell a face pressed flat (a-4+d-4) from one of its vertices, which the test of
+    each primitive alone reads as a-4 or d-4."""
     rec = load_recording(default_demonstrations_dir() / "demo1.csv")
     truth = np.array(rec.truth)
-    plain = np.array(run_monitor(make_monitor("geometric", rec.header["noise"]), *_signals(rec)))
+    alone = make_monitor(
+        "geometric", rec.header["noise"], config=GeometricMonitorConfig(face_test=False)
+    )
+    plain = np.array(run_monitor(alone, *_signals(rec)))
+    faces = np.array(run_monitor(make_monitor("geometric", rec.header["noise"]), *_signals(rec)))
     monitor = make_monitor("correlated", rec.header["noise"])
     assert monitor.name == "correlated"
     labels = np.array(run_monitor(monitor, *_signals(rec)))
     flat = truth == ID["a-4+d-4"]
-    assert np.mean(labels[flat] == truth[flat]) > 0.8 > np.mean(plain[flat] == truth[flat])
+    assert np.mean(plain[flat] == truth[flat]) < 0.1
+    assert np.mean(labels[flat] == truth[flat]) > 0.8
+    assert np.mean(faces[flat] == truth[flat]) > 0.8
     assert np.mean(labels == truth) > np.mean(plain == truth) + 0.05
+    assert np.mean(faces == truth) > np.mean(plain == truth) + 0.05
     # The matrices kept per pose cell change no answer.
     uncached = make_monitor("correlated", rec.header["noise"])
     uncached.feasible_cache_size = 1
     assert run_monitor(uncached, *_signals(rec)) == labels.tolist()
+
+
+def test_face_sink_calibration_takes_only_a_face_leaning_on_one_edge():
+    """scripts/calibrate_face_sink.py's sample selection on hand-built poses: the head
+    leaning on the rebate floor by a (sunk 0.1 mm) with 5 N gives (sink, Δ, F); the same
+    pose with too little force, with both vertices apart, or with another contact on that
+    support gives nothing."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
+    from calibrate_face_sink import face_samples
+
+    q = head_on_floor(theta=-0.01) - [1e-4, 0, 0, 0]  # a sunk 0.1 mm, d lifted
+    dist = G.distances_one(q)[0]
+    a, d = dist[G.index["a-4"]], dist[G.index["d-4"]]
+    assert a == pytest.approx(-1e-4, abs=1e-9) and d > 0
+    poses = np.array([q, q, q + [2e-3, 0, 0, 0], q])
+    forces = np.tile([-5.0, 0.0, 0.0, 0.0], (4, 1))
+    forces[1] = [-0.5, 0.0, 0.0, 0.0]
+    forces[2] = 0.0
+    truth = [ID["a-4"], ID["a-4"], ID["no contact"], ID["B-ab+a-4"]]
+    # Each for 50 samples (the force is averaged over 21).
+    poses, forces = np.repeat(poses, 50, 0), np.repeat(forces, 50, 0)
+    truth = [t for t in truth for _ in range(50)]
+    rows = face_samples(G, poses, forces, truth)
+    assert rows.shape[1] == 3
+    sink, delta, force = rows.T
+    assert np.allclose(sink, 1e-4) and np.allclose(delta, d - a)
+    assert np.all(force > 1.0)
+    # The first pose's 50, and the second's first 8, while the 21-sample average still
+    # holds 3 or more samples of 5 N (5 k + 0.5 (21 - k) > 21).
+    assert len(rows) == 58

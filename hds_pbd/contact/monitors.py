@@ -139,6 +139,18 @@ class GeometricMonitorConfig:
     occam
         Score added per primitive whose cone is apart from its support's other contacts
         and that the measured force does not need.
+    face_test
+        Whether the two vertices of one of the spindle's end faces on one support edge are
+        told apart by their relative distance (see ``face_sink``), in the test of each
+        primitive alone.
+    face_sink
+        ``(k, alpha, beta)``: how deep the lower vertex of an end face tilted against a
+        support edge sinks in, ``k F^alpha (Δ / w)^beta`` m, with F the support's force
+        (N), Δ how much higher the other vertex is (m) and w the face's width (m).
+        Measured in simulation (``scripts/calibrate_face_sink.py``). The higher vertex
+        touches (as the ground truth counts it) while ``Δ - sink <= contact_gap``.
+    face_std
+        Standard deviation of that sink model, m (added to the relative distance's own).
     """
 
     position_sigmas: float = 4.0
@@ -161,6 +173,9 @@ class GeometricMonitorConfig:
     margin: float = 0.0
     threshold: float = 20.0
     evidence_cap: float = 12.0
+    face_test: bool = True
+    face_sink: tuple[float, float, float] = (9.6e-4, 0.44, 0.59)
+    face_std: float = 5e-6
 
 
 CORRELATED = GeometricMonitorConfig(correlated=True, exclusion_cap=12.0, min_force_sigmas=4.0)
@@ -254,6 +269,11 @@ class _Feasible:
         "signs",
         "per_side",
         "lacks",
+        "face_i",
+        "face_j",
+        "face_side",
+        "face_in_i",
+        "face_in_j",
     )
 
     def __init__(self, monitor: GeometricMonitor, candidate: np.ndarray) -> None:
@@ -280,6 +300,21 @@ class _Feasible:
         cfg = monitor.config
         face = (self.mask @ monitor._face_partner.take(near, 0).take(near, 1)) > 0
         self.depth = self.mask * np.where(face, cfg.shared_depth, cfg.contact_depth)
+        # The candidate pairs of one end face's two vertices on one support edge (their
+        # positions in ``near``), their support, and which member sets include each.
+        self.face_i = self.face_j = self.face_side = self.face_in_i = self.face_in_j = None
+        pairs = [
+            (i, j)
+            for i in range(len(near))
+            for j in range(i + 1, len(near))
+            if monitor._end_face_pair[near[i], near[j]]
+        ]
+        if cfg.face_test and pairs and not cfg.correlated:
+            self.face_i = np.array([i for i, _ in pairs])
+            self.face_j = np.array([j for _, j in pairs])
+            self.face_side = right.take(self.face_i).astype(int)
+            self.face_in_i = np.ascontiguousarray(self.mask[:, self.face_i])
+            self.face_in_j = np.ascontiguousarray(self.mask[:, self.face_j])
         self.gauss: dict[tuple, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self.has = monitor._side_has[members]
         self.lacks = ~self.has
@@ -442,6 +477,7 @@ class GeometricMonitor:
         self._bounds: dict[float, tuple[np.ndarray, ...]] = {}
         self._sigma_at: dict[float, float] = {}
         self._pose_sd: dict[float, np.ndarray] = {}
+        self._face_sigma: dict[float, float] = {}
         self._inv_spread2 = 1.0 / self.config.contact_spread**2
         self._model_var = self.config.model_std**2
         self._eye36 = np.eye(6).reshape(36)
@@ -451,6 +487,19 @@ class GeometricMonitor:
             [[p is not o and (p.kind, p.edge) == (o.kind, o.edge) for o in prims] for p in prims],
             dtype=float,
         )
+        # The two vertices of one of the spindle's end faces (a and d: the head; b and c:
+        # the tail) on one support edge.
+        ends = ({0, 3}, {1, 2})
+        self._end_face_pair = np.array(
+            [
+                [
+                    p.kind == o.kind == "VE" and p.edge == o.edge and {p.vertex, o.vertex} in ends
+                    for o in prims
+                ]
+                for p in prims
+            ]
+        )
+        self._face_width = 2.0 * self.geometry.radius
 
     def initial_state(self) -> MonitorState:
         """Start in the task's start formation (no contact)."""
@@ -461,6 +510,7 @@ class GeometricMonitor:
         if len(self._pose_sd) >= 64:
             self._pose_sd.clear()
             self._sigma_at.clear()
+            self._face_sigma.clear()
         self._sigma_at[dt] = self._sigma_for(dt)
         factor = 1.0
         tau = self.config.filter_tau
@@ -468,6 +518,9 @@ class GeometricMonitor:
             a = 1.0 - math.exp(-dt / tau)
             factor = math.sqrt(a / (2.0 - a))
         self._pose_sd[dt] = (factor * np.asarray(self.noise.pose_std, dtype=float))[:, None]
+        self._face_sigma[dt] = math.hypot(
+            self._face_width * factor * self.noise.pose_std[2], self.config.face_std
+        )
 
     def _sigma_for(self, dt: float) -> float:
         """Distance sigma of the filtered pose at sample spacing ``dt`` (s), m."""
@@ -602,9 +655,12 @@ class GeometricMonitor:
             exc *= exc
             zin = z - np.maximum(np.minimum(z, zero), bounds[4])
             zin *= zin
-            pos = feasible.mask.dot(zin) + np.minimum(
-                feasible.left_out.dot(exc), self._exclusion_cap
-            )
+            if feasible.face_i is None:
+                pos = feasible.mask.dot(zin) + np.minimum(
+                    feasible.left_out.dot(exc), self._exclusion_cap
+                )
+            else:
+                pos = self._face_position(feasible, ds[0], zin, exc, forces, dt)
         fx_l, fy_l, fx_r, fy_r = np.asarray(forces, dtype=float).reshape(4).tolist()
         mag_l, mag_r = math.hypot(fx_l, fy_l), math.hypot(fx_r, fy_r)
         inv_var = self._inv_var
@@ -639,6 +695,63 @@ class GeometricMonitor:
         gap = np.abs(feasible.gaps.dot(angles) % self._two_pi - self._pi)
         apart = gap.reshape(-1, len(outside) - m2).min(0) > self._two_half_cones
         return feasible, score + feasible.occam_owner.dot((outside[m2:] <= self._zero) & apart)
+
+    def _face_position(
+        self,
+        feasible: _Feasible,
+        distances: np.ndarray,
+        zin: np.ndarray,
+        exc: np.ndarray,
+        forces: Any,
+        dt: float,
+    ) -> np.ndarray:
+        """The position misfit of each primitive alone, with the end-face pairs' test.
+
+        Where a member set includes the lower vertex of an end face on a support edge, its
+        other vertex is judged by its height above the lower one, Δ (the pose's errors
+        cancel in it but for θ's, times the face's width): it touches (as the ground truth
+        counts) while ``margin = contact_gap + sink - Δ >= 0``, ``sink`` the lower
+        vertex's (``face_sink``); the misfit is ``(margin / σ)²`` for leaving it out while
+        it touches, or for including it while it does not.
+
+        Parameters
+        ----------
+        feasible
+            The member sets.
+        distances
+            Every primitive's signed distance at the filtered pose, m, shape (n_primitives,).
+        zin, exc
+            The candidates' misfits when included and when left out, shape (n,).
+        forces
+            The sensed support forces (left x, y, right x, y), N, shape (4,).
+        dt
+            Sample spacing, s.
+
+        Returns
+        -------
+        np.ndarray
+            Position misfit per member set, shape (m,).
+        """
+        cfg = self.config
+        fi, fj = feasible.face_i, feasible.face_j
+        d = distances.take(feasible.near)
+        di, dj = d.take(fi), d.take(fj)
+        j_higher = dj >= di
+        high = np.where(j_higher, fj, fi)
+        low_in = np.where(j_higher, feasible.face_in_i, feasible.face_in_j)  # (m, P)
+        high_in = np.where(j_higher, feasible.face_in_j, feasible.face_in_i)
+        f = np.asarray(forces, dtype=float).reshape(2, 2)
+        force = np.hypot(f[:, 0], f[:, 1]).take(feasible.face_side)
+        delta = np.abs(dj - di)
+        k, alpha, beta = cfg.face_sink
+        sink = k * force**alpha * (delta / self._face_width) ** beta
+        margin = (cfg.contact_gap + sink - delta) / self._face_sigma[dt]
+        both = low_in * high_in
+        only_low = low_in - both
+        inc = feasible.mask.dot(zin) - both.dot(zin.take(high))
+        out = feasible.left_out.dot(exc) - only_low.dot(exc.take(high))
+        face = both.dot(np.minimum(margin, 0.0) ** 2) + only_low.dot(np.maximum(margin, 0.0) ** 2)
+        return inc + np.minimum(out, self._exclusion_cap) + face
 
     def _member_scores(
         self, pose: np.ndarray, forces: np.ndarray, dt: float | None = None
