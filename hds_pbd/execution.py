@@ -65,7 +65,7 @@ class ExecutionConfig:
     plant : str
         Plant scenario name in ``diagrams/plant.yaml`` (a ``scorbot`` one).
     monitor : str
-        ``"geometric"``, ``"correlated"`` or ``"learned"`` (see
+        ``"geometric"``, ``"correlated"``, ``"faces"`` or ``"learned"`` (see
         :func:`~hds_pbd.contact.monitors.make_monitor`).
     monitor_period_s, planner_period_s, dec_period_s, controller_period_s : float
         Update periods of the HDS blocks, s.
@@ -201,7 +201,7 @@ class ExecutionConfig:
 
 _CHOICES: dict[str, tuple[str, ...]] = {
     "undemonstrated": ("local", "witness"),
-    "monitor": ("geometric", "correlated", "learned"),
+    "monitor": ("geometric", "correlated", "faces", "learned"),
     "cost_model": ("path-length", "measured-time"),
 }
 """The :class:`ExecutionConfig` fields that name one of a few choices, and the choices."""

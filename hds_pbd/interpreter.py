@@ -189,7 +189,9 @@ def add_learn_parser(subparsers: Any) -> argparse.ArgumentParser:
         metavar="TASK.yaml",
         help="check every recognised state against this task (default: spindle)",
     )
-    p.add_argument("--monitor", default="geometric", choices=["geometric", "correlated", "learned"])
+    p.add_argument(
+        "--monitor", default="geometric", choices=["geometric", "correlated", "faces", "learned"]
+    )
     p.add_argument("--json", action="store_true")
     p.set_defaults(run=_run_learn)
     return p

@@ -36,7 +36,7 @@ from hds_pbd.metrics import (
 )
 from hds_pbd.recording import Recording, load_recording
 
-MONITOR_KINDS = ("geometric", "correlated", "learned")
+MONITOR_KINDS = ("geometric", "correlated", "faces", "learned")
 NOISE_KEYS = ("pose_std", "force_std")
 
 
@@ -297,7 +297,7 @@ def run_monitor_command(args: argparse.Namespace) -> str:
     Parameters
     ----------
     args
-        ``recording`` (path), ``monitor`` (``"geometric"``, ``"correlated"`` or
+        ``recording`` (path), ``monitor`` (``"geometric"``, ``"correlated"``, ``"faces"`` or
         ``"learned"``), ``noise`` (path or ``None``), ``json`` (bool), and optionally
         ``window`` (s).
 

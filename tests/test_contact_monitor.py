@@ -15,6 +15,7 @@ from hds_pbd.contact.geometry import TaskGeometry
 from hds_pbd.contact.labelling import FormationLabeller
 from hds_pbd.contact.monitor_api import MonitorState, run_monitor
 from hds_pbd.contact.monitors import (
+    FACES,
     GeometricMonitor,
     GeometricMonitorConfig,
     NoiseModel,
@@ -85,7 +86,9 @@ def test_end_face_test_switches_where_the_sink_model_says_the_upper_vertex_touch
     that support, d counts as touching while its height over a, Δ, is at most
     ``contact_gap + k F^alpha (Δ/w)^beta``; the score of leaving d out then exceeds that of
     a-4+d-4 by the margin squared in its standard deviation, and the other way above."""
-    cfg = GeometricMonitorConfig()
+    cfg = FACES
+    assert cfg.face_test and not GeometricMonitorConfig().face_test
+    monitor = GeometricMonitor(CAT, config=cfg)
     k, alpha, beta = cfg.face_sink
     width = 2 * SP.radius
     decay = 1 - np.exp(-cfg.sample_period / cfg.filter_tau)
@@ -97,10 +100,14 @@ def test_end_face_test_switches_where_the_sink_model_says_the_upper_vertex_touch
         dist = G.distances_one(q)[0]
         delta = dist[d] - dist[a]
         margin = (cfg.contact_gap + k * force**alpha * (delta / width) ** beta - delta) / sigma
-        scores = MONITOR.scores(q, np.array([-force, 0.0, 0.0, 0.0]))
+        scores = monitor.scores(q, np.array([-force, 0.0, 0.0, 0.0]))
         gap = scores[ID["a-4"]] - scores[ID["a-4+d-4"]]
         assert gap == pytest.approx(np.sign(margin) * margin**2, rel=1e-9, abs=1e-9)
         seen.append(np.sign(margin))
+        # d touching while a, lower, does not: (Δ / σ)² more (a, at the floor, costs no
+        # position misfit in a-4; d's own in d-4 adds to it).
+        worse = scores[ID["d-4"]] - scores[ID["a-4"]]
+        assert worse >= (delta / sigma) ** 2 - max(margin, 0.0) ** 2 - 1e-9
     assert {-1.0, 1.0} <= set(seen)  # both sides of the threshold were tried
 
 
@@ -141,9 +148,15 @@ def test_recognised_path_on_a_default_demonstration():
     labels = run_monitor(make_monitor("geometric", rec.header["noise"]), *_signals(rec))
     changes = [k for k in range(1, len(labels)) if labels[k] != labels[k - 1]]
     path = [CAT.by_id(labels[k]).label for k in [0, *changes]]
+    assert path == ["no contact", "a-4+d-5", "a-4", "seated"]
+    assert changes == [643, 1126, 1331]
+    assert np.mean(np.array(labels) == rec.truth) == pytest.approx(0.8581, abs=1e-4)
+    # The end-face test reads the face pressed flat before seating, as the truth has it.
+    faces = run_monitor(make_monitor("faces", rec.header["noise"]), *_signals(rec))
+    changes = [k for k in range(1, len(faces)) if faces[k] != faces[k - 1]]
+    path = [CAT.by_id(faces[k]).label for k in [0, *changes]]
     assert path == ["no contact", "a-4+d-5", "a-4", "a-4+d-4", "seated"]
-    assert changes == [643, 1126, 1154, 1329]
-    assert np.mean(np.array(labels) == rec.truth) == pytest.approx(0.9747, abs=1e-4)
+    assert np.mean(np.array(faces) == rec.truth) == pytest.approx(0.9747, abs=1e-4)
     # The feasible member sets it keeps per set of candidate primitives change no answer.
     uncached = make_monitor("geometric", rec.header["noise"])
     uncached.feasible_cache_size = 1
@@ -272,16 +285,15 @@ def test_compose_monitor_script_writes_the_event_log(tmp_path):
 
 
 def test_face_pressed_flat_told_from_one_of_its_vertices_on_a_default_demonstration():
-    """The Gaussian test on correlated distances, and the end-face test of the default
-    monitor, tell a face pressed flat (a-4+d-4) from one of its vertices, which the test of
-    each primitive alone reads as a-4 or d-4."""
+    """The Gaussian test on correlated distances, and the end-face test (``faces``), tell
+    a face pressed flat (a-4+d-4) from one of its vertices, which the default test of each
+    primitive alone reads as a-4 or d-4."""
     rec = load_recording(default_demonstrations_dir() / "demo1.csv")
     truth = np.array(rec.truth)
-    alone = make_monitor(
-        "geometric", rec.header["noise"], config=GeometricMonitorConfig(face_test=False)
-    )
-    plain = np.array(run_monitor(alone, *_signals(rec)))
-    faces = np.array(run_monitor(make_monitor("geometric", rec.header["noise"]), *_signals(rec)))
+    plain = np.array(run_monitor(make_monitor("geometric", rec.header["noise"]), *_signals(rec)))
+    with_faces = make_monitor("faces", rec.header["noise"])
+    assert with_faces.name == "faces"
+    faces = np.array(run_monitor(with_faces, *_signals(rec)))
     monitor = make_monitor("correlated", rec.header["noise"])
     assert monitor.name == "correlated"
     labels = np.array(run_monitor(monitor, *_signals(rec)))

@@ -106,21 +106,20 @@ def test_learned_commands_and_planners(learned):
 def test_nominal_run_seats_the_spindle_and_recovers_from_an_unexpected_event(learned, tmp_path):
     planner = make_planner(learned, "time")
     config = load_execution_config("quick")
-    # Sensor noise seed 3: over noise seeds 0-9 the nominal time path seated every time,
-    # with a replan in 5 of them; with seed 3 the monitor read the head go back from a-4
-    # to a-4+d-5, an event the plan does not have.
-    result = execute(planner, learned.commands, config, perturbation=Perturbation(seed=3))
+    # Sensor noise seed 1: over noise seeds 0-9 the nominal time path seated 9 times; with
+    # seed 0 the first contact (a-4+d-5) is read as a-4 and the run goes round without
+    # progress.
+    result = execute(planner, learned.commands, config, perturbation=Perturbation(seed=1))
     assert result.success, result.summary()
     assert result.reason == "seated"
     assert result.path.split("-")[0] == ID["no contact"]
     assert result.realised_path.split("-")[-1] == ID["seated"]
     assert result.truth_path.split("-")[-1] == ID["seated"]
     assert 3 <= result.events == len(result.event_log)
-    # An event the plan did not expect: it was replanned from there and the run went on
-    # to the goal.
-    planned, realised = result.path.split("-"), result.realised_path.split("-")
-    unexpected = set(zip(realised, realised[1:])) - set(zip(planned, planned[1:]))
-    assert result.replans >= 1 and unexpected
+    # The first contact made a formation the plan did not expect: it was replanned from
+    # there and the run went on to the goal.
+    planned = set(result.path.split("-"))
+    assert result.replans >= 1 and set(result.realised_path.split("-")) - planned
     assert 5.0 < result.execution_time < config.time_limit_s
     assert result.max_force < config.max_force_n
     assert all(result.compute[k] > 0 for k in ("monitor", "planner", "dec", "controller"))
@@ -263,7 +262,7 @@ def test_compose_execution_script_runs(tmp_path):
     )
     assert done.returncode == 0, done.stderr
     lines = done.stdout.splitlines()
-    assert lines[1] == "plan: 2-62-20-61-1"
+    assert lines[1] == "plan: 2-62-20-1"
     assert lines[-2].startswith("0.5 s simulated") and lines[-2].endswith("now in no contact")
     # No contact yet: the localiser holds its prior (1.15 mm, a uniform ±2 mm's), grown by
     # its drift (0.2 mm per √s) over 0.5 s: √(1.155² + 0.2² × 0.5) = 1.16 mm.

@@ -37,19 +37,13 @@ def test_effort_takes_the_fewest_events_of_graph_a(learned):
     assert all(e.demonstrated for e in plans["effort"].events)
 
 
-def test_reliability_goes_through_formations_at_least_as_constrained_as_time(learned):
-    """Every default demonstration ends a-4 -> a-4+d-4 -> seated (as its ground truth
-    does), so the reliability and time paths coincide there (mean dof 2.75 each); the
-    reliability path is through more constrained formations than the time path only where
-    the demonstrations seat from a-4 directly too (as the monitor read them while it told a
-    face pressed flat from one of its vertices by position alone)."""
+def test_reliability_goes_through_more_constrained_formations_than_time(learned):
     task, _, plans = learned
 
     def mean_dof(plan):
         return sum(task.dof(s) for s in plan.path[:-1]) / len(plan.events)
 
-    assert mean_dof(plans["reliability"]) <= mean_dof(plans["time"])
-    assert plans["reliability"].cost != plans["time"].cost  # two dispositions' costs
+    assert mean_dof(plans["reliability"]) < mean_dof(plans["time"])
 
 
 def test_time_takes_the_shortest_cspace_length(learned):

@@ -173,7 +173,7 @@ class GeometricMonitorConfig:
     margin: float = 0.0
     threshold: float = 20.0
     evidence_cap: float = 12.0
-    face_test: bool = True
+    face_test: bool = False
     face_sink: tuple[float, float, float] = (9.6e-4, 0.44, 0.59)
     face_std: float = 5e-6
 
@@ -181,6 +181,9 @@ class GeometricMonitorConfig:
 CORRELATED = GeometricMonitorConfig(correlated=True, exclusion_cap=12.0, min_force_sigmas=4.0)
 """The geometric monitor with the Gaussian position test on correlated distances
 (``make_monitor("correlated")``)."""
+
+FACES = GeometricMonitorConfig(face_test=True)
+"""The geometric monitor with the end-face test (``make_monitor("faces")``)."""
 
 
 class _Feasible:
@@ -660,7 +663,7 @@ class GeometricMonitor:
                     feasible.left_out.dot(exc), self._exclusion_cap
                 )
             else:
-                pos = self._face_position(feasible, ds[0], zin, exc, forces, dt)
+                pos = self._face_position(feasible, ds, zin, exc, forces, dt)
         fx_l, fy_l, fx_r, fy_r = np.asarray(forces, dtype=float).reshape(4).tolist()
         mag_l, mag_r = math.hypot(fx_l, fy_l), math.hypot(fx_r, fy_r)
         inv_var = self._inv_var
@@ -712,14 +715,19 @@ class GeometricMonitor:
         cancel in it but for θ's, times the face's width): it touches (as the ground truth
         counts) while ``margin = contact_gap + sink - Δ >= 0``, ``sink`` the lower
         vertex's (``face_sink``); the misfit is ``(margin / σ)²`` for leaving it out while
-        it touches, or for including it while it does not.
+        it touches, or for including it while it does not. A member set that includes the
+        upper vertex and leaves the lower one out costs ``(Δ / σ)²``: the lower one would
+        touch first.
 
         Parameters
         ----------
         feasible
             The member sets.
         distances
-            Every primitive's signed distance at the filtered pose, m, shape (n_primitives,).
+            Every primitive's signed distance at the filtered pose (m) and contact-point
+            parameter along its edge, shape (2, n_primitives). A pair whose contact points
+            are not both on their edge (parameter within 2 % of [0, 1], as the ground
+            truth's) is judged as any two primitives.
         zin, exc
             The candidates' misfits when included and when left out, shape (n,).
         forces
@@ -734,12 +742,15 @@ class GeometricMonitor:
         """
         cfg = self.config
         fi, fj = feasible.face_i, feasible.face_j
-        d = distances.take(feasible.near)
+        d, along = distances.take(feasible.near, 1)
         di, dj = d.take(fi), d.take(fj)
+        on_edge = (along >= -0.02) & (along <= 1.02)
+        applies = on_edge.take(fi) & on_edge.take(fj)  # (P,)
         j_higher = dj >= di
         high = np.where(j_higher, fj, fi)
-        low_in = np.where(j_higher, feasible.face_in_i, feasible.face_in_j)  # (m, P)
-        high_in = np.where(j_higher, feasible.face_in_j, feasible.face_in_i)
+        low = np.where(j_higher, fi, fj)
+        low_in = np.where(j_higher, feasible.face_in_i, feasible.face_in_j) * applies  # (m, P)
+        high_in = np.where(j_higher, feasible.face_in_j, feasible.face_in_i) * applies
         f = np.asarray(forces, dtype=float).reshape(2, 2)
         force = np.hypot(f[:, 0], f[:, 1]).take(feasible.face_side)
         delta = np.abs(dj - di)
@@ -748,9 +759,17 @@ class GeometricMonitor:
         margin = (cfg.contact_gap + sink - delta) / self._face_sigma[dt]
         both = low_in * high_in
         only_low = low_in - both
+        only_high = high_in - both
         inc = feasible.mask.dot(zin) - both.dot(zin.take(high))
-        out = feasible.left_out.dot(exc) - only_low.dot(exc.take(high))
-        face = both.dot(np.minimum(margin, 0.0) ** 2) + only_low.dot(np.maximum(margin, 0.0) ** 2)
+        out = (
+            feasible.left_out.dot(exc) - only_low.dot(exc.take(high)) - only_high.dot(exc.take(low))
+        )
+        lower = delta / self._face_sigma[dt]
+        face = (
+            both.dot(np.minimum(margin, 0.0) ** 2)
+            + only_low.dot(np.maximum(margin, 0.0) ** 2)
+            + only_high.dot(lower * lower)
+        )
         return inc + np.minimum(out, self._exclusion_cap) + face
 
     def _member_scores(
@@ -869,7 +888,8 @@ def make_monitor(
     kind: str = "geometric", noise: Mapping[str, Any] | None = None, **options: Any
 ) -> ContactMonitor:
     """A Process Monitor by name: ``"geometric"``, ``"correlated"`` (the geometric one with
-    the position test of correlated distances, :data:`CORRELATED`) or ``"learned"``.
+    the position test of correlated distances, :data:`CORRELATED`), ``"faces"`` (the
+    geometric one with the end-face test, :data:`FACES`) or ``"learned"``.
 
     Parameters
     ----------
@@ -889,10 +909,17 @@ def make_monitor(
         monitor = GeometricMonitor(noise=model, **options)
         monitor.name = "correlated"
         return monitor
+    if kind == "faces":
+        options.setdefault("config", FACES)
+        monitor = GeometricMonitor(noise=model, **options)
+        monitor.name = "faces"
+        return monitor
     if kind == "learned":
         from hds_pbd.contact.learned import load_learned_monitor
 
         return load_learned_monitor(noise=model, **options)
     raise InputError(
-        "unknown monitor (choose geometric, correlated or learned)", field="--monitor", value=kind
+        "unknown monitor (choose geometric, correlated, faces or learned)",
+        field="--monitor",
+        value=kind,
     )
