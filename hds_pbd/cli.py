@@ -337,7 +337,13 @@ def main(argv: Sequence[str] | None = None) -> int:
             file=sys.stderr,
         )
         return EXIT_INTERNAL
-    print(text)
+    try:
+        print(text, flush=True)
+    except BrokenPipeError:
+        # The reader closed the pipe (``hds-pbd monitor ... | head``): no traceback, and
+        # none again when Python flushes stdout at exit.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
     return 0
 
 

@@ -227,6 +227,26 @@ def test_console_script_runs_in_a_subprocess(files):
     ]
 
 
+def test_closed_pipe_ends_quietly(files):
+    """A reader that closed the pipe (``hds-pbd plan ... | head``) gets no traceback."""
+    demos, task = files
+    read_end, write_end = os.pipe()
+    os.close(read_end)
+    try:
+        done = subprocess.run(
+            [sys.executable, "-m", "hds_pbd.cli", "plan", demos, "--task", task, "--json"],
+            stdout=write_end,
+            stderr=subprocess.PIPE,
+            text=True,
+            env=dict(os.environ, DRAKE_ALLOW_NETWORK="none"),
+            timeout=60,
+        )
+    finally:
+        os.close(write_end)
+    assert done.returncode == 141
+    assert done.stderr == ""
+
+
 def test_all_dispositions_plot(capsys, tmp_path):
     out = tmp_path / "g.png"
     code, _, err = run(
