@@ -6,10 +6,11 @@ spindle held seated for 2 s (the monitor started in the seated formation, as one
 since before the hold, and in the task's start); records the sensors at 1 kHz with the
 given noise (default 0.5 mm, 0.5°, 0.2 mm on δ, 0.2 N) and the ground truth; adds any
 recordings given on the command line (e.g. the shipped demonstrations); then runs each
-monitor offline and prints per-sample accuracy, event-detection delay, missed and spurious
+monitor offline and prints per-sample accuracy, event-detection delay (also by kind of
+event, with the missed events that were recognised up to 50 ms early), missed and spurious
 events, and compute time per sample, as a ratio to the plant's own simulation time per
-sample measured in the same run. With ``--compare`` it also runs the monitors of another copy of
-``hds_pbd/contact/monitors.py`` (say, an earlier version saved elsewhere) on the same
+sample measured in the same run. With ``--compare`` it also runs the monitors of another
+copy of ``hds_pbd/contact/monitors.py`` (say, an earlier version saved elsewhere) on the same
 motions, in alternating rounds, and prints their time per sample as a ratio and whether
 they recognise the same formation at every sample.
 
@@ -36,6 +37,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import TrajectorySource
 
+from hds_pbd.contact.formations import load_spindle_catalogue
 from hds_pbd.contact.monitor_api import run_monitor
 from hds_pbd.contact.monitors import make_monitor
 from hds_pbd.metrics import accuracy, events, match_events
@@ -46,6 +48,7 @@ from hds_pbd.plant.motions import hand_trajectory, insertion_path
 from hds_pbd.recording import Recording, load_recording, make_recording
 from hds_pbd.systems.process_monitor import GroundTruthFormation
 
+CATALOGUE = load_spindle_catalogue()
 NOISE = {"pose_std": [5e-4, 5e-4, math.radians(0.5), 2e-4], "force_std": 0.2}
 
 
@@ -123,9 +126,30 @@ def score(rec: Recording, kind: str, start: str | None = None) -> dict:
     return _scores(rec, labels, per_sample)
 
 
+#: How long before a true event a recognised one to the same formation counts as early, s.
+EARLY_S = 0.05
+
+
+def _per_event(match: Any) -> list[tuple[str, float | None, bool]]:
+    """Per true event: its kind (``from -> to`` labels), its delay (s, ``None`` when
+    missed) and, when missed, whether the same change was recognised up to
+    :data:`EARLY_S` before it (a missed and a spurious event in the counts)."""
+    label = CATALOGUE.by_id
+    out = []
+    for event, delay in zip(match.true_events, match.delays_s):
+        kind = f"{label(event.source).label} -> {label(event.target).label}"
+        early = delay is None and any(
+            r.target == event.target and event.t - EARLY_S <= r.t < event.t
+            for r in match.recognised_events
+        )
+        out.append((kind, delay, early))
+    return out
+
+
 def _scores(rec: Recording, labels: list[str], per_sample: float) -> dict:
     match = match_events(events(rec.times, rec.truth), events(rec.times, labels))
     return {
+        "per_event": _per_event(match),
         "accuracy": accuracy(rec.truth, labels),
         "delay_median_s": match.median_delay_s,
         "true_events": len(match.matches) if hasattr(match, "matches") else None,
@@ -134,6 +158,21 @@ def _scores(rec: Recording, labels: list[str], per_sample: float) -> dict:
         "per_sample_s": per_sample,
         "samples": len(rec),
     }
+
+
+def print_per_event(rows: list[tuple[str, dict]]) -> None:
+    """Detection delays by kind of true event over all motions (ms)."""
+    kinds: dict[str, list[tuple[float | None, bool]]] = {}
+    for _, r in rows:
+        for kind, delay, early in r["per_event"]:
+            kinds.setdefault(kind, []).append((delay, early))
+    print(f"  {'true event':<30} {'n':>3} {'delays ms (median; min-max)':>28} {'missed':>6} early")
+    for kind, found in kinds.items():
+        delays = sorted(d * 1e3 for d, _ in found if d is not None)
+        text = f"{np.median(delays):.0f}; {delays[0]:.0f}-{delays[-1]:.0f}" if delays else "-"
+        missed = sum(d is None for d, _ in found)
+        early = sum(e for _, e in found)
+        print(f"  {kind:<30} {len(found):>3} {text:>28} {missed:>6} {early:>5}")
 
 
 def load_monitors_module(path: str) -> Callable[..., Any]:
@@ -238,6 +277,7 @@ def main(argv: list[str] | None = None) -> int:
             f"{sum(r['missed'] for _, r in rows):>6} "
             f"{sum(r['spurious'] for _, r in rows):>8} {cost * 1e6:>9.1f}"
         )
+        print_per_event(rows)
         print(
             f"held still seated 2 s: accuracy {still_score['accuracy']:.4f}, "
             f"spurious events {still_score['spurious']} (started in no contact: "

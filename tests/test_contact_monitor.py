@@ -337,3 +337,22 @@ def test_face_sink_calibration_takes_only_a_face_leaning_on_one_edge():
     # The first pose's 50, and the second's first 8, while the 21-sample average still
     # holds 3 or more samples of 5 N (5 k + 0.5 (21 - k) > 21).
     assert len(rows) == 58
+
+
+def test_bench_monitor_per_event_delays_and_early_detections():
+    """scripts/bench_monitor.py's table by kind of event, on hand-made label series: one
+    change read 3 samples late, one read 2 samples early (missed, and recognised early)."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
+    from bench_monitor import _per_event
+
+    from hds_pbd.metrics import events, match_events
+
+    times = np.arange(20) * 1e-3
+    a, b, c = ID["no contact"], ID["a-4"], ID["a-4+d-4"]
+    truth = [a] * 5 + [b] * 10 + [c] * 5
+    read = [a] * 8 + [b] * 5 + [c] * 7
+    match = match_events(events(times, truth), events(times, read))
+    rows = _per_event(match)
+    assert [k for k, _, _ in rows] == ["no contact -> a-4", "a-4 -> a-4+d-4"]
+    assert rows[0][1] == pytest.approx(3e-3) and not rows[0][2]
+    assert rows[1][1] is None and rows[1][2]
