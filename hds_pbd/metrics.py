@@ -114,10 +114,49 @@ def confusion_table(
     )
 
 
-def state_path(labels: Sequence[Any]) -> list[Any]:
-    """The visits of a label sequence: consecutive repeats merged (``AABBA`` -> ``ABA``)."""
+def state_path(
+    labels: Sequence[Any],
+    times: Sequence[float] | np.ndarray | None = None,
+    min_visit_s: float = 0.0,
+) -> list[Any]:
+    """The visits of a label sequence: consecutive repeats merged (``AABBA`` -> ``ABA``).
+
+    Parameters
+    ----------
+    labels
+        One label per sample.
+    times
+        Sample times, s, same length (needed only with ``min_visit_s``).
+    min_visit_s
+        Visits shorter than this (from their first sample to the next visit's first
+        sample, s) are left out, and the repeats that leaves merged; the last visit is
+        always kept. For instance the ground truth's brief visits, which no monitor that
+        confirms a change over several samples can see.
+
+    Raises
+    ------
+    ValueError
+        When ``min_visit_s`` is negative or not finite, or is positive without ``times`` of
+        the labels' length.
+    """
+    if not (math.isfinite(min_visit_s) and min_visit_s >= 0):
+        raise ValueError(f"min_visit_s must be finite and >= 0, got {min_visit_s!r}")
+    runs: list[tuple[Any, int]] = []
+    for k, label in enumerate(labels):
+        if not runs or label != runs[-1][0]:
+            runs.append((label, k))
+    if min_visit_s > 0:
+        if times is None or len(times) != len(labels):
+            raise ValueError("min_visit_s needs the sample times, one per label")
+        t = np.asarray(times, dtype=float)
+        kept = [
+            label
+            for i, (label, k) in enumerate(runs)
+            if i == len(runs) - 1 or t[runs[i + 1][1]] - t[k] >= min_visit_s
+        ]
+        runs = [(label, 0) for label in kept]
     path: list[Any] = []
-    for label in labels:
+    for label, _ in runs:
         if not path or label != path[-1]:
             path.append(label)
     return path

@@ -9,7 +9,8 @@ strategy's signature (:func:`hds_pbd.demonstrator.strategy_signature`).
 Then it interprets the recordings as ``hds-pbd learn`` does (each ``--monitors`` in turn:
 Process Monitor -> state path, C-space lengths), and reports the wall time to interpret
 100 recordings (the set repeated up to 100), the per-sample accuracy, and how many state
-paths equal the ground-truth path.
+paths equal the ground-truth path (strictly, and with the truth's visits under 25 ms left
+out).
 
 Usage: ``python scripts/bench_demonstrations.py [-n 50] [--seed0 1000] [--jobs 2]
 [--out DIR] [--monitors geometric,correlated]``; ``--from DIR`` reports on recordings saved
@@ -141,6 +142,8 @@ def interpretation(recordings: list[Recording], monitor: str, count: int = 100) 
     wall = time.perf_counter() - t0
     scored = [(r, p) for r, p in zip(work[: len(recordings)], paths) if r.truth is not None]
     equal = sum(p == truth_path(r) for r, p in scored)
+    # The truth's visits shorter than 25 ms, which no confirming monitor can see, left out.
+    brief = sum(p == state_path(r.truth, r.times, min_visit_s=0.025) for r, p in scored)
     right = total = 0
     for rec, _ in scored:
         labels = run_monitor(monitor_for(rec), rec.times, rec.poses, rec.forces)
@@ -150,7 +153,8 @@ def interpretation(recordings: list[Recording], monitor: str, count: int = 100) 
     return (
         f"interpret with {monitor}: {count} recordings in {wall:.1f} s wall "
         f"({1e3 * wall / count:.0f} ms each, {1e6 * wall / samples:.0f} us per sample); "
-        f"accuracy {right / max(total, 1):.4f}, state path = truth {equal}/{len(scored)}"
+        f"accuracy {right / max(total, 1):.4f}, state path = truth {equal}/{len(scored)} "
+        f"({brief}/{len(scored)} with the truth's visits under 25 ms left out)"
     )
 
 

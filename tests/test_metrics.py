@@ -166,3 +166,20 @@ def test_shifting_by_k_samples_delays_every_event_by_k_dt(seq, k, dt):
     assert match.spurious == ()
     if kept:
         assert match.median_delay_s == pytest.approx(k * dt)
+
+
+def test_state_path_leaves_out_brief_visits():
+    labels = list("AAAABBAAACCCCD")
+    times = np.arange(len(labels)) * 0.01
+    assert state_path(labels) == list("ABACD")
+    # B lasts 20 ms: left out at 25 ms, and the two A visits become one.
+    assert state_path(labels, times, min_visit_s=0.025) == list("ACD")
+    # At 35 ms the second A (30 ms) goes too; at 45 ms every visit but the last (D, kept
+    # however short).
+    assert state_path(labels, times, min_visit_s=0.035) == list("ACD")
+    assert state_path(labels, times, min_visit_s=0.045) == list("D")
+    assert state_path(labels, times, min_visit_s=0.0) == list("ABACD")
+    with pytest.raises(ValueError, match="min_visit_s must be finite"):
+        state_path(labels, times, min_visit_s=-1.0)
+    with pytest.raises(ValueError, match="needs the sample times"):
+        state_path(labels, None, min_visit_s=0.01)
