@@ -34,6 +34,7 @@ from bench_monitor import NOISE, simulate  # noqa: E402
 
 from hds_pbd.contact.formations import load_spindle_catalogue  # noqa: E402
 from hds_pbd.contact.geometry import TaskGeometry  # noqa: E402
+from hds_pbd.contact.labelling import EDGE_MARGIN  # noqa: E402
 
 #: (tilt rad, squeeze m, duration s): none of them among the monitor benchmark's motions.
 CALIBRATION_MOTIONS = [(-0.15, 0.022, 9.0), (-0.33, 0.038, 10.0), (-0.24, 0.027, 8.0)]
@@ -71,7 +72,7 @@ def face_samples(geometry: TaskGeometry, poses: np.ndarray, forces: np.ndarray, 
                 continue
             (lo, low), (hi, _) = sorted(((d[i], i), (d[j], j)))
             force = magnitude[k, 0 if side == "left" else 1]
-            on_edge = -0.02 <= along[low] <= 1.02  # the lower vertex on the edge itself
+            on_edge = -EDGE_MARGIN <= along[low] <= 1.0 + EDGE_MARGIN  # the lower vertex
             if lo < 0 < hi and on_edge and force > 1.0:
                 rows.append((-lo, hi - lo, force))
     return np.array(rows).reshape(-1, 3)

@@ -20,6 +20,10 @@ from hds_pbd.contact.formations import (
 )
 from hds_pbd.contact.geometry import TaskGeometry
 
+#: How far beyond its edge's ends (as a fraction of the edge) a contact point still counts
+#: as on the edge.
+EDGE_MARGIN = 0.02
+
 
 class FormationLabeller:
     """Formation ids from true poses (and which supports carry force).
@@ -58,7 +62,8 @@ class FormationLabeller:
         """The active primitives at ``pose`` (x, y, θ, δ), optionally only on loaded sides."""
         g = self.geometry
         d, s, _ = g.distances_one(np.asarray(pose, dtype=float))
-        active = (d <= self.gap) & (d >= -self.overlap) & (s >= -0.02) & (s <= 1.02)
+        on_edge = (s >= -EDGE_MARGIN) & (s <= 1.0 + EDGE_MARGIN)
+        active = (d <= self.gap) & (d >= -self.overlap) & on_edge
         sides = None if loaded_sides is None else set(loaded_sides)
         return frozenset(
             g.primitives[i].label

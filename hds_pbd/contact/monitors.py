@@ -34,6 +34,7 @@ from hds_pbd.contact.formations import (
     load_spindle_catalogue,
 )
 from hds_pbd.contact.geometry import SPINDLE_EDGES, TaskGeometry
+from hds_pbd.contact.labelling import EDGE_MARGIN
 from hds_pbd.contact.monitor_api import ContactMonitor, MonitorState
 from hds_pbd.errors import InputError
 
@@ -306,13 +307,15 @@ class _Feasible:
         # The candidate pairs of one end face's two vertices on one support edge (their
         # positions in ``near``), their support, and which member sets include each.
         self.face_i = self.face_j = self.face_side = self.face_in_i = self.face_in_j = None
-        pairs = [
-            (i, j)
-            for i in range(len(near))
-            for j in range(i + 1, len(near))
-            if monitor._end_face_pair[near[i], near[j]]
-        ]
-        if cfg.face_test and pairs and not cfg.correlated:
+        pairs = []
+        if cfg.face_test and not cfg.correlated:
+            pairs = [
+                (i, j)
+                for i in range(len(near))
+                for j in range(i + 1, len(near))
+                if monitor._end_face_pair[near[i], near[j]]
+            ]
+        if pairs:
             self.face_i = np.array([i for i, _ in pairs])
             self.face_j = np.array([j for _, j in pairs])
             self.face_side = right.take(self.face_i).astype(int)
@@ -744,7 +747,7 @@ class GeometricMonitor:
         fi, fj = feasible.face_i, feasible.face_j
         d, along = distances.take(feasible.near, 1)
         di, dj = d.take(fi), d.take(fj)
-        on_edge = (along >= -0.02) & (along <= 1.02)
+        on_edge = (along >= -EDGE_MARGIN) & (along <= 1.0 + EDGE_MARGIN)
         applies = on_edge.take(fi) & on_edge.take(fj)  # (P,)
         j_higher = dj >= di
         high = np.where(j_higher, fj, fi)
@@ -904,15 +907,11 @@ def make_monitor(
     model = NoiseModel.from_dict(noise)
     if kind == "geometric":
         return GeometricMonitor(noise=model, **options)
-    if kind == "correlated":
-        options.setdefault("config", CORRELATED)
+    variants = {"correlated": CORRELATED, "faces": FACES}
+    if kind in variants:
+        options.setdefault("config", variants[kind])
         monitor = GeometricMonitor(noise=model, **options)
-        monitor.name = "correlated"
-        return monitor
-    if kind == "faces":
-        options.setdefault("config", FACES)
-        monitor = GeometricMonitor(noise=model, **options)
-        monitor.name = "faces"
+        monitor.name = kind
         return monitor
     if kind == "learned":
         from hds_pbd.contact.learned import load_learned_monitor
