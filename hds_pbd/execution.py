@@ -1074,14 +1074,23 @@ def run_trial(spec: Mapping[str, Any]) -> dict[str, Any]:
     (default ``path_name``), ``path`` (follow only this state path, e.g. copying a
     demonstration), ``perturb`` (a distribution file or ``"default"``), ``recordings``,
     ``task``, ``scenario`` and ``config`` (overrides of :class:`ExecutionConfig`),
-    ``log_dir`` (writes ``events.csv`` and ``timeline.csv`` there), ``replay`` (with
-    ``log_dir``: also a Meshcat replay, ``replay.html``).
+    ``demo_monitor`` (the monitor that reads the demonstrations, default the config's
+    ``monitor``, which runs in the loop), ``log_dir`` (writes ``events.csv`` and
+    ``timeline.csv`` there), ``replay`` (with ``log_dir``: also a Meshcat replay,
+    ``replay.html``).
     """
     config = load_execution_config(
         spec.get("scenario", "default"), **dict(spec.get("config") or {})
     )
+    demo_monitor = spec.get("demo_monitor") or config.monitor
+    if demo_monitor not in _CHOICES["monitor"]:
+        raise InputError(
+            f"unknown monitor (choose {', '.join(_CHOICES['monitor'])})",
+            field="demo_monitor",
+            value=demo_monitor,
+        )
     learned = _cached_learned(
-        spec.get("recordings"), spec.get("task"), config.monitor, config.speed_scale
+        spec.get("recordings"), spec.get("task"), demo_monitor, config.speed_scale
     )
     name = str(spec.get("path_name", spec.get("disposition", "even")))
     planner = make_planner(

@@ -183,6 +183,17 @@ def test_run_trial_row_and_logs(tmp_path):
     assert (tmp_path / "log" / "timeline.csv").read_text().startswith("t,formation,truth")
 
 
+def test_run_trial_reads_the_demonstrations_with_its_demo_monitor():
+    """``demo_monitor`` reads the demonstrations (so the plan), ``config.monitor`` runs in
+    the loop: the end-face monitor reads the bundled ones as going a-4+d-5 -> a-4+d-4."""
+    spec = {"path_name": "time", "trial": 0, "seed": 1, "config": {"time_limit_s": 0.2}}
+    assert run_trial(spec)["path"] == "2-62-20-1"
+    faces = run_trial({**spec, "demo_monitor": "faces"})
+    assert faces["path"] == "2-62-61-1" and faces["reason"] == "time limit"
+    with pytest.raises(InputError, match="demo_monitor = 'magic': unknown monitor"):
+        run_trial({**spec, "demo_monitor": "magic"})
+
+
 def test_execute_command_line(tmp_path, capsys):
     from hds_pbd.cli import main
 
