@@ -273,11 +273,7 @@ class _Feasible:
         "signs",
         "per_side",
         "lacks",
-        "face_i",
-        "face_j",
-        "face_side",
-        "face_in_i",
-        "face_in_j",
+        "faces",
     )
 
     def __init__(self, monitor: GeometricMonitor, candidate: np.ndarray) -> None:
@@ -304,23 +300,22 @@ class _Feasible:
         cfg = monitor.config
         face = (self.mask @ monitor._face_partner.take(near, 0).take(near, 1)) > 0
         self.depth = self.mask * np.where(face, cfg.shared_depth, cfg.contact_depth)
-        # The candidate pairs of one end face's two vertices on one support edge (their
-        # positions in ``near``), their support, and which member sets include each.
-        self.face_i = self.face_j = self.face_side = self.face_in_i = self.face_in_j = None
-        pairs = []
+        # The candidate pairs of one end face's two vertices on one support edge: their
+        # positions in ``near``, their primitives, their support (0 left, 1 right), and
+        # per member set whether it includes both, only the first, only the second.
+        self.faces = None
         if cfg.face_test and not cfg.correlated:
-            pairs = [
-                (i, j)
-                for i in range(len(near))
-                for j in range(i + 1, len(near))
-                if monitor._end_face_pair[near[i], near[j]]
-            ]
-        if pairs:
-            self.face_i = np.array([i for i, _ in pairs])
-            self.face_j = np.array([j for _, j in pairs])
-            self.face_side = right.take(self.face_i).astype(int)
-            self.face_in_i = np.ascontiguousarray(self.mask[:, self.face_i])
-            self.face_in_j = np.ascontiguousarray(self.mask[:, self.face_j])
+            faces = []
+            for i in range(len(near)):
+                for j in range(i + 1, len(near)):
+                    if monitor._end_face_pair[near[i], near[j]]:
+                        col_i, col_j = self.mask[:, i], self.mask[:, j]
+                        both = col_i * col_j
+                        faces.append(
+                            (i, j, int(near[i]), int(near[j]), int(right[i]), both,
+                             col_i - both, col_j - both)
+                        )  # fmt: skip
+            self.faces = faces or None
         self.gauss: dict[tuple, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self.has = monitor._side_has[members]
         self.lacks = ~self.has
@@ -661,7 +656,7 @@ class GeometricMonitor:
             exc *= exc
             zin = z - np.maximum(np.minimum(z, zero), bounds[4])
             zin *= zin
-            if feasible.face_i is None:
+            if feasible.faces is None:
                 pos = feasible.mask.dot(zin) + np.minimum(
                     feasible.left_out.dot(exc), self._exclusion_cap
                 )
@@ -744,35 +739,37 @@ class GeometricMonitor:
             Position misfit per member set, shape (m,).
         """
         cfg = self.config
-        fi, fj = feasible.face_i, feasible.face_j
-        d, along = distances.take(feasible.near, 1)
-        di, dj = d.take(fi), d.take(fj)
-        on_edge = (along >= -EDGE_MARGIN) & (along <= 1.0 + EDGE_MARGIN)
-        applies = on_edge.take(fi) & on_edge.take(fj)  # (P,)
-        j_higher = dj >= di
-        high = np.where(j_higher, fj, fi)
-        low = np.where(j_higher, fi, fj)
-        low_in = np.where(j_higher, feasible.face_in_i, feasible.face_in_j) * applies  # (m, P)
-        high_in = np.where(j_higher, feasible.face_in_j, feasible.face_in_i) * applies
-        f = np.asarray(forces, dtype=float).reshape(2, 2)
-        force = np.hypot(f[:, 0], f[:, 1]).take(feasible.face_side)
-        delta = np.abs(dj - di)
+        gap = cfg.contact_gap
         k, alpha, beta = cfg.face_sink
-        sink = k * force**alpha * (delta / self._face_width) ** beta
-        margin = (cfg.contact_gap + sink - delta) / self._face_sigma[dt]
-        both = low_in * high_in
-        only_low = low_in - both
-        only_high = high_in - both
-        inc = feasible.mask.dot(zin) - both.dot(zin.take(high))
-        out = (
-            feasible.left_out.dot(exc) - only_low.dot(exc.take(high)) - only_high.dot(exc.take(low))
-        )
-        lower = delta / self._face_sigma[dt]
-        face = (
-            both.dot(np.minimum(margin, 0.0) ** 2)
-            + only_low.dot(np.maximum(margin, 0.0) ** 2)
-            + only_high.dot(lower * lower)
-        )
+        sigma = self._face_sigma[dt]
+        width = self._face_width
+        d, along = distances[0], distances[1]
+        f = np.asarray(forces, dtype=float).reshape(4).tolist()
+        inc = feasible.mask.dot(zin)
+        out = feasible.left_out.dot(exc)
+        face = 0.0
+        low_end, high_end = -EDGE_MARGIN, 1.0 + EDGE_MARGIN
+        for i, j, pi, pj, side, both, only_i, only_j in feasible.faces:
+            if not (low_end <= along[pi] <= high_end and low_end <= along[pj] <= high_end):
+                continue  # a contact point off its edge: judged as any two primitives
+            di, dj = float(d[pi]), float(d[pj])
+            if dj >= di:  # j the upper vertex
+                low, high, only_low, only_high = i, j, only_i, only_j
+            else:
+                low, high, only_low, only_high = j, i, only_j, only_i
+            delta = abs(dj - di)
+            force = math.hypot(f[2 * side], f[2 * side + 1])
+            sink = k * force**alpha * (delta / width) ** beta
+            margin = (gap + sink - delta) / sigma
+            lower = delta / sigma
+            inc = inc - both * zin[high]
+            out = out - only_low * exc[high] - only_high * exc[low]
+            face = (
+                face
+                + both * min(margin, 0.0) ** 2
+                + only_low * max(margin, 0.0) ** 2
+                + only_high * (lower * lower)
+            )
         return inc + np.minimum(out, self._exclusion_cap) + face
 
     def _member_scores(
