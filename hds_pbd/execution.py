@@ -30,6 +30,7 @@ from typing import Any
 
 import numpy as np
 
+from hds_pbd.contact.monitor_api import MONITOR_KINDS
 from hds_pbd.errors import InputError, read_text, yaml_input_error
 from hds_pbd.planner import NoPathError
 from hds_pbd.recording import FORCE_COLUMNS, POSE_COLUMNS
@@ -201,7 +202,7 @@ class ExecutionConfig:
 
 _CHOICES: dict[str, tuple[str, ...]] = {
     "undemonstrated": ("local", "witness"),
-    "monitor": ("geometric", "correlated", "faces", "learned"),
+    "monitor": MONITOR_KINDS,
     "cost_model": ("path-length", "measured-time"),
 }
 """The :class:`ExecutionConfig` fields that name one of a few choices, and the choices."""

@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from hds_pbd.contact.monitor_api import ContactMonitor, run_monitor
+from hds_pbd.contact.monitor_api import MONITOR_KINDS, ContactMonitor, run_monitor
 from hds_pbd.errors import InputError
 from hds_pbd.plant.dimensions import DIMENSIONS
 from hds_pbd.recording import Recording, load_recording
@@ -189,9 +189,7 @@ def add_learn_parser(subparsers: Any) -> argparse.ArgumentParser:
         metavar="TASK.yaml",
         help="check every recognised state against this task (default: spindle)",
     )
-    p.add_argument(
-        "--monitor", default="geometric", choices=["geometric", "correlated", "faces", "learned"]
-    )
+    p.add_argument("--monitor", default="geometric", choices=list(MONITOR_KINDS))
     p.add_argument("--json", action="store_true")
     p.set_defaults(run=_run_learn)
     return p

@@ -23,7 +23,7 @@ from typing import Any
 
 import yaml
 
-from hds_pbd.contact.monitor_api import run_monitor
+from hds_pbd.contact.monitor_api import MONITOR_KINDS, run_monitor
 from hds_pbd.errors import InputError, read_text, yaml_input_error
 from hds_pbd.metrics import (
     DEFAULT_WINDOW_S,
@@ -36,7 +36,6 @@ from hds_pbd.metrics import (
 )
 from hds_pbd.recording import Recording, load_recording
 
-MONITOR_KINDS = ("geometric", "correlated", "faces", "learned")
 NOISE_KEYS = ("pose_std", "force_std")
 
 

@@ -35,6 +35,7 @@ from bench_monitor import NOISE, simulate  # noqa: E402
 from hds_pbd.contact.formations import load_spindle_catalogue  # noqa: E402
 from hds_pbd.contact.geometry import TaskGeometry  # noqa: E402
 from hds_pbd.contact.labelling import EDGE_MARGIN  # noqa: E402
+from hds_pbd.contact.monitors import end_face_pairs  # noqa: E402
 
 #: (tilt rad, squeeze m, duration s): none of them among the monitor benchmark's motions.
 CALIBRATION_MOTIONS = [(-0.15, 0.022, 9.0), (-0.33, 0.038, 10.0), (-0.24, 0.027, 8.0)]
@@ -44,15 +45,7 @@ def face_samples(geometry: TaskGeometry, poses: np.ndarray, forces: np.ndarray, 
     """(sink m, Δ m, F N) of the samples where one end face leans on one support edge."""
     catalogue = load_spindle_catalogue()
     prims = geometry.primitives
-    pairs = [
-        (i, j)
-        for i, p in enumerate(prims)
-        for j, o in enumerate(prims)
-        if i < j
-        and p.kind == o.kind == "VE"
-        and p.edge == o.edge
-        and {p.vertex, o.vertex} in ({0, 3}, {1, 2})
-    ]
+    pairs = end_face_pairs(geometry)
     kernel = np.ones(21) / 21
     magnitude = np.stack(
         [

@@ -13,6 +13,9 @@ from typing import Protocol
 
 import numpy as np
 
+MONITOR_KINDS = ("geometric", "correlated", "faces", "learned")
+"""The monitors :func:`hds_pbd.contact.monitors.make_monitor` makes, by name."""
+
 
 @dataclass(frozen=True)
 class MonitorState:

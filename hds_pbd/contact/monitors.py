@@ -35,7 +35,7 @@ from hds_pbd.contact.formations import (
 )
 from hds_pbd.contact.geometry import SPINDLE_EDGES, TaskGeometry
 from hds_pbd.contact.labelling import EDGE_MARGIN
-from hds_pbd.contact.monitor_api import ContactMonitor, MonitorState
+from hds_pbd.contact.monitor_api import MONITOR_KINDS, ContactMonitor, MonitorState
 from hds_pbd.errors import InputError
 
 
@@ -185,6 +185,21 @@ CORRELATED = GeometricMonitorConfig(correlated=True, exclusion_cap=12.0, min_for
 
 FACES = GeometricMonitorConfig(face_test=True)
 """The geometric monitor with the end-face test (``make_monitor("faces")``)."""
+
+
+def end_face_pairs(geometry: TaskGeometry) -> list[tuple[int, int]]:
+    """The primitive index pairs ``(i, j)``, ``i < j``, of the two vertices of one of the
+    spindle's end faces (a and d: the head; b and c: the tail) on one support edge."""
+    prims = geometry.primitives
+    ends = ({0, 3}, {1, 2})
+    return [
+        (i, j)
+        for i, p in enumerate(prims)
+        for j in range(i + 1, len(prims))
+        if p.kind == prims[j].kind == "VE"
+        and p.edge == prims[j].edge
+        and {p.vertex, prims[j].vertex} in ends
+    ]
 
 
 class _Feasible:
@@ -488,18 +503,9 @@ class GeometricMonitor:
             [[p is not o and (p.kind, p.edge) == (o.kind, o.edge) for o in prims] for p in prims],
             dtype=float,
         )
-        # The two vertices of one of the spindle's end faces (a and d: the head; b and c:
-        # the tail) on one support edge.
-        ends = ({0, 3}, {1, 2})
-        self._end_face_pair = np.array(
-            [
-                [
-                    p.kind == o.kind == "VE" and p.edge == o.edge and {p.vertex, o.vertex} in ends
-                    for o in prims
-                ]
-                for p in prims
-            ]
-        )
+        self._end_face_pair = np.zeros((len(prims), len(prims)), dtype=bool)
+        for i, j in end_face_pairs(self.geometry):
+            self._end_face_pair[i, j] = self._end_face_pair[j, i] = True
         self._face_width = 2.0 * self.geometry.radius
 
     def initial_state(self) -> MonitorState:
@@ -915,7 +921,7 @@ def make_monitor(
 
         return load_learned_monitor(noise=model, **options)
     raise InputError(
-        "unknown monitor (choose geometric, correlated, faces or learned)",
+        f"unknown monitor (choose {', '.join(MONITOR_KINDS[:-1])} or {MONITOR_KINDS[-1]})",
         field="--monitor",
         value=kind,
     )
