@@ -5,6 +5,8 @@ Plain functions on label sequences (one label per sample) and event lists, no Dr
 - :func:`accuracy`: the fraction of samples labelled as the truth;
 - :func:`confusion_table`: counts, truth rows x recognised columns;
 - :func:`state_path` and :func:`events`: the visits and the changes of a sequence;
+- :func:`path_agrees`: whether a recognised state path is the truth's, up to the truth's
+  brief visits (which it may show or leave out);
 - :func:`match_events`: each true event paired with the first recognised event into the same
   formation at or after it, within a window; the delays, their median, the missed true events
   and the spurious recognised ones.
@@ -160,6 +162,70 @@ def state_path(
         if not path or label != path[-1]:
             path.append(label)
     return path
+
+
+def path_agrees(
+    truth: Sequence[Any],
+    times: Sequence[float] | np.ndarray,
+    path: Sequence[Any],
+    brief_s: float = 0.025,
+) -> bool:
+    """Whether ``path`` is the truth's state path, its brief visits shown or left out.
+
+    Each of the truth's visits shorter than ``brief_s`` (from its first sample to the next
+    visit's first sample, s; the last visit is never brief) may be in ``path`` or not; the
+    others must all be there, in order, and nothing else. Leaving a visit out merges the
+    visits either side of it when they are of one formation (``A B A`` -> ``A``). So
+    ``brief_s=0`` is equality with :func:`state_path` of the truth, and the check is
+    symmetric in the brief visits: neither seeing one nor missing it counts against.
+
+    Parameters
+    ----------
+    truth
+        The ground-truth label of each sample.
+    times
+        Sample times, s, one per label, increasing.
+    path
+        The recognised state path (consecutive repeats are merged).
+    brief_s
+        Visits of the truth shorter than this are optional, s.
+
+    Raises
+    ------
+    ValueError
+        When ``brief_s`` is negative or not finite, or ``times`` is not of the truth's
+        length.
+    """
+    if not (math.isfinite(brief_s) and brief_s >= 0):
+        raise ValueError(f"brief_s must be finite and >= 0, got {brief_s!r}")
+    if len(times) != len(truth):
+        raise ValueError(f"{len(times)} times for {len(truth)} truth labels")
+    t = np.asarray(times, dtype=float)
+    runs: list[tuple[Any, bool]] = []  # (label, optional)
+    starts: list[int] = []
+    for k, label in enumerate(truth):
+        if not runs or label != runs[-1][0]:
+            runs.append((label, False))
+            starts.append(k)
+    for i in range(len(runs) - 1):
+        runs[i] = (runs[i][0], bool(t[starts[i + 1]] - t[starts[i]] < brief_s))
+    path = state_path(path)
+    if not runs:
+        return not path
+    # reachable[j]: the visits taken so far can have produced exactly path[:j] (j >= 1:
+    # the last one taken shows path[j - 1]); j = 0 before any is taken.
+    reachable = {0}
+    for label, optional in runs:
+        after = set(reachable) if optional else set()
+        for j in reachable:
+            if j > 0 and path[j - 1] == label:
+                after.add(j)  # merges with the visit before it
+            elif j < len(path) and path[j] == label:
+                after.add(j + 1)
+        reachable = after
+        if not reachable:
+            return False
+    return len(path) in reachable
 
 
 def events(times: Sequence[float] | np.ndarray, labels: Sequence[Any]) -> list[Event]:

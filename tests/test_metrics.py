@@ -12,6 +12,7 @@ from hds_pbd.metrics import (
     detection_delays,
     events,
     match_events,
+    path_agrees,
     spurious_events,
     state_path,
 )
@@ -183,3 +184,55 @@ def test_state_path_leaves_out_brief_visits():
         state_path(labels, times, min_visit_s=-1.0)
     with pytest.raises(ValueError, match="needs the sample times"):
         state_path(labels, None, min_visit_s=0.01)
+
+
+def test_path_agrees_by_hand():
+    # A 40 ms, B 20 ms (brief at 25 ms), A 30 ms, C 40 ms, D the last.
+    labels = list("AAAABBAAACCCCD")
+    times = np.arange(len(labels)) * 0.01
+    # Strict: only the truth's own path.
+    assert path_agrees(labels, times, list("ABACD"), brief_s=0.0)
+    assert not path_agrees(labels, times, list("ACD"), brief_s=0.0)
+    # B is optional at 25 ms: shown, or left out with the A either side merged.
+    assert path_agrees(labels, times, list("ABACD"))
+    assert path_agrees(labels, times, list("ACD"))
+    assert path_agrees(labels, times, list("AACD"))  # its repeats merged: A C D
+    # The long visits may not be left out, nor anything added, nor the order changed.
+    assert not path_agrees(labels, times, list("ABAD"))
+    assert not path_agrees(labels, times, list("ABACED"))
+    assert not path_agrees(labels, times, list("ACBD"))
+    assert not path_agrees(labels, times, list("ABAC"))
+    # At 35 ms the second A (30 ms) is optional too, but leaving it out while showing B
+    # gives A B C D; leaving out both gives A C D.
+    assert path_agrees(labels, times, list("ABCD"), brief_s=0.035)
+    assert path_agrees(labels, times, list("ACD"), brief_s=0.035)
+    # The last visit is never optional, however short.
+    assert not path_agrees(labels, times, list("ABAC"), brief_s=1.0)
+    assert path_agrees(labels, times, list("D"), brief_s=1.0)
+    assert path_agrees([], [], [])
+    assert not path_agrees([], [], ["A"])
+    with pytest.raises(ValueError, match="brief_s must be finite"):
+        path_agrees(labels, times, list("ACD"), brief_s=float("nan"))
+    with pytest.raises(ValueError, match="13 times for 14"):
+        path_agrees(labels, times[:-1], list("ACD"))
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    labels=st.lists(st.sampled_from("ABC"), min_size=1, max_size=30),
+    brief=st.sampled_from([0.0, 0.015, 0.025, 0.05]),
+)
+def test_path_agrees_properties(labels, brief):
+    times = np.arange(len(labels)) * 0.005
+    # The truth's own path always agrees, and so does the path with every brief visit left
+    # out (state_path's min_visit_s), which is also the shortest that can agree.
+    assert path_agrees(labels, times, state_path(labels), brief_s=brief)
+    short = state_path(labels, times, min_visit_s=brief) if brief else state_path(labels)
+    assert path_agrees(labels, times, short, brief_s=brief)
+    # Strict agreement is equality.
+    other = state_path(labels + ["C", "A"])
+    assert path_agrees(labels, times, other, brief_s=0.0) == (other == state_path(labels))
+    # Agreement only gets easier as brief_s grows.
+    for path in (short, other, state_path(labels[::-1])):
+        if path_agrees(labels, times, path, brief_s=brief):
+            assert path_agrees(labels, times, path, brief_s=2 * brief + 0.01)
