@@ -25,8 +25,15 @@ import numpy as np
 
 from hds_pbd.contact.monitor_api import MONITOR_KINDS, ContactMonitor, run_monitor
 from hds_pbd.errors import InputError
+from hds_pbd.metrics import path_agrees
 from hds_pbd.plant.dimensions import DIMENSIONS
 from hds_pbd.recording import Recording, load_recording
+
+BRIEF_VISIT_S = 0.025
+"""The ground truth's visits shorter than this (s; five samples at the recordings' 200 Hz)
+may be in a recognised path or not when it is checked against the truth's
+(:func:`hds_pbd.metrics.path_agrees`): no monitor that confirms a change over several
+noisy samples can be required to see them, nor blamed for seeing them."""
 
 
 @dataclass(frozen=True)
@@ -169,6 +176,9 @@ def learn(
         if rec.truth is not None:
             summary["truth_path"] = truth_path(rec)
             summary["path_matches_truth"] = summary["truth_path"] == summary["path"]
+            summary["path_agrees_with_truth"] = path_agrees(
+                rec.truth, rec.times, summary["path"], brief_s=BRIEF_VISIT_S
+            )
         rows.append(summary)
     write_demonstrations(paths, out)
     return rows
@@ -219,10 +229,10 @@ def _run_learn(args: argparse.Namespace) -> str:
     for row in rows:
         mark = ""
         if "path_matches_truth" in row:
-            mark = (
-                "  (= truth)"
-                if row["path_matches_truth"]
-                else (f"  (truth {'-'.join(row['truth_path'])})")
-            )
+            if row["path_matches_truth"]:
+                mark = "  (= truth)"
+            else:
+                agrees = "agrees with" if row["path_agrees_with_truth"] else "truth"
+                mark = f"  ({agrees} {'-'.join(row['truth_path'])})"
         lines.append(f"  {row['demo']}: {'-'.join(row['path'])}{mark}")
     return "\n".join(lines)

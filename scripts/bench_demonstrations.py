@@ -36,7 +36,7 @@ from hds_pbd.demonstrator import (  # noqa: E402
     parse_strategy,
     truth_signature,
 )
-from hds_pbd.metrics import state_path  # noqa: E402
+from hds_pbd.metrics import path_agrees, state_path  # noqa: E402
 from hds_pbd.recording import Recording, load_recording, save_recording  # noqa: E402
 
 STRATEGIES = tuple(
@@ -114,6 +114,11 @@ def report(recordings: list[Recording]) -> str:
     return "\n".join(lines)
 
 
+BRIEF_MS = (6, 11, 25)
+"""Durations (ms) under which the truth's visits are optional in :func:`path_agrees`: one,
+two and five samples at the recordings' 200 Hz."""
+
+
 def interpretation(recordings: list[Recording], monitor: str, count: int = 100) -> str:
     """Interpret ``count`` recordings (the set repeated) with ``monitor``; time and score.
 
@@ -144,6 +149,11 @@ def interpretation(recordings: list[Recording], monitor: str, count: int = 100) 
     equal = sum(p == truth_path(r) for r, p in scored)
     # The truth's visits shorter than 25 ms, which no confirming monitor can see, left out.
     brief = sum(p == state_path(r.truth, r.times, min_visit_s=0.025) for r, p in scored)
+    # ... or optional: shown or not (one sample at 200 Hz is 5 ms).
+    optional = {
+        ms: sum(path_agrees(r.truth, r.times, p, brief_s=ms / 1e3) for r, p in scored)
+        for ms in BRIEF_MS
+    }
     right = total = 0
     for rec, _ in scored:
         labels = run_monitor(monitor_for(rec), rec.times, rec.poses, rec.forces)
@@ -154,7 +164,10 @@ def interpretation(recordings: list[Recording], monitor: str, count: int = 100) 
         f"interpret with {monitor}: {count} recordings in {wall:.1f} s wall "
         f"({1e3 * wall / count:.0f} ms each, {1e6 * wall / samples:.0f} us per sample); "
         f"accuracy {right / max(total, 1):.4f}, state path = truth {equal}/{len(scored)} "
-        f"({brief}/{len(scored)} with the truth's visits under 25 ms left out)"
+        f"({brief}/{len(scored)} with the truth's visits under 25 ms left out; with "
+        "its visits under T optional, shown or not: "
+        + ", ".join(f"{n}/{len(scored)} at T = {ms} ms" for ms, n in optional.items())
+        + ")"
     )
 
 

@@ -101,3 +101,23 @@ def test_learn_refuses_bad_recordings(tmp_path, capsys):
     assert code == 2 and "bad.csv:1" in err and "fr_y" in err
     code = main(["learn", str(bad), "--out", str(tmp_path / "nodir" / "o.csv")])
     assert code == 2 and "--out" in capsys.readouterr().err
+
+
+def test_learn_says_when_a_path_agrees_with_the_truth_up_to_its_brief_visits(tmp_path, capsys):
+    from hds_pbd.demonstrator import default_demonstrations_dir
+    from hds_pbd.interpreter import BRIEF_VISIT_S
+    from hds_pbd.metrics import state_path
+    from hds_pbd.recording import load_recording
+
+    rec_path = default_demonstrations_dir() / "demo1.csv"
+    rec = load_recording(rec_path)
+    out = tmp_path / "demos.csv"
+    assert main(["learn", str(rec_path), "--out", str(out), "--monitor", "learned", "--json"]) == 0
+    (row,) = json.loads(capsys.readouterr().out)["demonstrations"]
+    # The learned monitor misses some of the truth's brief visits, and only those.
+    assert not row["path_matches_truth"]
+    assert row["path_agrees_with_truth"]
+    assert row["path"] != state_path(rec.truth)
+    assert row["path"] == state_path(rec.truth, rec.times, min_visit_s=BRIEF_VISIT_S)
+    assert main(["learn", str(rec_path), "--out", str(out), "--monitor", "learned"]) == 0
+    assert f"agrees with {'-'.join(row['truth_path'])}" in capsys.readouterr().out
