@@ -16,6 +16,11 @@ of graph A plus the task model's feasible events); see ``SPEC.md``, "Cost models
     Cn = N_max / N_ij,  Ct = T_av,ij,  Cr = dof(i) * S(i) + 1,  Cl = 1
     C  = W_n Cn + W_t Ct + W_r Cr + W_e Cl   (W_e plays the role of W_l)
 
+``path-length-mm``: ``path-length`` with ``L_av`` in millimetres rather than metres (the
+floor 1e-3 mm). SPEC.md fixes metres and seed 001 gives no unit; the unit sets how much
+Ct weighs against Cr, Ce and Cn (in metres Cr = dof S / L_av is hundreds to thousands
+and Ct tenths, so the time weight moves little).
+
 An undemonstrated event costs ``W_u`` times the same sum, with ``T_av`` and ``L_av`` taken
 as their means over all demonstrated events and ``N`` taken as 1.
 """
@@ -50,11 +55,22 @@ class CostModel(str, Enum):
 
     PATH_LENGTH = "path-length"
     MEASURED_TIME = "measured-time"
+    PATH_LENGTH_MM = "path-length-mm"
+
+    @property
+    def uses_length(self) -> bool:
+        """Whether time is stood in for by the C-space length (``path-length`` models)."""
+        return self is not CostModel.MEASURED_TIME
+
+    @property
+    def length_scale(self) -> float:
+        """Units of the model's length per metre (1, or 1000 for ``path-length-mm``)."""
+        return 1000.0 if self is CostModel.PATH_LENGTH_MM else 1.0
 
     @property
     def terms(self) -> tuple[str, ...]:
         """The cost terms of the model, in the order they are printed."""
-        if self is CostModel.PATH_LENGTH:
+        if self.uses_length:
             return ("Ct", "Cr", "Ce", "Cn")
         return ("Cn", "Ct", "Cr", "Cl")
 
@@ -277,7 +293,7 @@ def event_costs(
     weights
         The disposition.
     model
-        ``"path-length"`` or ``"measured-time"``.
+        ``"path-length"``, ``"measured-time"`` or ``"path-length-mm"``.
     demos
         Only to name the demonstrations file in messages.
 
@@ -316,7 +332,7 @@ def event_costs(
     out_degree = np.array([graph.out_degree(a) for a in db["from"]], dtype=float)
     db["S"] = out_degree.astype(int)
 
-    needs_length = model is CostModel.PATH_LENGTH and (weights.t > 0 or weights.r > 0)
+    needs_length = model.uses_length and (weights.t > 0 or weights.r > 0)
     needs_time = model is CostModel.MEASURED_TIME and weights.t > 0
     for need, column, name in ((needs_length, "L_av", "length"), (needs_time, "T_av", "time")):
         if need and db.loc[demonstrated, column].isna().any():
@@ -354,10 +370,12 @@ def event_costs(
     t_used, l_used = with_mean("T_av"), with_mean("L_av")
     dof_used = np.nan_to_num(dof_arr, nan=0.0)
     terms: dict[str, np.ndarray]
-    if model is CostModel.PATH_LENGTH:
+    if model.uses_length:
+        length = l_used * model.length_scale
+        floor = MIN_LENGTH * model.length_scale
         terms = {
-            "Ct": l_used,
-            "Cr": dof_used * (1.0 / np.maximum(l_used, MIN_LENGTH)) * out_degree + 1.0,
+            "Ct": length,
+            "Cr": dof_used * (1.0 / np.maximum(length, floor)) * out_degree + 1.0,
             "Ce": np.ones(len(db)),
             "Cn": (n_max - n_used) ** task.task_dof + 1.0,
         }
@@ -420,7 +438,7 @@ def plan_from_demonstrations(
     weights
         The disposition (its ``u`` scales undemonstrated events).
     model
-        ``"path-length"`` or ``"measured-time"``.
+        ``"path-length"``, ``"measured-time"`` or ``"path-length-mm"``.
     graph
         The task graph of ``task`` and ``demos`` when already built (:func:`task_graph`);
         built here otherwise.

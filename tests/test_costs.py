@@ -87,6 +87,32 @@ def test_path_length_table_by_hand(example):
     ]
 
 
+def test_path_length_in_millimetres_by_hand(example):
+    task, demos, graph = example
+    db = event_costs(graph, task, Weights(t=10, r=1, e=1, n=1, u=2), "path-length-mm", demos)
+    rows = _rows(db)
+    # (Ct, Cr, Ce, Cn) with lengths in mm; L_av stays in metres in the table.
+    expected = {
+        ("A", "B"): (200, 2 * (1 / 200) * 3 + 1, 1, 1),
+        ("B", "G"): (100, 1 * (1 / 100) * 1 + 1, 1, 1),
+        ("A", "C"): (200, 2 * 3 / 200 + 1, 1, 2),
+        ("C", "G"): (200, 1 / 200 + 1, 1, 2),
+        ("A", "G"): (175, 2 * 3 / 175 + 1, 1, 2),
+    }
+    for key, (ct, cr, ce, cn) in expected.items():
+        r = rows[key]
+        np.testing.assert_allclose([r["Ct"], r["Cr"], r["Ce"], r["Cn"]], [ct, cr, ce, cn])
+    assert rows["A", "B"]["L_av"] == pytest.approx(0.2)
+    assert rows["A", "B"]["cost"] == pytest.approx(10 * 200 + 2 * 3 / 200 + 1 + 1 + 1)
+    assert rows["A", "G"]["cost"] == pytest.approx(2 * (10 * 175 + 2 * 3 / 175 + 1 + 1 + 2))
+    model = CostModel.parse("path-length-mm")
+    assert model.terms == CostModel.PATH_LENGTH.terms and model.length_scale == 1000
+    # Every model is a choice of the execution config too.
+    from hds_pbd.execution import _CHOICES
+
+    assert _CHOICES["cost_model"] == tuple(m.value for m in CostModel)
+
+
 def test_measured_time_table_by_hand(example):
     task, demos, graph = example
     db = event_costs(graph, task, Weights(t=10, r=1, e=1, n=1, u=2), "measured-time", demos)
