@@ -12,19 +12,28 @@ from hds_pbd.planner import Planner
 from hds_pbd.task import load_task
 
 
-@pytest.fixture(scope="module")
-def learned(tmp_path_factory):
+@pytest.fixture(
+    scope="module",
+    params=[("geometric", "path-length"), ("learned", "path-length-mm")],
+    ids=["geometric-monitor-path-length", "learned-monitor-path-length-mm"],
+)
+def learned(request, tmp_path_factory):
+    """The default set read by the default monitor, planned with the default cost model;
+    and read by the learned monitor (whose paths agree with the truth's), planned with
+    lengths in millimetres (in metres, Cr swamps every other term and all three checks
+    fail on those paths)."""
+    monitor, model = request.param
     out = tmp_path_factory.mktemp("learned") / "demos.csv"
     recordings = sorted(str(p) for p in default_demonstrations_dir().glob("demo*.csv"))
     assert len(recordings) == 6
-    learn(recordings, str(out))
+    learn(recordings, str(out), monitor=monitor)
     task = load_task(spindle_task_path())
     demos = load_demonstrations(str(out), task)
     graph = task_graph(task, demos)
     plans = {}
     for name in ("time", "reliability", "effort"):
-        db = event_costs(graph, task, DISPOSITIONS[name].with_u(1000), "path-length", demos)
-        planner = Planner(cost_graph(db, graph), task.goal, CostModel.PATH_LENGTH.terms)
+        db = event_costs(graph, task, DISPOSITIONS[name].with_u(1000), model, demos)
+        planner = Planner(cost_graph(db, graph), task.goal, CostModel.parse(model).terms)
         plans[name] = planner.plan(task.start)
     return task, graph, plans
 
