@@ -1020,6 +1020,16 @@ def most_frequent_path(learned: Learned) -> str:
 
 
 _LEARNED_CACHE: dict[tuple, Learned] = {}
+_DEMOS_CACHE: dict[tuple, Any] = {}
+
+
+def _cached_demonstrations(path: str, task: Any) -> Any:
+    from hds_pbd.demos import load_demonstrations
+
+    key = (path, str(getattr(task, "source", None)))
+    if key not in _DEMOS_CACHE:
+        _DEMOS_CACHE[key] = load_demonstrations(path, task)
+    return _DEMOS_CACHE[key]
 
 
 def _cached_learned(recordings, task, monitor, speed_scale) -> Learned:
@@ -1076,7 +1086,9 @@ def run_trial(spec: Mapping[str, Any]) -> dict[str, Any]:
     demonstration), ``perturb`` (a distribution file or ``"default"``), ``recordings``,
     ``task``, ``scenario`` and ``config`` (overrides of :class:`ExecutionConfig`),
     ``demo_monitor`` (the monitor that reads the demonstrations, default the config's
-    ``monitor``, which runs in the loop), ``log_dir`` (writes ``events.csv`` and
+    ``monitor``, which runs in the loop), ``demos`` (a demonstrations CSV to plan from
+    instead of the state paths that monitor reads; the per-event commands still come from
+    the recordings as it reads them), ``log_dir`` (writes ``events.csv`` and
     ``timeline.csv`` there), ``replay`` (with ``log_dir``: also a Meshcat replay,
     ``replay.html``).
     """
@@ -1093,6 +1105,10 @@ def run_trial(spec: Mapping[str, Any]) -> dict[str, Any]:
     learned = _cached_learned(
         spec.get("recordings"), spec.get("task"), demo_monitor, config.speed_scale
     )
+    if spec.get("demos"):
+        learned = dc.replace(
+            learned, demonstrations=_cached_demonstrations(str(spec["demos"]), learned.task)
+        )
     name = str(spec.get("path_name", spec.get("disposition", "even")))
     planner = make_planner(
         learned,

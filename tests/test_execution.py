@@ -194,6 +194,26 @@ def test_run_trial_reads_the_demonstrations_with_its_demo_monitor():
         run_trial({**spec, "demo_monitor": "magic"})
 
 
+def test_run_trial_plans_from_the_demonstrations_file_it_is_given(tmp_path):
+    """``demos`` replaces the paths the recordings teach (an experiment's --demos), so the
+    trial plans what the experiment's table says it planned."""
+    spec = {"path_name": "time", "trial": 0, "seed": 1, "config": {"time_limit_s": 0.2}}
+    demos = tmp_path / "demos.csv"
+    demos.write_text(
+        "demo,step,state,time,length\n"
+        + "".join(
+            f"d{k},{i},{s},{i}.0,{'' if i == 0 else 0.05}\n"
+            for k in range(2)
+            for i, s in enumerate(["2", "33", "62", "20", "61", "1"])
+        )
+    )
+    row = run_trial({**spec, "demos": str(demos)})
+    assert row["path"] == "2-33-62-20-61-1" and row["reason"] == "time limit"
+    assert run_trial(spec)["path"] == "2-62-20-1"
+    with pytest.raises(InputError, match="nowhere.csv"):
+        run_trial({**spec, "demos": str(tmp_path / "nowhere.csv")})
+
+
 def test_execute_command_line(tmp_path, capsys):
     from hds_pbd.cli import main
 

@@ -1,6 +1,7 @@
 """``hds-pbd experiment`` end to end with a cheap trial function, resumption and refusals."""
 
 import argparse
+import json
 
 import pandas as pd
 import pytest
@@ -91,6 +92,32 @@ def test_running_again_resumes_and_refuses_other_settings(example, tmp_path):
     pd.testing.assert_frame_equal(more.head(9), first)  # the first 9 rows untouched
     with pytest.raises(InputError, match="--seed = 5: .* holds trials run with seed = 0"):
         run_experiment_command(_parse([*_argv(example, out), "--seed", "5"]))
+    with pytest.raises(InputError, match="--demo-monitor = 'learned': .* demo_monitor = 'geo"):
+        run_experiment_command(_parse([*_argv(example, out), "--demo-monitor", "learned"]))
+
+
+def test_the_demonstrations_monitor_reaches_every_trial(example, tmp_path):
+    from hds_pbd.experiment.cli import experiment_specs
+
+    out = tmp_path / "exp"
+    run_experiment_command(_parse([*_argv(example, out), "--demo-monitor", "faces"]))
+    settings = json.loads((out / "experiment.json").read_text())
+    assert settings["demo_monitor"] == "faces"
+    specs = experiment_specs({"time": "A-B-G"}, trials=2, seed=0, settings=settings)
+    assert [s["demo_monitor"] for s in specs] == ["faces", "faces"]
+    assert all(s["demos"] == settings["demos"] for s in specs)
+
+
+def test_the_shipped_recordings_are_learned_by_the_demonstrations_monitor(tmp_path):
+    from hds_pbd.experiment.cli import _default_demos
+
+    paths = {}
+    for monitor in ("geometric", "faces"):
+        (tmp_path / monitor).mkdir()
+        demos = load_demonstrations(_default_demos(tmp_path / monitor, monitor))
+        paths[monitor] = {d.name: "-".join(d.path) for d in demos.demos}
+    assert paths["geometric"]["demo2"] == "2-62-20-1"
+    assert paths["faces"]["demo2"] == "2-62-20-61-1"
 
 
 @pytest.mark.parametrize(

@@ -24,6 +24,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
+from hds_pbd.contact.monitor_api import MONITOR_KINDS
 from hds_pbd.costs import DISPOSITIONS, EXPLORATION_OFF_WU, CostModel
 from hds_pbd.demos import Demonstrations
 from hds_pbd.errors import InputError
@@ -40,7 +41,16 @@ DEFAULT_TRIAL_FN = "hds_pbd.execution:run_trial"
 DEFAULT_TIME_LIMIT_S = 120.0
 
 # Settings that must not change between a run and its resumption (the results would mix).
-_FIXED = ("seed", "perturb", "time_limit", "demos", "task", "cost_model", "trial_fn")
+_FIXED = (
+    "seed",
+    "perturb",
+    "time_limit",
+    "demos",
+    "demo_monitor",
+    "task",
+    "cost_model",
+    "trial_fn",
+)
 
 
 def add_experiment_parser(subparsers: Any) -> argparse.ArgumentParser:
@@ -83,7 +93,16 @@ def add_experiment_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument(
         "--demos",
         metavar="DEMOS.csv",
-        help="demonstrations (default: learned from the shipped recordings into DIR/demos.csv)",
+        help="demonstrations the trials plan from (default: learned from the shipped "
+        "recordings into DIR/demos.csv)",
+    )
+    p.add_argument(
+        "--demo-monitor",
+        default="geometric",
+        choices=list(MONITOR_KINDS),
+        help="the monitor that reads the shipped recordings, into DIR/demos.csv (without "
+        "--demos) and into the per-event commands (default: geometric; the loop's monitor "
+        "stays geometric)",
     )
     p.add_argument(
         "--task", metavar="TASK.yaml", help="the task model (default: the bundled spindle task)"
@@ -320,15 +339,15 @@ def _dispositions(text: str) -> list[str]:
     return names
 
 
-def _default_demos(out: Path) -> str:
-    """The shipped recordings, learned once into ``out/demos.csv``."""
+def _default_demos(out: Path, monitor: str = "geometric") -> str:
+    """The shipped recordings, learned once by ``monitor`` into ``out/demos.csv``."""
     demos = out / "demos.csv"
     if not demos.is_file():
         from hds_pbd.demonstrator import default_demonstrations_dir
         from hds_pbd.interpreter import learn
 
         recordings = sorted(str(p) for p in default_demonstrations_dir().glob("demo*.csv"))
-        learn(recordings, str(demos))
+        learn(recordings, str(demos), monitor=monitor)
     return str(demos)
 
 
@@ -452,7 +471,10 @@ def run_experiment_command(args: argparse.Namespace) -> str:
 
     task_path = str(Path(args.task or spindle_task_path()).resolve())
     task = load_task(task_path)
-    demos_path = str(Path(args.demos).resolve()) if args.demos else _default_demos(out)
+    demo_monitor = getattr(args, "demo_monitor", None) or "geometric"
+    demos_path = (
+        str(Path(args.demos).resolve()) if args.demos else _default_demos(out, demo_monitor)
+    )
     demos = load_demonstrations(demos_path, task)
     paths = experiment_paths(
         demos,
@@ -466,6 +488,7 @@ def run_experiment_command(args: argparse.Namespace) -> str:
         "perturb": perturb,
         "time_limit": time_limit,
         "demos": demos_path,
+        "demo_monitor": demo_monitor,
         "task": task_path,
         "cost_model": CostModel.parse(args.cost_model).value,
         "trial_fn": args.trial_fn,
