@@ -102,9 +102,15 @@ def test_the_demonstrations_monitor_reaches_every_trial(example, tmp_path):
     out = tmp_path / "exp"
     run_experiment_command(_parse([*_argv(example, out), "--demo-monitor", "faces"]))
     settings = json.loads((out / "experiment.json").read_text())
-    assert settings["demo_monitor"] == "faces"
+    assert settings["demo_monitor"] == "faces" and settings["monitor"] == "geometric"
     specs = experiment_specs({"time": "A-B-G"}, trials=2, seed=0, settings=settings)
     assert [s["demo_monitor"] for s in specs] == ["faces", "faces"]
+    assert [s["config"]["monitor"] for s in specs] == ["geometric", "geometric"]
+    # The loop's monitor reads the demonstrations too unless told otherwise.
+    other = tmp_path / "exp2"
+    run_experiment_command(_parse([*_argv(example, other), "--monitor", "learned"]))
+    settings = json.loads((other / "experiment.json").read_text())
+    assert settings["demo_monitor"] == settings["monitor"] == "learned"
     assert all(s["demos"] == settings["demos"] for s in specs)
 
 

@@ -43,6 +43,7 @@ DEFAULT_TIME_LIMIT_S = 120.0
 # Settings that must not change between a run and its resumption (the results would mix).
 _FIXED = (
     "seed",
+    "monitor",
     "perturb",
     "time_limit",
     "demos",
@@ -97,12 +98,16 @@ def add_experiment_parser(subparsers: Any) -> argparse.ArgumentParser:
         "recordings into DIR/demos.csv)",
     )
     p.add_argument(
-        "--demo-monitor",
+        "--monitor",
         default="geometric",
         choices=list(MONITOR_KINDS),
+        help="the Process Monitor in the loop (default: geometric)",
+    )
+    p.add_argument(
+        "--demo-monitor",
+        choices=list(MONITOR_KINDS),
         help="the monitor that reads the shipped recordings, into DIR/demos.csv (without "
-        "--demos) and into the per-event commands (default: geometric; the loop's monitor "
-        "stays geometric)",
+        "--demos) and into the per-event commands (default: --monitor's)",
     )
     p.add_argument(
         "--task", metavar="TASK.yaml", help="the task model (default: the bundled spindle task)"
@@ -248,8 +253,9 @@ def experiment_specs(
     ``disposition`` (``None`` for ``copy``), ``weights`` (the disposition's with exploration
     off, ``None`` for ``copy``), ``path`` (``copy`` only: the one path it may follow),
     ``planned_path``, ``config`` (the execution's overrides: ``time_limit_s``,
-    ``cost_model``, exploration off), the ``settings`` other than ``seed`` and ``trial_fn``
-    (``demos``, ``task``, ``perturb``, ``time_limit``, ``cost_model``), and ``log_dir``
+    ``cost_model``, ``monitor``, exploration off), the ``settings`` other than ``seed`` and
+    ``trial_fn`` (``demos``, ``demo_monitor``, ``task``, ``perturb``, ``time_limit``,
+    ``cost_model``, ``monitor``), and ``log_dir``
     (trial 0 of each path, under ``log_root``; ``None`` otherwise), and ``replay``
     (``replays`` and a ``log_dir``: the trial also writes a Meshcat replay there).
     """
@@ -274,6 +280,7 @@ def experiment_specs(
                     "config": {
                         "time_limit_s": settings["time_limit"],
                         "cost_model": settings["cost_model"],
+                        "monitor": settings.get("monitor", "geometric"),
                         "exploration": False,
                     },
                     "log_dir": log_dir,
@@ -471,7 +478,8 @@ def run_experiment_command(args: argparse.Namespace) -> str:
 
     task_path = str(Path(args.task or spindle_task_path()).resolve())
     task = load_task(task_path)
-    demo_monitor = getattr(args, "demo_monitor", None) or "geometric"
+    monitor = getattr(args, "monitor", None) or "geometric"
+    demo_monitor = getattr(args, "demo_monitor", None) or monitor
     demos_path = (
         str(Path(args.demos).resolve()) if args.demos else _default_demos(out, demo_monitor)
     )
@@ -488,6 +496,7 @@ def run_experiment_command(args: argparse.Namespace) -> str:
         "perturb": perturb,
         "time_limit": time_limit,
         "demos": demos_path,
+        "monitor": monitor,
         "demo_monitor": demo_monitor,
         "task": task_path,
         "cost_model": CostModel.parse(args.cost_model).value,
