@@ -19,13 +19,20 @@ $(STAMP): pyproject.toml constraints.txt
 
 # The main job on the bundled default: the six demonstrations -> Process Monitor -> database
 # -> each disposition's path -> closed-loop trials on the Scorbot -> the report.
-TRIALS ?= 3
-DEMO   := build/demo
+# MONITOR reads the demonstrations and runs in the loop; COST is the planner's cost model
+# (e.g. make demo MONITOR=learned COST=path-length-mm); other settings go to their own DEMO.
+TRIALS  ?= 3
+MONITOR ?= geometric
+COST    ?= path-length
+DEMO    ?= build/demo$(if $(filter-out geometric,$(MONITOR)),-$(MONITOR))$(if $(filter-out path-length,$(COST)),-$(COST))
 demo: venv
 	@mkdir -p $(DEMO)
-	$(BIN)/hds-pbd learn hds_pbd/data/demonstrations/*.csv --out $(DEMO)/demos.csv
-	$(BIN)/hds-pbd plan $(DEMO)/demos.csv --all-dispositions --plot $(DEMO)/graph_a.png
-	$(BIN)/hds-pbd experiment --trials $(TRIALS) --out $(DEMO) $(ARGS)
+	$(BIN)/hds-pbd learn hds_pbd/data/demonstrations/*.csv --monitor $(MONITOR) \
+		--out $(DEMO)/demos.csv
+	$(BIN)/hds-pbd plan $(DEMO)/demos.csv --all-dispositions --cost-model $(COST) \
+		--plot $(DEMO)/graph_a.png
+	$(BIN)/hds-pbd experiment --trials $(TRIALS) --monitor $(MONITOR) --cost-model $(COST) \
+		--out $(DEMO) $(ARGS)
 	@echo
 	@echo "the report: $(DEMO)/report.md (and report.html)"
 

@@ -111,6 +111,8 @@ def test_the_demonstrations_monitor_reaches_every_trial(example, tmp_path):
     run_experiment_command(_parse([*_argv(example, other), "--monitor", "learned"]))
     settings = json.loads((other / "experiment.json").read_text())
     assert settings["demo_monitor"] == settings["monitor"] == "learned"
+    report = (other / "report.md").read_text()
+    assert "Process Monitor `learned` in the loop, `learned` reading the demonstrations" in report
     assert all(s["demos"] == settings["demos"] for s in specs)
 
 

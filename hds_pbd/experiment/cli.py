@@ -556,7 +556,9 @@ def run_experiment_command(args: argparse.Namespace) -> str:
         f"{trials} trials per path on {where}; trial function `{args.trial_fn}`; "
         f"perturbations `{perturb}` with base seed {seed} (trial k has the same seed on every "
         f"path); time limit {time_limit:g} s; cost model {settings['cost_model']}, "
-        f"exploration off. Demonstrations `{demos_path}`; task `{task_path}`.",
+        f"exploration off; Process Monitor `{settings['monitor']}` in the loop, "
+        f"`{settings['demo_monitor']}` reading the demonstrations. Demonstrations "
+        f"`{demos_path}`; task `{task_path}`.",
     ]
     diagram, why_not = _diagram_svg(logs, out, args.trial_fn)
     if why_not:
