@@ -3,10 +3,12 @@
 import dataclasses
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
+import hds_pbd.execution as execution_module
 from hds_pbd.contact.formations import load_spindle_catalogue
 from hds_pbd.errors import InputError
 from hds_pbd.execution import (
@@ -71,6 +73,14 @@ def test_perturbations_are_seeded_and_within_their_bounds(tmp_path):
     assert draws[0].pose_std[2] == pytest.approx(math.radians(0.5), rel=1e-3)
     assert draws[0].force_std == 0.2
     assert sample_perturbation(None, 5) == Perturbation(seed=5)
+    # The shipped harsher distribution: wider bounds, the same noise.
+    harsh_path = Path(execution_module.__file__).parent / "data" / "perturbations_harsh.yaml"
+    harsh = [sample_perturbation(load_perturbation_distribution(harsh_path), s) for s in range(200)]
+    offsets = np.array([d.support_offset for d in harsh])
+    assert np.all(np.abs(offsets) <= 0.003) and np.abs(offsets).max() > 0.0025
+    springs = np.array([d.spring_scale for d in harsh])
+    assert springs.min() >= 0.6 and springs.max() <= 1.4 and springs.min() < 0.7
+    assert harsh[0].force_std == 0.2
     bad = tmp_path / "p.yaml"
     bad.write_text("spring_scale: {uniform: [1.2, 0.8]}\n")
     with pytest.raises(InputError, match="spring_scale"):
