@@ -19,7 +19,7 @@ pressed on the left support's inner face and slid back and forth along it (±20 
 
 RTF = simulated s / wall s of ``Simulator.AdvanceTo``, best of ``--repeats`` (the variants
 take turns in each repeat); every ratio is against RTF(uncontrolled) of the same run. The
-target (issue 6) is RTF >= 1.0 and a ratio >= 0.60 for the controlled run with block noise.
+target is RTF >= 1.0 and a ratio >= 0.60 for the controlled run with block noise.
 
 Usage: ``python scripts/bench_hybrid_controller.py [--duration 3] [--repeats 2]
 [--period 0.001] [--noise-block 1000]``
