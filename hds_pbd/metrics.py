@@ -9,7 +9,9 @@ Plain functions on label sequences (one label per sample) and event lists, no Dr
   brief visits (which it may show or leave out);
 - :func:`match_events`: each true event paired with the first recognised event into the same
   formation at or after it, within a window; the delays, their median, the missed true events
-  and the spurious recognised ones.
+  and the spurious recognised ones;
+- :func:`ideal_detection_delay`: how soon any detector could tell a known change of a
+  signal from white sensor noise (a lower bound on the delay the monitors can reach).
 """
 
 from __future__ import annotations
@@ -383,3 +385,58 @@ def spurious_events(
 ) -> list[Event]:
     """Recognised events with no true counterpart in the window (see :func:`match_events`)."""
     return list(match_events(true_events, recognised_events, window_s).spurious)
+
+
+def ideal_detection_delay(
+    change: np.ndarray | Sequence[Sequence[float]],
+    sigma: float,
+    z: float,
+    dt: float,
+) -> float | None:
+    """The earliest time after an event at which its signal change stands ``z`` σ out of
+    white noise, for a detector that knows the change exactly.
+
+    With white Gaussian noise of standard deviation ``sigma`` on every component, the best
+    test of "the change has begun at sample 0" against "no change", given the samples
+    0..k, is the matched filter, whose signal-to-noise ratio is
+    ``sqrt(sum_i≤k |change_i|²) / sigma``. The delay returned is ``(k + 1) · dt`` for the
+    first k at which that ratio reaches ``z``. A real monitor knows neither the change's
+    shape nor when it starts, so it can only be later: this is a lower bound on its delay
+    for the same false-alarm rate.
+
+    Parameters
+    ----------
+    change
+        The noise-free signal minus its value before the event, from the event's sample on,
+        shape (n,) or (n, m) (m components, each with noise ``sigma``).
+    sigma
+        Noise standard deviation of one component of one sample (same unit as ``change``);
+        finite and > 0.
+    z
+        Threshold, in standard deviations; finite and > 0.
+    dt
+        Sample period, s; finite and > 0.
+
+    Returns
+    -------
+    float or None
+        Delay, s; ``None`` when the ratio never reaches ``z`` within the samples given.
+
+    Raises
+    ------
+    ValueError
+        On a non-positive or non-finite ``sigma``, ``z`` or ``dt``, or a non-finite change.
+    """
+    for name, value in (("sigma", sigma), ("z", z), ("dt", dt)):
+        if not (math.isfinite(value) and value > 0):
+            raise ValueError(f"{name} must be finite and > 0, got {value!r}")
+    c = np.asarray(change, dtype=float)
+    if c.ndim == 1:
+        c = c[:, None]
+    if c.ndim != 2:
+        raise ValueError(f"change must have shape (n,) or (n, m), got {c.shape}")
+    if not np.all(np.isfinite(c)):
+        raise ValueError("change must be finite")
+    energy = np.cumsum(np.sum(c * c, axis=1))
+    reached = np.flatnonzero(energy >= (z * sigma) ** 2)
+    return None if reached.size == 0 else float((reached[0] + 1) * dt)

@@ -11,6 +11,7 @@ from hds_pbd.metrics import (
     confusion_table,
     detection_delays,
     events,
+    ideal_detection_delay,
     match_events,
     path_agrees,
     spurious_events,
@@ -236,3 +237,65 @@ def test_path_agrees_properties(labels, brief):
     for path in (short, other, state_path(labels[::-1])):
         if path_agrees(labels, times, path, brief_s=brief):
             assert path_agrees(labels, times, path, brief_s=2 * brief + 0.01)
+
+
+# --- ideal_detection_delay -----------------------------------------------------------------
+
+
+def test_ideal_delay_of_a_step_is_hand_computed():
+    # |step| = 0.5 N, sigma 0.2 N, z = 4: (k + 1) 0.25 >= 0.64 first at k + 1 = 3 samples.
+    assert ideal_detection_delay([0.5] * 10, 0.2, 4.0, 1e-3) == pytest.approx(3e-3)
+    # The same step split over two components (0.3, 0.4) carries the same energy.
+    assert ideal_detection_delay([[0.3, 0.4]] * 10, 0.2, 4.0, 1e-3) == pytest.approx(3e-3)
+
+
+def test_ideal_delay_of_a_ramp_is_hand_computed():
+    # 0.02 N per ms: sum_{i<=n} (0.02 i)^2 >= 0.64 <=> sum i^2 >= 1600; 1496 at n = 16, 1785
+    # at n = 17.
+    ramp = 0.02 * np.arange(1, 40)
+    assert ideal_detection_delay(ramp, 0.2, 4.0, 1e-3) == pytest.approx(17e-3)
+
+
+def test_ideal_delay_is_none_when_the_change_never_shows():
+    assert ideal_detection_delay(np.zeros((50, 2)), 0.2, 3.0, 1e-3) is None
+    assert ideal_detection_delay([0.01] * 5, 0.2, 3.0, 1e-3) is None
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [{"sigma": 0.0}, {"sigma": -1.0}, {"z": 0.0}, {"dt": float("nan")}, {"z": float("inf")}],
+)
+def test_ideal_delay_refuses_bad_parameters(kwargs):
+    args = {"sigma": 0.2, "z": 3.0, "dt": 1e-3} | kwargs
+    with pytest.raises(ValueError, match=next(iter(kwargs))):
+        ideal_detection_delay([1.0, 1.0], **args)
+
+
+def test_ideal_delay_refuses_a_non_finite_or_badly_shaped_change():
+    with pytest.raises(ValueError, match="finite"):
+        ideal_detection_delay([1.0, float("nan")], 0.2, 3.0, 1e-3)
+    with pytest.raises(ValueError, match="shape"):
+        ideal_detection_delay(np.ones((2, 2, 2)), 0.2, 3.0, 1e-3)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.lists(st.floats(-5, 5, allow_nan=False), min_size=1, max_size=40),
+    st.floats(0.01, 2.0),
+    st.floats(0.5, 6.0),
+    st.floats(0.1, 10.0),
+)
+def test_ideal_delay_properties(change, sigma, z, scale):
+    delay = ideal_detection_delay(change, sigma, z, 1e-3)
+    # The ratio is scale-free: the change and the noise scaled together give the same delay.
+    scaled = ideal_detection_delay([scale * c for c in change], scale * sigma, z, 1e-3)
+    if delay is None:
+        assert scaled is None or scaled == pytest.approx(len(change) * 1e-3)
+    else:
+        assert scaled is None or abs(scaled - delay) <= 1e-3 + 1e-12
+    # More noise (or a higher threshold) never makes the change show sooner.
+    noisier = ideal_detection_delay(change, 2 * sigma, z, 1e-3)
+    if delay is None:
+        assert noisier is None
+    elif noisier is not None:
+        assert noisier >= delay
