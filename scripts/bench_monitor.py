@@ -18,6 +18,16 @@ Usage::
 
     python scripts/bench_monitor.py [--monitors geometric,faces,learned] [--motions 4] [REC.csv ...]
     python scripts/bench_monitor.py --monitors geometric --compare /tmp/old/monitors.py
+    python scripts/bench_monitor.py --monitors geometric,faces --bound
+
+``--bound`` also records the noise-free sensor readings and prints, per kind of true event,
+how soon an ideal detector could read it: one that knows the change each event makes to
+the noise-free readings, from the event's sample on, and tests it against white noise of
+the benchmark's level (:func:`hds_pbd.metrics.ideal_detection_delay`). That is a lower bound
+on any monitor's delay (at the same false-alarm rate) only where the change begins at the
+truth's event, as at a contact onset (the truth counts the contact from the first 0.05 N).
+Where the truth changes after the signals did (it keeps a primitive while its points are
+within 0.1 mm, after the force has gone), a monitor can be quicker than this "bound".
 """
 
 from __future__ import annotations
@@ -38,17 +48,20 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import TrajectorySource
 
 from hds_pbd.contact.formations import load_spindle_catalogue
+from hds_pbd.contact.labelling import FormationLabeller
 from hds_pbd.contact.monitor_api import run_monitor
 from hds_pbd.contact.monitors import make_monitor
-from hds_pbd.metrics import accuracy, events, match_events
+from hds_pbd.metrics import accuracy, events, ideal_detection_delay, match_events
 from hds_pbd.plant.builders import HAND_INSTANCE, AddSpindleSensors, MakeSpindlePlant
 from hds_pbd.plant.config import load_plant_scenario
 from hds_pbd.plant.dimensions import DIMENSIONS
 from hds_pbd.plant.motions import hand_trajectory, insertion_path
+from hds_pbd.plant.sensors import SupportForceSensor
 from hds_pbd.recording import Recording, load_recording, make_recording
 from hds_pbd.systems.process_monitor import GroundTruthFormation
 
 CATALOGUE = load_spindle_catalogue()
+CATALOGUE_LABELLER = FormationLabeller(CATALOGUE)
 NOISE = {"pose_std": [5e-4, 5e-4, math.radians(0.5), 2e-4], "force_std": 0.2}
 
 
@@ -61,9 +74,12 @@ def simulate(
     seed: int,
     noise: dict,
     true_poses: list | None = None,
+    true_forces: list | None = None,
 ) -> tuple[Recording, float]:
     """One motion as a recording at 1 kHz; returns it and the wall time per sample (s).
-    With ``true_poses`` (a list), each sample's noise-free pose (4,) is appended to it."""
+    With ``true_poses`` (a list), each sample's noise-free pose (4,) is appended to it; with
+    ``true_forces``, each sample's noise-free support forces (4,), N (a second load-cell
+    system without noise, so with the same one-step lag as the noisy one)."""
     held = tilt is None
     start = DIMENSIONS.goal_pose if held else DIMENSIONS.start_pose
     scenario = load_plant_scenario("free_spindle")
@@ -83,6 +99,13 @@ def simulate(
     truth = builder.AddNamedSystem("truth", GroundTruthFormation(plant))
     builder.Connect(pose.GetOutputPort("true_pose"), truth.GetInputPort("true_pose"))
     builder.Connect(plant.get_contact_results_output_port(), truth.GetInputPort("contact_results"))
+    clean = None
+    if true_forces is not None:
+        clean = builder.AddNamedSystem(
+            "true_support_force", SupportForceSensor(plant, 0.0, period=scenario.sensors.period)
+        )
+        port = clean.GetInputPort("reaction_forces")
+        builder.Connect(plant.get_reaction_forces_output_port(), port)
     if not held:
         times, poses = insertion_path(DIMENSIONS, duration=duration, tilt=tilt, squeeze=squeeze)
         src = builder.AddNamedSystem(
@@ -96,7 +119,7 @@ def simulate(
     sim = Simulator(diagram)
     root = sim.get_context()
     sim.Initialize()
-    ctx = {s: s.GetMyContextFromRoot(root) for s in (pose, force, truth)}
+    ctx = {s: s.GetMyContextFromRoot(root) for s in (pose, force, truth, clean) if s is not None}
     n = int(round(duration * 1000))
     t = np.empty(n)
     q = np.empty((n, 4))
@@ -114,6 +137,8 @@ def simulate(
         labels.append(truth.GetOutputPort("formation").Eval(ctx[truth]))
         if true_poses is not None:
             true_poses.append(pose.GetOutputPort("true_pose").Eval(ctx[pose]).copy())
+        if clean is not None:
+            true_forces.append(clean.GetOutputPort("forces").Eval(ctx[clean]).copy())
     rec = make_recording(t, q, f, truth=labels, header={"motion": name, "seed": seed}, source=name)
     return rec, wall / n
 
@@ -175,6 +200,121 @@ def print_per_event(rows: list[tuple[str, dict]]) -> None:
         print(f"  {kind:<30} {len(found):>3} {text:>28} {missed:>6} {early:>5}")
 
 
+#: Thresholds of the ideal detector (``--bound``), in noise standard deviations. At 4, a
+#: one-sided Gaussian test is wrong with probability 3e-5: about once per 37 s of samples
+#: at 1 kHz, one test a sample.
+BOUND_Z = (3.0, 4.0, 5.0)
+#: The delay target the bound is read against, s.
+BOUND_TARGET_S = 0.010
+#: Samples before an event that set the linear trend it is also measured from.
+BOUND_TREND_SAMPLES = 20
+
+
+def force_changes(forces: np.ndarray, k0: int, n: int) -> np.ndarray:
+    """The noise-free support forces' change at an event at sample ``k0``, shape (n,), N:
+    per sample the larger of its distance from the last force before the event and from
+    the straight-line trend of the :data:`BOUND_TREND_SAMPLES` before it (so that the
+    change is never understated, and the bound stays a lower bound)."""
+    after = forces[k0 : k0 + n]
+    if k0 == 0:
+        return np.linalg.norm(after, axis=1)
+    steady = np.linalg.norm(after - forces[k0 - 1], axis=1)
+    before = forces[max(0, k0 - BOUND_TREND_SAMPLES) : k0]
+    if len(before) < 2:
+        return steady
+    x = np.arange(-len(before), 0)
+    slope, offset = np.polyfit(x, before, 1)
+    trend = np.linalg.norm(after - (offset + np.outer(np.arange(len(after)), slope)), axis=1)
+    return np.maximum(steady, trend)
+
+
+def pose_evidence(poses: np.ndarray, k0: int, n: int, changed: set[str]) -> np.ndarray:
+    """How far past the truth's contact threshold the primitives that an event at sample
+    ``k0`` adds or removes are, in the pose sensor's standard deviations of their distance,
+    per sample from ``k0`` on, shape (n,) (root of the sum of squares over the primitives:
+    as if their errors were independent, which overstates the evidence, never understates
+    it)."""
+    geometry = CATALOGUE_LABELLER.geometry
+    rows = [geometry.index[p] for p in sorted(changed)]
+    if not rows:
+        return np.zeros(len(poses[k0 : k0 + n]))
+    d, _ = geometry.distances(poses[k0 : k0 + n])
+    jac = geometry.jacobian(poses[k0], np.array(rows))
+    sigma = np.sqrt((jac * np.asarray(NOISE["pose_std"])) ** 2 @ np.ones(4))
+    past = (d[:, rows] - CATALOGUE_LABELLER.gap) / sigma
+    return np.sqrt(np.sum(past * past, axis=1))
+
+
+def ideal_bounds(rec: Recording, forces: np.ndarray, poses: np.ndarray) -> list[tuple]:
+    """Per true event of ``rec``: its kind; the ideal detector's delays (s, ``None`` when
+    never) at each of :data:`BOUND_Z`, from the load cells alone and from the load cells
+    and the pose sensor (see :func:`pose_evidence`); and the force noise (N) at which the
+    load cells alone would let it read the event within :data:`BOUND_TARGET_S` at z = 4.
+    ``forces`` and ``poses`` are the noise-free readings, shapes (n, 4)."""
+    label = CATALOGUE.by_id
+    sigma = NOISE["force_std"]
+    dt = float(np.median(np.diff(rec.times)))
+    within = int(round(BOUND_TARGET_S / dt))
+    n = int(round(0.5 / dt))
+    out = []
+    for event in events(rec.times, rec.truth):
+        k0 = int(np.searchsorted(rec.times, event.t))
+        change = force_changes(forces, k0, n)
+        source, target = label(event.source), label(event.target)
+        moved = pose_evidence(poses, k0, n, set(source.primitives) ^ set(target.primitives))
+        both = np.sqrt((change / sigma) ** 2 + moved**2)
+        force_only = [ideal_detection_delay(change, sigma, z, dt) for z in BOUND_Z]
+        with_pose = [ideal_detection_delay(both, 1.0, z, dt) for z in BOUND_Z]
+        needed = float(np.sqrt(np.sum(change[:within] ** 2)) / 4.0)
+        out.append((f"{source.label} -> {target.label}", force_only, with_pose, needed))
+    return out
+
+
+def print_bounds(rows: list[tuple], monitor_rows: dict[str, list[tuple[str, dict]]]) -> None:
+    """The ideal detector's delays by kind of true event, beside each monitor's (ms)."""
+
+    def ms(values: list) -> str:
+        found = sorted(v * 1e3 for v in values if v is not None)
+        return f"{np.median(found):.0f}" if found else "-"
+
+    kinds: dict[str, list[tuple]] = {}
+    for kind, force_only, with_pose, needed in rows:
+        kinds.setdefault(kind, []).append((force_only, with_pose, needed))
+    z_head = "/".join(f"{z:g}" for z in BOUND_Z)
+    names = list(monitor_rows)
+    print(
+        "\nideal detector (knows each change exactly), median delay in ms at z = "
+        f"{z_head} σ: from the load cells alone (force noise {NOISE['force_std']} N), and "
+        "from the load cells and the pose sensor; the force noise that would let the load "
+        "cells alone read the event in 10 ms at z = 4; each monitor's median delay"
+    )
+    print(
+        f"  {'true event':<30} {'n':>3} {'load cells':>16} {'+ pose':>16} "
+        f"{'noise for 10 ms':>15} " + " ".join(f"{n:>10}" for n in names)
+    )
+    monitor_delays: dict[str, dict[str, list]] = {n: {} for n in names}
+    for n, mrows in monitor_rows.items():
+        for _, r in mrows:
+            for kind, delay, _ in r["per_event"]:
+                monitor_delays[n].setdefault(kind, []).append(delay)
+
+    def zs(found: list[list]) -> str:
+        return "/".join(f"{ms([d[i] for d in found]):>4}" for i in range(len(BOUND_Z)))
+
+    for kind, found in kinds.items():
+        need = np.median([nd for _, _, nd in found])
+        print(
+            f"  {kind:<30} {len(found):>3} {zs([f for f, _, _ in found]):>16} "
+            f"{zs([p for _, p, _ in found]):>16} {need:>13.3f} N "
+            + " ".join(f"{ms(monitor_delays[n].get(kind, [])):>10}" for n in names)
+        )
+    every = {n: [d for v in monitor_delays[n].values() for d in v] for n in names}
+    print(
+        f"  {'all events':<30} {len(rows):>3} {zs([r[1] for r in rows]):>16} "
+        f"{zs([r[2] for r in rows]):>16} {'':>15} " + " ".join(f"{ms(every[n]):>10}" for n in names)
+    )
+
+
 def load_monitors_module(path: str) -> Callable[..., Any]:
     """``make_monitor`` of another copy of the monitors module (its folder on the path)."""
     file = Path(path).resolve()
@@ -217,6 +357,11 @@ def main(argv: list[str] | None = None) -> int:
         "--compare", metavar="MONITORS.py", help="another copy of the monitors module to time"
     )
     parser.add_argument("--rounds", type=int, default=3, help="alternating rounds (--compare)")
+    parser.add_argument(
+        "--bound",
+        action="store_true",
+        help="also print how soon an ideal detector could read each kind of event",
+    )
     args = parser.parse_args(argv)
     other = load_monitors_module(args.compare) if args.compare else None
     kinds = [k for k in args.monitors.split(",") if k]
@@ -230,14 +375,26 @@ def main(argv: list[str] | None = None) -> int:
     ]
     recs: list[Recording] = []
     plant_cost = []
+    bound_rows: list[tuple] = []
     for i, (tilt, squeeze, duration) in enumerate(variants[: args.motions]):
         name = f"insertion tilt={tilt:+.2f} squeeze={squeeze * 1e3:.0f}mm {duration:.0f}s"
         print(f"simulating {name}", file=sys.stderr)
+        clean: list | None = [] if args.bound else None
+        clean_poses: list | None = [] if args.bound else None
         rec, cost = simulate(
-            name, duration=duration, tilt=tilt, squeeze=squeeze, seed=100 + i, noise=NOISE
+            name,
+            duration=duration,
+            tilt=tilt,
+            squeeze=squeeze,
+            seed=100 + i,
+            noise=NOISE,
+            true_forces=clean,
+            true_poses=clean_poses,
         )
         recs.append(rec)
         plant_cost.append(cost)
+        if clean is not None:
+            bound_rows += ideal_bounds(rec, np.array(clean), np.array(clean_poses))
     print("simulating seated, held still 2 s", file=sys.stderr)
     still, cost = simulate(
         "seated, held still", duration=2.0, tilt=None, squeeze=0.0, seed=99, noise=NOISE
@@ -249,8 +406,11 @@ def main(argv: list[str] | None = None) -> int:
             recs.append(dc.replace(rec, source=Path(path).name))
     base = float(np.mean(plant_cost))
     print(f"\nplant simulation: {base * 1e6:.0f} µs of wall time per 1 ms sample (baseline)")
+    simulated = len(variants[: args.motions])
+    monitor_rows: dict[str, list[tuple[str, dict]]] = {}
     for kind in kinds:
         rows = [(rec.source, score(rec, kind)) for rec in recs]
+        monitor_rows[kind] = rows[:simulated]
         # Held still: the monitor starts in the formation held (as one running since
         # before the hold); started in the task's start (no contact), its acquisition of
         # the seated spindle is one event more.
@@ -292,6 +452,8 @@ def main(argv: list[str] | None = None) -> int:
                 f"{c['other_s'] * 1e6:.1f} (best of {args.rounds} alternating rounds), "
                 f"ratio {c['this_s'] / c['other_s']:.3f}; same formation at every sample: {same}"
             )
+    if args.bound:
+        print_bounds(bound_rows, monitor_rows)
     return 0
 
 

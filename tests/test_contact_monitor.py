@@ -356,3 +356,48 @@ def test_bench_monitor_per_event_delays_and_early_detections():
     assert [k for k, _, _ in rows] == ["no contact -> a-4", "a-4 -> a-4+d-4"]
     assert rows[0][1] == pytest.approx(3e-3) and not rows[0][2]
     assert rows[1][1] is None and rows[1][2]
+
+
+def test_bench_monitor_force_changes_never_understate_the_change():
+    """scripts/bench_monitor.py --bound: the change at an event, from the last force before
+    it and from the trend before it, whichever is larger."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
+    from bench_monitor import force_changes
+
+    # A step of (0.3, 0.4) N on the left support at sample 30, from rest: 0.5 N at once.
+    forces = np.zeros((60, 4))
+    forces[30:, :2] = (0.3, 0.4)
+    assert np.allclose(force_changes(forces, 30, 10), 0.5)
+    # A ramp of 0.01 N a sample that stops at sample 30: from the last force the change is
+    # 0 (the force holds); from the trend it grows by 0.01 N a sample; the larger is taken.
+    ramp = np.zeros((60, 4))
+    ramp[:30, 2] = 0.01 * np.arange(30)
+    ramp[30:, 2] = 0.29
+    assert np.allclose(force_changes(ramp, 30, 5), 0.01 * np.arange(1, 6))
+    # At the first sample there is nothing before: the change is the force itself.
+    assert np.allclose(force_changes(forces[30:], 0, 3), 0.5)
+
+
+def test_bench_monitor_ideal_bound_of_a_hand_made_onset():
+    """The ideal detector's delays for a contact onset made by hand: a 0.5 N step at rest
+    (noise 0.2 N): (k + 1) 6.25 >= z^2 first at 2, 3 and 4 samples for z = 3, 4, 5."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
+    from bench_monitor import ideal_bounds
+
+    from hds_pbd.recording import make_recording
+
+    n, k0 = 80, 40
+    times = np.arange(n) * 1e-3
+    witness = np.array(CAT.by_id(ID["a-4"]).witness)
+    poses = np.repeat(witness[None], n, 0)
+    forces = np.zeros((n, 4))
+    forces[k0:, :2] = (0.5, 0.0)
+    truth = [ID["no contact"]] * k0 + [ID["a-4"]] * (n - k0)
+    rec = make_recording(times, poses, forces, truth=truth)
+    ((kind, force_only, with_pose, needed),) = ideal_bounds(rec, forces, poses)
+    assert kind == "no contact -> a-4"
+    assert force_only == pytest.approx([2e-3, 3e-3, 4e-3])
+    # At the witness a-4 is at distance 0: 0.1 mm short of the threshold, a little evidence.
+    assert all(p <= f for p, f in zip(with_pose, force_only))
+    # 10 samples of 0.5 N read at z = 4: sqrt(10) 0.5 / 4 N of noise.
+    assert needed == pytest.approx(np.sqrt(10) * 0.5 / 4)
