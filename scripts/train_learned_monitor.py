@@ -21,6 +21,28 @@ The shipped ``hds_pbd/data/spindle/learned_monitor.npz`` was made by::
 (the simulations take about 10-20 s of wall each on one core; the training about 35
 minutes on a shared core, most of it the 30 epochs; the re-tuning a few minutes).
 
+The shipped ``hds_pbd/data/spindle/learned_monitor_1khz.npz`` (monitor kind
+``learned-1khz``: the loop's sensors, 1 kHz and 0.2 N) was made from scripted insertions
+(``scripts/simulate_insertions.py``, about 8 s of wall each) by::
+
+    .venv/bin/python scripts/simulate_insertions.py -n 30 --seed0 5000 \
+        --out build/insertions_train
+    .venv/bin/python scripts/simulate_insertions.py -n 30 --seed0 5042 \
+        --out build/insertions_train2
+    .venv/bin/python scripts/simulate_insertions.py -n 12 --seed0 5030 \
+        --out build/insertions_val
+    .venv/bin/python scripts/train_learned_monitor.py --demos build/insertions_train \
+        --demos build/insertions_train2 --validation-demos build/insertions_val \
+        --draws 2 --epochs 30 --tune-neighbours 0 --tune-confirm 3 4 5 \
+        --tune-margin 0.3 0.6 0.8 --tune-sure 0 2 --out build/loop.npz
+    .venv/bin/python scripts/train_learned_monitor.py --validation-demos build/insertions_val \
+        --tune-only build/loop.npz --tune-neighbours 0 --tune-confirm 3 4 5 \
+        --tune-margin 0.3 0.6 0.8 --tune-sure 0 2 --tune-max-delay-ms 10 \
+        --out hds_pbd/data/spindle/learned_monitor_1khz.npz
+
+(about 6 minutes of training; the hysteresis then re-tuned for the loop, where a late
+event costs more than a path that differs: quick first, then the paths).
+
 Trains the multilayer perceptron of :mod:`hds_pbd.contact.learned` on
 
 - synthetic labelled samples spread over every contact formation of the spindle task
@@ -43,7 +65,8 @@ the validation demonstrations from the grid ``--tune-confirm`` x ``--tune-margin
 ``--tune-neighbours`` x ``--tune-sure`` (a ``sure_confirm`` not below ``confirm`` is
 skipped): the setting with the most state paths equal to the truth, then the fewest
 spurious plus missed events, then the shortest median delay, then the highest accuracy
-(one setting: no tuning).
+(one setting: no tuning); with ``--tune-max-delay-ms D``, among the settings whose median
+delay is at most D ms, when any is.
 The weights are written as ``.npz`` (default ``hds_pbd/data/spindle/learned_monitor.npz``)
 and reloaded; the script prints the per-sample accuracy on held-out synthetic samples
 (``--held-out-seed``), the validation figures and, for each ``--held-out`` directory
@@ -170,8 +193,10 @@ def tune(
     neighbours: Sequence[bool],
     sure: Sequence[int] = (0,),
     sure_margins: Sequence[float] = (0.9,),
+    max_delay_ms: float | None = None,
 ) -> tuple[LearnedMonitorConfig, list[tuple[LearnedMonitorConfig, Figures]]]:
-    """The hysteresis setting with the best figures on ``recordings`` (see the module)."""
+    """The hysteresis setting with the best figures on ``recordings`` (see the module),
+    among those whose median delay is at most ``max_delay_ms`` when any is."""
     results = []
     for c in confirms:
         for m in margins:
@@ -192,8 +217,9 @@ def tune(
                             run_monitor(monitor, r.times, r.poses, r.forces) for r in recordings
                         ]
                         results.append((config, score_labels(recordings, labels)))
+    quick = [r for r in results if max_delay_ms is None or r[1].median_delay_ms <= max_delay_ms]
     best = max(
-        results,
+        quick or results,
         key=lambda cf: (
             cf[1].paths_equal,
             -(cf[1].missed + cf[1].spurious),
@@ -247,6 +273,11 @@ def main(argv: list[str] | None = None) -> int:
         "--tune-only",
         metavar="WEIGHTS",
         help="no training: re-tune the hysteresis of these weights on the validation demos",
+    )
+    ap.add_argument(
+        "--tune-max-delay-ms",
+        type=float,
+        help="tune among the settings with at most this median delay (when any has)",
     )
     ap.add_argument("--held-out-seed", type=int, default=1000)
     ap.add_argument("--held-out-poses", type=int, default=20, help="held-out poses per formation")
@@ -341,7 +372,13 @@ def _tune_save_report(
         args.tune_sure,
     )
     if validation and np.prod([len(g) for g in grid]) > 1:
-        best, results = tune(monitor, validation, *grid, sure_margins=args.tune_sure_margin)
+        best, results = tune(
+            monitor,
+            validation,
+            *grid,
+            sure_margins=args.tune_sure_margin,
+            max_delay_ms=args.tune_max_delay_ms,
+        )
         for config, fig in results:
             print(
                 f"  confirm {config.confirm} margin {config.margin:.2f} "
