@@ -16,18 +16,21 @@ they recognise the same formation at every sample.
 
 Usage::
 
-    python scripts/bench_monitor.py [--monitors geometric,faces,learned] [--motions 4] [REC.csv ...]
+    python scripts/bench_monitor.py [--monitors geometric,faces,learned,learned-1khz] [--motions 4] [REC.csv ...]
     python scripts/bench_monitor.py --monitors geometric --compare /tmp/old/monitors.py
     python scripts/bench_monitor.py --monitors geometric,faces --bound
+    python scripts/bench_monitor.py --monitors learned --weights build/other.npz
 
 ``--bound`` also records the noise-free sensor readings and prints, per kind of true event,
 how soon an ideal detector could read it: one that knows the change each event makes to
 the noise-free readings, from the event's sample on, and tests it against white noise of
-the benchmark's level (:func:`hds_pbd.metrics.ideal_detection_delay`). That is a lower bound
-on any monitor's delay (at the same false-alarm rate) only where the change begins at the
-truth's event, as at a contact onset (the truth counts the contact from the first 0.05 N).
-Where the truth changes after the signals did (it keeps a primitive while its points are
-within 0.1 mm, after the force has gone), a monitor can be quicker than this "bound".
+the benchmark's level (:func:`hds_pbd.metrics.ideal_detection_delay`), against the
+signals going on as they were. It bounds a monitor that expects nothing, and only where
+the change begins at the truth's event, as at a contact onset (the truth counts the contact
+from the first 0.05 N). A monitor that expects the event can be quicker: the learned
+monitors, trained on such motions, take the approach seen in the pose as evidence of the
+contact to come. And where the truth changes after the signals did (it keeps a primitive
+while its points are within 0.1 mm, after the force has gone), any monitor can be.
 """
 
 from __future__ import annotations
@@ -143,8 +146,12 @@ def simulate(
     return rec, wall / n
 
 
+#: Constructor options by monitor kind (``--weights`` sets the learned monitor's ``path``).
+MONITOR_OPTIONS: dict[str, dict[str, Any]] = {}
+
+
 def score(rec: Recording, kind: str, start: str | None = None) -> dict:
-    monitor = make_monitor(kind, NOISE)
+    monitor = make_monitor(kind, NOISE, **MONITOR_OPTIONS.get(kind, {}))
     t0 = time.perf_counter()
     labels = run_monitor(monitor, rec.times, rec.poses, rec.forces, start=start)
     per_sample = (time.perf_counter() - t0) / len(rec)
@@ -351,7 +358,7 @@ def compare(recs: list[Recording], kind: str, other: Callable[..., Any], rounds:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("recordings", nargs="*", help="more recordings (with truth) to score")
-    parser.add_argument("--monitors", default="geometric,faces,learned")
+    parser.add_argument("--monitors", default="geometric,faces,learned,learned-1khz")
     parser.add_argument("--motions", type=int, default=4, help="simulated insertions")
     parser.add_argument(
         "--compare", metavar="MONITORS.py", help="another copy of the monitors module to time"
@@ -362,7 +369,10 @@ def main(argv: list[str] | None = None) -> int:
         action="store_true",
         help="also print how soon an ideal detector could read each kind of event",
     )
+    parser.add_argument("--weights", help="the learned monitor's weights (.npz)")
     args = parser.parse_args(argv)
+    if args.weights:
+        MONITOR_OPTIONS["learned"] = {"path": args.weights}
     other = load_monitors_module(args.compare) if args.compare else None
     kinds = [k for k in args.monitors.split(",") if k]
     variants = [

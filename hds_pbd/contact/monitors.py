@@ -895,7 +895,10 @@ def make_monitor(
 ) -> ContactMonitor:
     """A Process Monitor by name: ``"geometric"``, ``"correlated"`` (the geometric one with
     the position test of correlated distances, :data:`CORRELATED`), ``"faces"`` (the
-    geometric one with the end-face test, :data:`FACES`) or ``"learned"``.
+    geometric one with the end-face test, :data:`FACES`), ``"learned"`` (the multilayer
+    perceptron trained on the simulated demonstrations, 200 Hz and 0.05 N) or
+    ``"learned-1khz"`` (the same net trained on scripted insertions at the loop's 1 kHz and
+    0.2 N; see :func:`hds_pbd.contact.learned.weights_1khz_path`).
 
     Parameters
     ----------
@@ -920,6 +923,13 @@ def make_monitor(
         from hds_pbd.contact.learned import load_learned_monitor
 
         return load_learned_monitor(noise=model, **options)
+    if kind == "learned-1khz":
+        from hds_pbd.contact.learned import load_learned_monitor, weights_1khz_path
+
+        options.setdefault("path", weights_1khz_path())
+        monitor = load_learned_monitor(noise=model, **options)
+        monitor.name = kind
+        return monitor
     raise InputError(
         f"unknown monitor (choose {', '.join(MONITOR_KINDS[:-1])} or {MONITOR_KINDS[-1]})",
         field="--monitor",
