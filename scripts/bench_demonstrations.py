@@ -13,19 +13,23 @@ paths equal the ground-truth path (strictly, and with the truth's visits under 2
 out).
 
 Usage: ``python scripts/bench_demonstrations.py [-n 50] [--seed0 1000] [--jobs 2]
-[--out DIR] [--monitors geometric,correlated]``; ``--from DIR`` reports on recordings saved
-earlier with ``--out``.
+[--out DIR] [--monitors geometric,correlated] [--loop-sensors]``; ``--from DIR`` reports on
+recordings saved earlier with ``--out``; ``--loop-sensors`` records at 1 kHz with the loop's
+sensor noise (training data for the ``learned-1khz`` monitor) instead of the
+demonstrations' 200 Hz.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 import time
 from collections import defaultdict
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
+from typing import Any
 
 os.environ.setdefault("DRAKE_ALLOW_NETWORK", "none")
 
@@ -48,22 +52,36 @@ STRATEGIES = tuple(
 """Every valid strategy pair (``delayed`` seats the body directly)."""
 
 
-def _one(job: tuple[str, int]) -> Recording:
-    strategy, seed = job
-    return demonstrate(strategy, seed)
+#: The loop's sensors (``--loop-sensors``): 1 kHz, 0.5 mm, 0.5°, 0.2 mm on δ, 0.2 N.
+LOOP_SENSORS = {
+    "noise": {"pose_std": [5e-4, 5e-4, math.radians(0.5), 2e-4], "force_std": 0.2},
+    "record_period": 1e-3,
+}
+
+
+def _one(job: tuple[str, int, dict[str, Any]]) -> Recording:
+    strategy, seed, sensors = job
+    return demonstrate(strategy, seed, **sensors)
 
 
 def simulate_demonstrations(
-    n: int = 50, *, seed0: int = 1000, jobs: int = 2, verbose: bool = True
+    n: int = 50,
+    *,
+    seed0: int = 1000,
+    jobs: int = 2,
+    verbose: bool = True,
+    sensors: dict[str, Any] | None = None,
 ) -> list[Recording]:
-    """Simulate ``n`` demonstrations (strategies in turn, seeds ``seed0 + i``).
+    """Simulate ``n`` demonstrations (strategies in turn, seeds ``seed0 + i``); ``sensors``
+    are :func:`~hds_pbd.demonstrator.demonstrate`'s ``noise`` and ``record_period``
+    (default: the demonstrations' own, 200 Hz and the free-spindle scenario's noise).
 
     Returns
     -------
     list of Recording
         In order ``i = 0 .. n-1``; each header names its strategy and seed.
     """
-    work = [(STRATEGIES[i % len(STRATEGIES)], seed0 + i) for i in range(n)]
+    work = [(STRATEGIES[i % len(STRATEGIES)], seed0 + i, sensors or {}) for i in range(n)]
     out: list[Recording] = []
     with ProcessPoolExecutor(max_workers=max(1, jobs)) as pool:
         for k, rec in enumerate(pool.map(_one, work)):
@@ -184,6 +202,11 @@ def main() -> None:
         "--monitors", default="geometric", help="monitors to interpret with, comma-separated"
     )
     ap.add_argument("--count", type=int, default=100, help="recordings to interpret, timed")
+    ap.add_argument(
+        "--loop-sensors",
+        action="store_true",
+        help="record at 1 kHz with the loop's noise (0.5 mm, 0.5°, 0.2 N) instead",
+    )
     args = ap.parse_args()
     t0 = time.perf_counter()
     if args.source is not None:
@@ -192,7 +215,8 @@ def main() -> None:
         for name in args.monitors.split(","):
             print(interpretation(recs, name.strip(), args.count))
         return
-    recs = simulate_demonstrations(args.n, seed0=args.seed0, jobs=args.jobs)
+    sensors = LOOP_SENSORS if args.loop_sensors else None
+    recs = simulate_demonstrations(args.n, seed0=args.seed0, jobs=args.jobs, sensors=sensors)
     wall = time.perf_counter() - t0
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)
