@@ -74,3 +74,23 @@ def test_reads_a_held_out_insertion_better_than_the_geometric_monitor() -> None:
     assert match_l.median_delay_s is not None and match_l.median_delay_s < match_g.median_delay_s
     assert len(match_l.missed) <= len(match_g.missed)
     assert len(match_l.spurious) <= len(match_g.spurious)
+
+
+def test_reads_a_held_out_demonstration_at_1khz_better_than_the_geometric_monitor() -> None:
+    """A guided-head demonstration recorded at 1 kHz with the loop's noise, seed 7100 (the
+    weights saw demonstrations of seeds 6000-6051): more accurate than the geometric monitor,
+    with fewer spurious events."""
+    sys.path.insert(0, str(SCRIPTS))
+    from bench_demonstrations import LOOP_SENSORS
+
+    from hds_pbd.demonstrator import demonstrate
+
+    rec = demonstrate("head=guided,body=push-forward", 7100, **LOOP_SENSORS)
+    scores = {}
+    for kind in ("geometric", "learned-1khz"):
+        monitor = make_monitor(kind, LOOP_SENSORS["noise"])
+        labels = run_monitor(monitor, rec.times, rec.poses, rec.forces)
+        match = match_events(events(rec.times, rec.truth), events(rec.times, labels))
+        scores[kind] = (accuracy(rec.truth, labels), len(match.spurious))
+    assert scores["learned-1khz"][0] > scores["geometric"][0]
+    assert scores["learned-1khz"][1] < scores["geometric"][1]
