@@ -16,7 +16,8 @@ they recognise the same formation at every sample.
 
 Usage::
 
-    python scripts/bench_monitor.py [--monitors geometric,faces,learned,learned-1khz] [--motions 4] [REC.csv ...]
+    python scripts/bench_monitor.py [--monitors geometric,faces,learned,learned-1khz]
+        [--motions 4] [REC.csv ...]
     python scripts/bench_monitor.py --monitors geometric --compare /tmp/old/monitors.py
     python scripts/bench_monitor.py --monitors geometric,faces --bound
     python scripts/bench_monitor.py --monitors learned --weights build/other.npz
