@@ -4,7 +4,9 @@ Simulates held-out motions of the free spindle (hydroelastic contact, 1 ms steps
 scripted insertion (hds_pbd.plant.motions) with other tilts, squeezes and speeds, and a
 spindle held seated for 2 s (the monitor started in the seated formation, as one running
 since before the hold, and in the task's start); records the sensors at 1 kHz with the
-given noise (default 0.5 mm, 0.5°, 0.2 mm on δ, 0.2 N) and the ground truth; adds any
+given noise (default 0.5 mm, 0.5°, 0.2 mm on δ, 0.2 N) and the ground truth; two hovers
+(the spindle brought towards its first contact as in the insertion, then held 2 s 0.7 mm
+and 0.15 mm short of it: any event is spurious); adds any
 recordings given on the command line (e.g. the shipped demonstrations); then runs each
 monitor offline and prints per-sample accuracy, event-detection delay (also by kind of
 event, with the missed events that were recognised up to 50 ms early), missed and spurious
@@ -79,12 +81,14 @@ def simulate(
     noise: dict,
     true_poses: list | None = None,
     true_forces: list | None = None,
+    path: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> tuple[Recording, float]:
     """One motion as a recording at 1 kHz; returns it and the wall time per sample (s).
     With ``true_poses`` (a list), each sample's noise-free pose (4,) is appended to it; with
     ``true_forces``, each sample's noise-free support forces (4,), N (a second load-cell
-    system without noise, so with the same one-step lag as the noisy one)."""
-    held = tilt is None
+    system without noise, so with the same one-step lag as the noisy one). ``path``, the
+    hand's commanded (times (n,), poses (n, 3)), replaces the scripted insertion's."""
+    held = tilt is None and path is None
     start = DIMENSIONS.goal_pose if held else DIMENSIONS.start_pose
     scenario = load_plant_scenario("free_spindle")
     scenario = dc.replace(
@@ -111,7 +115,9 @@ def simulate(
         port = clean.GetInputPort("reaction_forces")
         builder.Connect(plant.get_reaction_forces_output_port(), port)
     if not held:
-        times, poses = insertion_path(DIMENSIONS, duration=duration, tilt=tilt, squeeze=squeeze)
+        times, poses = path or insertion_path(
+            DIMENSIONS, duration=duration, tilt=tilt, squeeze=squeeze
+        )
         src = builder.AddNamedSystem(
             "hand", TrajectorySource(hand_trajectory(times, poses), output_derivative_order=1)
         )
@@ -149,6 +155,30 @@ def simulate(
 
 #: Constructor options by monitor kind (``--weights`` sets the learned monitor's ``path``).
 MONITOR_OPTIONS: dict[str, dict[str, Any]] = {}
+
+
+#: Commanded gaps (m) between the left support's corner B and the spindle's edge ab in the
+#: hovers: the spindle brought as the scripted insertion brings it towards its first contact,
+#: then held 2 s that far short of it (the truth counts a contact within 0.1 mm).
+HOVER_GAPS = (0.7e-3, 0.15e-3)
+
+
+def hover_path(gap: float) -> tuple[np.ndarray, np.ndarray]:
+    """The hand's path for a hover: the scripted insertion (tilt -0.25, 10 s) up to 2.8 s,
+    when it is closing on corner B, then 0.5 s to the pose with the same y and yaw where
+    edge ab clears B by ``gap`` (m), held 2 s. Returns times (n,), s, and poses (n, 3)."""
+    times, poses = insertion_path(DIMENSIONS, duration=10.0, tilt=-0.25, squeeze=0.030)
+    keep = times <= 2.8 + 1e-9
+    times, poses = times[keep], poses[keep]
+    geometry = CATALOGUE_LABELLER.geometry
+    row = geometry.index["B-ab"]
+    x0, y, yaw = poses[-1]
+    # At fixed y and yaw the distance is linear in x: two poses give the x of the gap.
+    xs = np.array([x0, x0 - 0.01])
+    d, _ = geometry.distances(np.stack([xs, np.full(2, y), np.full(2, yaw), np.zeros(2)], 1))
+    x = x0 + (gap - d[0, row]) * (xs[1] - x0) / (d[1, row] - d[0, row])
+    hover = np.array([x, y, yaw])
+    return np.r_[times, times[-1] + 0.5, times[-1] + 2.5], np.vstack([poses, hover, hover])
 
 
 def score(rec: Recording, kind: str, start: str | None = None) -> dict:
@@ -411,6 +441,20 @@ def main(argv: list[str] | None = None) -> int:
         "seated, held still", duration=2.0, tilt=None, squeeze=0.0, seed=99, noise=NOISE
     )
     plant_cost.append(cost)
+    hovers = []
+    for k, gap in enumerate(HOVER_GAPS):
+        print(f"simulating a hover {gap * 1e3:.2f} mm short of corner B", file=sys.stderr)
+        path = hover_path(gap)
+        hover, _ = simulate(
+            f"hover {gap * 1e3:.2f} mm",
+            duration=float(path[0][-1]),
+            tilt=None,
+            squeeze=0.0,
+            seed=97 - k,
+            noise=NOISE,
+            path=path,
+        )
+        hovers.append((gap, hover))
     for path in args.recordings:
         rec = load_recording(path)
         if rec.truth is not None:
@@ -454,6 +498,12 @@ def main(argv: list[str] | None = None) -> int:
             f"spurious events {still_score['spurious']} (started in no contact: "
             f"{acquired['spurious']}, accuracy {acquired['accuracy']:.4f}); monitor cost "
             f"per sample = {cost / base:.2f} × the plant's"
+        )
+        print(
+            "hovering 2 s short of corner B (truth: "
+            + ", ".join(f"{len(events(h.times, h.truth))}" for _, h in hovers)
+            + " events): spurious events "
+            + ", ".join(f"{score(h, kind)['spurious']} at {g * 1e3:.2f} mm" for g, h in hovers)
         )
         if other is not None:
             c = compare([*recs, still], kind, other, args.rounds)

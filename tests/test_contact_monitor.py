@@ -401,3 +401,20 @@ def test_bench_monitor_ideal_bound_of_a_hand_made_onset():
     assert all(p <= f for p, f in zip(with_pose, force_only))
     # 10 samples of 0.5 N read at z = 4: sqrt(10) 0.5 / 4 N of noise.
     assert needed == pytest.approx(np.sqrt(10) * 0.5 / 4)
+
+
+def test_bench_monitor_hover_stops_short_of_the_corner():
+    """scripts/bench_monitor.py's hovers: the commanded pose held for the last 2 s leaves
+    edge ab the given gap from corner B, and the ground-truth labeller finds no primitive
+    there."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
+    from bench_monitor import hover_path
+
+    for gap in (0.7e-3, 0.15e-3):
+        times, poses = hover_path(gap)
+        assert times[-1] - times[-2] == pytest.approx(2.0)
+        assert np.allclose(poses[-1], poses[-2])
+        pose = np.r_[poses[-1], 0.0]
+        d, _ = G.distances(pose[None])
+        assert d[0, G.index["B-ab"]] == pytest.approx(gap, abs=1e-9)
+        assert FormationLabeller().primitives(pose) == frozenset()
