@@ -22,7 +22,6 @@ demonstrations' 200 Hz.
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import sys
 import time
@@ -33,6 +32,7 @@ from typing import Any
 
 os.environ.setdefault("DRAKE_ALLOW_NETWORK", "none")
 
+from hds_pbd.contact.monitors import NoiseModel  # noqa: E402
 from hds_pbd.demonstrator import (  # noqa: E402
     BODY_STRATEGIES,
     HEAD_STRATEGIES,
@@ -52,9 +52,10 @@ STRATEGIES = tuple(
 """Every valid strategy pair (``delayed`` seats the body directly)."""
 
 
-#: The loop's sensors (``--loop-sensors``): 1 kHz, 0.5 mm, 0.5°, 0.2 mm on δ, 0.2 N.
+#: The loop's sensors (``--loop-sensors``): 1 kHz and the task's sensor noise, the
+#: monitors' default (0.5 mm, 0.5°, 0.2 mm on δ, 0.2 N).
 LOOP_SENSORS = {
-    "noise": {"pose_std": [5e-4, 5e-4, math.radians(0.5), 2e-4], "force_std": 0.2},
+    "noise": {"pose_std": list(NoiseModel().pose_std), "force_std": NoiseModel().force_std},
     "record_period": 1e-3,
 }
 
