@@ -10,8 +10,8 @@ Plain functions on label sequences (one label per sample) and event lists, no Dr
 - :func:`match_events`: each true event paired with the first recognised event into the same
   formation at or after it, within a window; the delays, their median, the missed true events
   and the spurious recognised ones;
-- :func:`ideal_detection_delay`: how soon any detector could tell a known change of a
-  signal from white sensor noise (a lower bound on the delay the monitors can reach).
+- :func:`ideal_detection_delay`: how soon a detector could tell a known change of a signal
+  from white sensor noise (a lower bound on the delay of a monitor that expects nothing).
 """
 
 from __future__ import annotations
@@ -400,9 +400,11 @@ def ideal_detection_delay(
     test of "the change has begun at sample 0" against "no change", given the samples
     0..k, is the matched filter, whose signal-to-noise ratio is
     ``sqrt(sum_i≤k |change_i|²) / sigma``. The delay returned is ``(k + 1) · dt`` for the
-    first k at which that ratio reaches ``z``. A real monitor knows neither the change's
-    shape nor when it starts, so it can only be later: this is a lower bound on its delay
-    for the same false-alarm rate.
+    first k at which that ratio reaches ``z``. A monitor that tests for the change against
+    the signals going on unchanged, knowing neither its shape nor when it starts, can only
+    be later: for it this is a lower bound on the delay at the same false-alarm rate. One
+    that expects the event from what came before (a learned approach to a contact, say) is
+    not bound by it.
 
     Parameters
     ----------

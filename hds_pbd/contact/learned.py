@@ -66,7 +66,7 @@ FORMAT_VERSION = 2
 """Version of the ``.npz`` weights layout written by :meth:`LearnedMonitor.save`."""
 
 WEIGHTS_NAME = "learned_monitor.npz"
-"""The shipped weights for the demonstrations' sensors (200 Hz, 0.5 mm, 0.5°, 0.05 N)."""
+"""The shipped weights for the demonstrations' sensors (200 Hz; 0.5 mm, 0.11°, 0.05 N)."""
 
 WEIGHTS_1KHZ_NAME = "learned_monitor_1khz.npz"
 """The shipped weights for the loop's sensors (1 kHz, 0.5 mm, 0.5°, 0.2 N)."""

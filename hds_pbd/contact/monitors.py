@@ -897,8 +897,9 @@ def make_monitor(
     the position test of correlated distances, :data:`CORRELATED`), ``"faces"`` (the
     geometric one with the end-face test, :data:`FACES`), ``"learned"`` (the multilayer
     perceptron trained on the simulated demonstrations, 200 Hz and 0.05 N) or
-    ``"learned-1khz"`` (the same net trained on scripted insertions at the loop's 1 kHz and
-    0.2 N; see :func:`hds_pbd.contact.learned.weights_1khz_path`).
+    ``"learned-1khz"`` (the same net trained on scripted insertions and demonstrations
+    recorded at the loop's 1 kHz and 0.2 N; see
+    :func:`hds_pbd.contact.learned.weights_1khz_path`).
 
     Parameters
     ----------
