@@ -258,6 +258,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--force-jitter", type=float, default=0.1, help="extra force noise, N")
     ap.add_argument("--class-balance", type=float, default=0.3, help="power, 0 for none")
     ap.add_argument("--no-context", action="store_true", help="no temporal context features")
+    ap.add_argument(
+        "--context-alpha",
+        type=float,
+        default=1.0,
+        help="temporal context against an exponential average of the samples before, of "
+        "this weight (1: the previous sample)",
+    )
     ap.add_argument("--epochs", type=int, default=30)
     ap.add_argument("--hidden", type=int, nargs="+", default=[192, 128])
     ap.add_argument("--seed", type=int, default=0, help="training data and weights seed")
@@ -314,6 +321,7 @@ def _train(
             poses_per_formation=args.poses_per_formation,
             draws_per_pose=args.draws_per_pose,
             seed=args.seed,
+            context_alpha=args.context_alpha,
         ).reweighted(args.synthetic_weight)
     ]
     if training:
@@ -324,6 +332,7 @@ def _train(
             offset_fraction=args.offset_fraction,
             force_jitter=args.force_jitter,
             seed=args.seed,
+            context_alpha=args.context_alpha,
         )
         counts = Counter(recorded.labels)
         weights = np.array([counts[label] for label in recorded.labels], dtype=float)
@@ -358,6 +367,7 @@ def _train(
         seed=args.seed,
         sources=sources,
         context=not args.no_context,
+        context_alpha=args.context_alpha,
         progress=print,
     )
     print(f"trained in {time.perf_counter() - t1:.1f} s, {monitor.net.n_parameters} parameters")

@@ -18,6 +18,7 @@ from hds_pbd.contact.learned import (
     LabelledSamples,
     LearnedMonitor,
     LearnedMonitorConfig,
+    context_reference,
     default_weights_path,
     load_learned_monitor,
     recording_training_set,
@@ -450,3 +451,48 @@ def test_scripts_run(tmp_path) -> None:
     assert any(line.startswith("learned ") for line in lines)
     assert "learned / geometric" in bench.stdout
     assert any(line.startswith("r.csv ") for line in lines)
+
+
+def test_context_reference_by_hand() -> None:
+    v = np.array([[0.0], [1.0], [2.0], [3.0]])
+    # alpha = 1: the previous sample (the first compared with itself).
+    np.testing.assert_array_equal(context_reference(v, 1.0), [[0.0], [0.0], [1.0], [2.0]])
+    # alpha = 0.5: r1 = 0.5 0 + 0.5 0, r2 = 0.5 0 + 0.5 1, r3 = 0.5 0.5 + 0.5 2.
+    np.testing.assert_allclose(context_reference(v, 0.5), [[0.0], [0.0], [0.5], [1.25]])
+    with pytest.raises(ValueError, match="context_alpha"):
+        recording_training_set([], context_alpha=0.0)
+    with pytest.raises(ValueError, match="context_alpha"):
+        synthetic_training_set(sub_catalogue(("2", "5")), poses_per_formation=1, context_alpha=2)
+
+
+def test_step_keeps_an_exponential_context_and_the_weights_keep_alpha(small, tmp_path) -> None:
+    """With ``context_alpha`` < 1 the state carries the running average that
+    :func:`context_reference` gives for the series, and the weights file keeps alpha."""
+    cat, _, held, monitor = small
+    averaged = LearnedMonitor(
+        monitor.net, monitor.ids, cat, monitor.noise, monitor.config, context_alpha=0.25
+    )
+    q, f = held.poses[:6], held.forces[:6]
+    reference = context_reference(np.hstack([q, f]), 0.25)
+    state = averaged.initial_state()
+    for k in range(6):
+        if k:
+            np.testing.assert_allclose(state.filtered, reference[k], rtol=0, atol=1e-12)
+        state = averaged.step(state, 0.001 * k, q[k], f[k])
+    path = tmp_path / "a.npz"
+    averaged.save(path)
+    assert load_learned_monitor(path=path, catalogue=cat).context_alpha == 0.25
+    # Weights saved before alpha existed (the shipped ones) read as the previous sample.
+    assert load_learned_monitor().context_alpha == 1.0
+
+
+def test_synthetic_context_noise_is_the_averages() -> None:
+    cat = sub_catalogue(("2", "5", "7"))
+    full = synthetic_training_set(cat, poses_per_formation=40, draws_per_pose=4, seed=2)
+    averaged = synthetic_training_set(
+        cat, poses_per_formation=40, draws_per_pose=4, seed=2, context_alpha=0.05
+    )
+    ratio = np.std(averaged.previous_poses - averaged.true_poses) / np.std(
+        full.previous_poses - full.true_poses
+    )
+    assert ratio == pytest.approx(np.sqrt(0.05 / 1.95), rel=0.1)

@@ -10,7 +10,9 @@ module is that monitor in plain numpy:
   the edge (both clipped, in position standard deviations; both linear in 24 features of
   the pose, so one product gives them); for each support the force components in the
   sensor's and in the spindle's frame, direction and magnitude; the pose; and, as temporal
-  context, the change of the pose and of the forces since the previous sample.
+  context, the change of the pose and of the forces since the previous sample (or, with
+  ``context_alpha`` < 1, from an exponential average of the samples before:
+  :func:`context_reference`).
 - **Net** (:class:`MLP`): ReLU hidden layers, softmax over the catalogue's formation ids,
   trained with Adam on minibatches (:func:`train_mlp`, optionally weighted per sample),
   seeded and deterministic; one sample costs one product per layer
@@ -646,6 +648,7 @@ def synthetic_training_set(
     seed: int = 0,
     jitter: Sequence[float] = (0.006, 0.006, 0.08, 0.004),
     overlap: tuple[float, float] = (0.0, 1e-3),
+    context_alpha: float = 1.0,
 ) -> LabelledSamples:
     """Labelled synthetic samples spread over every formation, with sensor noise.
 
@@ -681,7 +684,11 @@ def synthetic_training_set(
         Standard deviations of the random walk (x m, y m, θ rad, δ m).
     overlap
         Range of each contact's overlap, m (uniform); ``(0, 0)`` keeps exact contact.
+    context_alpha
+        The temporal context's reference (see :func:`context_reference`): for a spindle
+        held still, the true sample plus ``sqrt(alpha / (2 - alpha))`` of the noise.
     """
+    context_scale = math.sqrt(_check_alpha(context_alpha) / (2.0 - context_alpha))
     cat = catalogue or load_spindle_catalogue()
     g = geometry or TaskGeometry()
     model = noise or NoiseModel()
@@ -730,12 +737,45 @@ def synthetic_training_set(
     sensed_q = q_true + rng.normal(0.0, model.pose_std, size=q_true.shape)
     sensed_f = f_true + rng.normal(0.0, model.force_std, size=f_true.shape)
     # The spindle held still: the previous sample is another noise draw of the same one.
-    prev_q = q_true + rng.normal(0.0, model.pose_std, size=q_true.shape)
-    prev_f = f_true + rng.normal(0.0, model.force_std, size=f_true.shape)
+    prev_q = q_true + context_scale * rng.normal(0.0, model.pose_std, size=q_true.shape)
+    prev_f = f_true + context_scale * rng.normal(0.0, model.force_std, size=f_true.shape)
     return LabelledSamples(sensed_q, sensed_f, tuple(labels), q_true, f_true, prev_q, prev_f)
 
 
 _TRUE_POSE_COLUMNS = ("truth_x", "truth_y", "truth_theta", "truth_delta")
+
+
+def context_reference(values: np.ndarray, alpha: float = 1.0) -> np.ndarray:
+    """What each sample of a series is compared with in the temporal context, shape (n, m).
+
+    ``r_0 = v_0`` and ``r_k = (1 - alpha) r_(k-1) + alpha v_(k-1)``: with ``alpha = 1`` the
+    previous sample (the default), with less an exponential average of the samples before,
+    whose noise is ``sqrt(alpha / (2 - alpha))`` of one sample's.
+
+    Parameters
+    ----------
+    values
+        The series, shape (n, m).
+    alpha
+        Weight of the latest sample, in (0, 1].
+    """
+    v = np.asarray(values, dtype=float)
+    if alpha == 1.0 or len(v) == 0:
+        return np.concatenate([v[:1], v[:-1]])
+    out = np.empty_like(v)
+    r = v[0].copy()
+    out[0] = r
+    for k in range(1, len(v)):
+        r = (1.0 - alpha) * r + alpha * v[k - 1]
+        out[k] = r
+    return out
+
+
+def _check_alpha(alpha: float) -> float:
+    alpha = float(alpha)
+    if not (0.0 < alpha <= 1.0):
+        raise ValueError(f"context_alpha must be in (0, 1], got {alpha!r}")
+    return alpha
 
 
 def recording_training_set(
@@ -746,6 +786,7 @@ def recording_training_set(
     offset_fraction: float = 0.5,
     force_jitter: float = 0.0,
     seed: int = 0,
+    context_alpha: float = 1.0,
 ) -> LabelledSamples:
     """Labelled samples from recorded demonstrations with a ``truth`` column.
 
@@ -774,12 +815,15 @@ def recording_training_set(
         Extra force noise of augmented copies, N (>= 0).
     seed
         Random seed; the set is deterministic for given recordings and seed.
+    context_alpha
+        The temporal context's reference, in (0, 1] (see :func:`context_reference`).
 
     Raises
     ------
     InputError
         Naming a recording without a ``truth`` column.
     """
+    alpha = _check_alpha(context_alpha)
     rng = np.random.default_rng(seed)
     parts = []
     for rec in recordings:
@@ -803,8 +847,8 @@ def recording_training_set(
                 if offset > 0.0 and rng.random() < offset_fraction:
                     q = q.copy()
                     q[:, :2] += rng.uniform(-offset, offset, 2)
-            qp = np.concatenate([q[:1], q[:-1]])
-            fp = np.concatenate([f[:1], f[:-1]])
+            qp = context_reference(q, alpha)
+            fp = context_reference(f, alpha)
             parts.append(LabelledSamples(q, f, tuple(rec.truth), true_q, forces, qp, fp))
     return LabelledSamples.concatenate(parts)
 
@@ -885,8 +929,10 @@ class LearnedMonitor:
         sources: Sequence[str] = (),
         feature_noise: NoiseModel | None = None,
         context: bool = True,
+        context_alpha: float = 1.0,
     ) -> None:
         self.net = net
+        self.context_alpha = _check_alpha(context_alpha)
         self.sources = tuple(str(s) for s in sources)
         self.ids = tuple(str(i) for i in ids)
         self.catalogue = catalogue or load_spindle_catalogue()
@@ -920,6 +966,7 @@ class LearnedMonitor:
         ids: Sequence[str] | None = None,
         sources: Sequence[str] = (),
         context: bool = True,
+        context_alpha: float = 1.0,
         **train_options: object,
     ) -> LearnedMonitor:
         """Train a monitor on labelled samples (synthetic, recorded, or both concatenated).
@@ -935,6 +982,9 @@ class LearnedMonitor:
             What the samples came from, kept with the monitor (see :attr:`sources`).
         context
             Give the net the temporal context (see :class:`FeatureMap`).
+        context_alpha
+            What the context compares each sample with (see :func:`context_reference`); the
+            samples' ``previous_poses`` and ``previous_forces`` must have been made with it.
         train_options
             Passed to :func:`train_mlp` (``hidden``, ``epochs``, ``seed``, ...).
 
@@ -957,7 +1007,17 @@ class LearnedMonitor:
         y = np.array([index[label] for label in samples.labels], dtype=int)
         train_options.setdefault("sample_weight", samples.weights)
         net = train_mlp(x, y, len(out_ids), **train_options)  # type: ignore[arg-type]
-        return cls(net, out_ids, cat, model, config, g, sources, context=context)
+        return cls(
+            net,
+            out_ids,
+            cat,
+            model,
+            config,
+            g,
+            sources,
+            context=context,
+            context_alpha=context_alpha,
+        )
 
     def initial_state(self) -> MonitorState:
         """Start in the task's start formation (no contact)."""
@@ -990,8 +1050,9 @@ class LearnedMonitor:
         f = np.asarray(forces, dtype=float).reshape(-1, 4)
         if not series:
             return self.features.transform(q, f)
+        alpha = self.context_alpha
         return self.features.transform(
-            q, f, np.concatenate([q[:1], q[:-1]]), np.concatenate([f[:1], f[:-1]])
+            q, f, context_reference(q, alpha), context_reference(f, alpha)
         )
 
     def best(self, pose: np.ndarray, forces: np.ndarray) -> str:
@@ -1063,13 +1124,17 @@ class LearnedMonitor:
     ) -> MonitorState:
         """One sample; see :class:`~hds_pbd.contact.monitor_api.ContactMonitor`.
 
-        ``state.filtered`` keeps the sample's pose and forces (8 values) for the next
-        sample's temporal context; ``state.evidence`` counts the candidate's consecutive
+        ``state.filtered`` keeps the next sample's temporal context reference (8 values: the
+        sample's pose and forces, or their exponential average, see
+        :func:`context_reference`); ``state.evidence`` counts the candidate's consecutive
         sure wins (see :class:`LearnedMonitorConfig`).
         """
         current = state.current
         best, gap = self.vote(current, pose, forces, state.filtered)
         sample = (*(float(v) for v in pose), *(float(v) for v in forces))
+        alpha = self.context_alpha
+        if alpha != 1.0 and len(state.filtered) == 8:
+            sample = tuple((1.0 - alpha) * r + alpha * v for r, v in zip(state.filtered, sample))
         if best == current:
             return MonitorState(current, "", 0, state.since, sample, t)
         config = self.config
@@ -1092,7 +1157,8 @@ class LearnedMonitor:
         text), ``n_layers``, ``w0, b0, w1, b1, ...`` (float32 layer weights and biases),
         ``mean`` and ``scale`` (input standardisation), ``pose_std`` (4,) and ``force_std``
         (the noise it was trained for: m, m, rad, m; N), ``context`` (whether the
-        features hold the temporal context), ``confirm``, ``margin``, ``neighbours_only``,
+        features hold the temporal context), ``context_alpha`` (its reference, see
+        :func:`context_reference`), ``confirm``, ``margin``, ``neighbours_only``,
         ``sure_confirm``, ``sure_margin`` and ``sources`` (text).
         """
         arrays: dict[str, np.ndarray] = {
@@ -1109,6 +1175,7 @@ class LearnedMonitor:
             "sure_confirm": np.array(int(self.config.sure_confirm)),
             "sure_margin": np.array(float(self.config.sure_margin)),
             "context": np.array(bool(self.features.context)),
+            "context_alpha": np.array(float(self.context_alpha)),
             "sources": np.array(self.sources, dtype=str),
         }
         for k, (w, b) in enumerate(zip(self.net.weights, self.net.biases)):
@@ -1120,8 +1187,9 @@ class LearnedMonitor:
 
 def _read_weights(
     path: Path,
-) -> tuple[MLP, tuple[str, ...], NoiseModel, LearnedMonitorConfig, tuple[str, ...], bool]:
-    """Net, ids, training noise, hysteresis tuning, sources and context from a weights file.
+) -> tuple[MLP, tuple[str, ...], NoiseModel, LearnedMonitorConfig, tuple[str, ...], bool, float]:
+    """Net, ids, training noise, hysteresis tuning, sources, context and its reference's
+    ``context_alpha`` (1 where the file has none) from a weights file.
 
     Errors name the file.
     """
@@ -1150,6 +1218,7 @@ def _read_weights(
             margin = float(data["margin"]) if "margin" in data else 0.0
             neighbours_only = bool(data["neighbours_only"]) if "neighbours_only" in data else False
             context = bool(data["context"]) if "context" in data else False
+            alpha = float(data["context_alpha"]) if "context_alpha" in data else 1.0
             sure_confirm = int(data["sure_confirm"]) if "sure_confirm" in data else 0
             sure_margin = float(data["sure_margin"]) if "sure_margin" in data else 0.9
             sources = tuple(str(s) for s in data["sources"]) if "sources" in data else ()
@@ -1173,6 +1242,7 @@ def _read_weights(
         and math.isfinite(margin)
         and sure_confirm >= 0
         and math.isfinite(sure_margin)
+        and 0.0 < alpha <= 1.0
     )
     if not shapes_ok:
         raise InputError(
@@ -1191,6 +1261,7 @@ def _read_weights(
         ),
         sources,
         context,
+        alpha,
     )
 
 
@@ -1239,7 +1310,7 @@ def load_learned_monitor(
         feature map.
     """
     p = Path(path) if path is not None else default_weights_path()
-    net, ids, trained_noise, saved, sources, context = _read_weights(p)
+    net, ids, trained_noise, saved, sources, context, alpha = _read_weights(p)
     cat = catalogue or load_spindle_catalogue()
     g = geometry or TaskGeometry()
     known = {f.id for f in cat.formations}
@@ -1275,4 +1346,5 @@ def load_learned_monitor(
         sources,
         feature_noise=feature_noise,
         context=context,
+        context_alpha=alpha,
     )
