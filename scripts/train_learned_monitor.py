@@ -41,9 +41,10 @@ The shipped ``hds_pbd/data/spindle/learned_monitor_1khz.npz`` (monitor kind
         --validation-demos build/insertions_val --validation-demos build/demos1k_val \
         --draws 2 --epochs 30 --tune-neighbours 0 --tune-confirm 3 4 5 \
         --tune-margin 0.3 0.6 0.8 --tune-sure 0 2 --tune-max-delay-ms 10 \
-        --out hds_pbd/data/spindle/learned_monitor_1khz.npz
+        --context-alpha 0.05 --out hds_pbd/data/spindle/learned_monitor_1khz.npz
 
-(about 10 minutes of training; the hysteresis tuned for the loop, where a late event costs
+(about 12 minutes of training; the temporal context against the average of about the
+last 20 ms; the hysteresis tuned for the loop, where a late event costs
 more than a path that differs: quick first, then the paths).
 
 Trains the multilayer perceptron of :mod:`hds_pbd.contact.learned` on
