@@ -30,3 +30,10 @@ quick:
   time_limit_s: 20.0
   goal_hold_s: 0.5
   stuck_s: 8.0
+
+# The loop as seed 001 describes it: the planner replans from every recognised event, and
+# nothing else recovers a run (no restarts, no support localiser). The default's restarts
+# and localiser are this project's additions; this scenario measures what they change.
+paper:
+  restart_s: .inf
+  localise: false

@@ -191,3 +191,22 @@ def test_no_copy_leaves_the_baseline_out(example, tmp_path):
     assert sorted(set(results["path_name"])) == ["effort", "time"]
     assert not (out / "replays").exists()
     assert "Meshcat replay" not in (out / "report.md").read_text()
+
+
+def test_the_execution_scenario_reaches_every_trial_and_is_checked(example, tmp_path):
+    from hds_pbd.experiment.cli import experiment_specs
+
+    out = tmp_path / "exp"
+    with pytest.raises(InputError, match=r"--scenario = 'nope': no scenario 'nope' \(known:"):
+        run_experiment_command(_parse([*_argv(example, out), "--scenario", "nope"]))
+    assert not (out / "results.csv").exists()
+    run_experiment_command(_parse([*_argv(example, out), "--scenario", "paper"]))
+    settings = json.loads((out / "experiment.json").read_text())
+    assert settings["scenario"] == "paper"
+    assert "execution scenario `paper`" in (out / "report.md").read_text()
+    specs = experiment_specs({"time": "A-B-G"}, trials=2, seed=0, settings=settings)
+    assert [s["scenario"] for s in specs] == ["paper", "paper"]
+    with pytest.raises(InputError, match="--scenario = 'default': .* scenario = 'paper'"):
+        run_experiment_command(_parse([*_argv(example, out)]))
+    # Without --scenario the trials run the default one.
+    assert _parse(_argv(example, out)).scenario == "default"

@@ -43,6 +43,7 @@ DEFAULT_TIME_LIMIT_S = 120.0
 # Settings that must not change between a run and its resumption (the results would mix).
 _FIXED = (
     "seed",
+    "scenario",
     "monitor",
     "perturb",
     "time_limit",
@@ -96,6 +97,14 @@ def add_experiment_parser(subparsers: Any) -> argparse.ArgumentParser:
         metavar="DEMOS.csv",
         help="demonstrations the trials plan from (default: learned from the shipped "
         "recordings into DIR/demos.csv)",
+    )
+    p.add_argument(
+        "--scenario",
+        default="default",
+        metavar="NAME",
+        help="the execution scenario in diagrams/execution.yaml the trials run with "
+        "(default: default; paper: no restarts and no support localiser, the loop of "
+        "seed 001)",
     )
     p.add_argument(
         "--monitor",
@@ -255,7 +264,8 @@ def experiment_specs(
     ``planned_path``, ``config`` (the execution's overrides: ``time_limit_s``,
     ``cost_model``, ``monitor``, exploration off), the ``settings`` other than ``seed`` and
     ``trial_fn`` (``demos``, ``demo_monitor``, ``task``, ``perturb``, ``time_limit``,
-    ``cost_model``, ``monitor``), and ``log_dir``
+    ``cost_model``, ``monitor`` and ``scenario``, the execution scenario the overrides
+    apply to), and ``log_dir``
     (trial 0 of each path, under ``log_root``; ``None`` otherwise), and ``replay``
     (``replays`` and a ``log_dir``: the trial also writes a Meshcat replay there).
     """
@@ -344,6 +354,18 @@ def _dispositions(text: str) -> list[str]:
     if len(set(names)) != len(names):
         raise InputError("a disposition is named twice", field="--dispositions", value=text)
     return names
+
+
+def _check_scenario(name: str) -> None:
+    """Refuse an execution scenario the bundled ``diagrams/execution.yaml`` lacks."""
+    from hds_pbd.execution import load_execution_config
+
+    try:
+        load_execution_config(name)
+    except InputError as e:
+        if e.field is not None:  # the scenario exists and has a bad field: say which
+            raise
+        raise InputError(e.message, e.source, field="--scenario", value=name) from None
 
 
 def _default_demos(out: Path, monitor: str = "geometric") -> str:
@@ -464,6 +486,8 @@ def run_experiment_command(args: argparse.Namespace) -> str:
     workers = None if args.workers is None else _int(args.workers, "--workers", 0)
     seed = _int(args.seed, "--seed", 0)
     time_limit = _positive(args.time_limit, "--time-limit")
+    scenario = getattr(args, "scenario", None) or "default"
+    _check_scenario(scenario)
     names = _dispositions(args.dispositions)
     perturb = args.perturb
     if perturb != "default":
@@ -493,6 +517,7 @@ def run_experiment_command(args: argparse.Namespace) -> str:
     )
     settings = {
         "seed": seed,
+        "scenario": scenario,
         "perturb": perturb,
         "time_limit": time_limit,
         "demos": demos_path,
@@ -555,7 +580,8 @@ def run_experiment_command(args: argparse.Namespace) -> str:
     notes = [
         f"{trials} trials per path on {where}; trial function `{args.trial_fn}`; "
         f"perturbations `{perturb}` with base seed {seed} (trial k has the same seed on every "
-        f"path); time limit {time_limit:g} s; cost model {settings['cost_model']}, "
+        f"path); execution scenario `{scenario}`; time limit {time_limit:g} s; cost model "
+        f"{settings['cost_model']}, "
         f"exploration off; Process Monitor `{settings['monitor']}` in the loop, "
         f"`{settings['demo_monitor']}` reading the demonstrations. Demonstrations "
         f"`{demos_path}`; task `{task_path}`.",
