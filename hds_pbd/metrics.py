@@ -7,6 +7,8 @@ Plain functions on label sequences (one label per sample) and event lists, no Dr
 - :func:`state_path` and :func:`events`: the visits and the changes of a sequence;
 - :func:`path_agrees`: whether a recognised state path is the truth's, up to the truth's
   brief visits (which it may show or leave out);
+- :func:`path_differences`: the truth's visits a recognised state path leaves out (with how
+  long each lasted) and the visits it shows that the truth does not have;
 - :func:`match_events`: each true event paired with the first recognised event into the same
   formation at or after it, within a window; the delays, their median, the missed true events
   and the spurious recognised ones;
@@ -228,6 +230,83 @@ def path_agrees(
         if not reachable:
             return False
     return len(path) in reachable
+
+
+class PathDifferences(NamedTuple):
+    """How a recognised state path differs from the truth's (see :func:`path_differences`).
+
+    ``missed``: ``(label, duration_s)`` of each of the truth's visits the path leaves out,
+    in order, the duration from its first sample to the next visit's first (s; the last
+    visit's to its own last sample). ``extra``: each visit of the path the truth's path
+    does not have, in order.
+    """
+
+    missed: list[tuple[Any, float]]
+    extra: list[Any]
+
+
+def path_differences(
+    truth: Sequence[Any], times: Sequence[float] | np.ndarray, path: Sequence[Any]
+) -> PathDifferences:
+    """The truth's visits a recognised state path misses, and the visits it adds.
+
+    The two state paths (consecutive repeats merged) are aligned on a longest common
+    subsequence of visits; among those alignments, the one that leaves out the truth's
+    shortest visits (least missed time). What only the truth has is missed, what only
+    ``path`` has is extra. Both are empty exactly when ``path`` is the truth's state path.
+
+    Parameters
+    ----------
+    truth
+        The ground-truth label of each sample.
+    times
+        Sample times, s, one per label, increasing.
+    path
+        The recognised state path (consecutive repeats are merged).
+
+    Raises
+    ------
+    ValueError
+        When ``times`` is not of the truth's length.
+    """
+    if len(times) != len(truth):
+        raise ValueError(f"{len(times)} times for {len(truth)} truth labels")
+    t = np.asarray(times, dtype=float)
+    starts = [k for k in range(len(truth)) if k == 0 or truth[k] != truth[k - 1]]
+    labels = [truth[k] for k in starts]
+    ends = [*starts[1:], len(truth) - 1]
+    durations = [float(t[e] - t[s]) for s, e in zip(starts, ends)]
+    path = state_path(path)
+    n, m = len(labels), len(path)
+    # cost[i][j]: (visits unmatched, missed time) aligning labels[i:] with path[j:].
+    cost = [[(0, 0.0)] * (m + 1) for _ in range(n + 1)]
+    for i in range(n, -1, -1):
+        for j in range(m, -1, -1):
+            if i == n and j == m:
+                continue
+            options = []
+            if i < n:  # the truth's visit i missed
+                c, d = cost[i + 1][j]
+                options.append((c + 1, d + durations[i]))
+            if j < m:  # the path's visit j extra
+                c, d = cost[i][j + 1]
+                options.append((c + 1, d))
+            if i < n and j < m and labels[i] == path[j]:
+                options.append(cost[i + 1][j + 1])
+            cost[i][j] = min(options)
+    missed: list[tuple[Any, float]] = []
+    extra: list[Any] = []
+    i = j = 0
+    while i < n or j < m:
+        if i < n and j < m and labels[i] == path[j] and cost[i][j] == cost[i + 1][j + 1]:
+            i, j = i + 1, j + 1
+        elif i < n and cost[i][j] == (cost[i + 1][j][0] + 1, cost[i + 1][j][1] + durations[i]):
+            missed.append((labels[i], durations[i]))
+            i += 1
+        else:
+            extra.append(path[j])
+            j += 1
+    return PathDifferences(missed, extra)
 
 
 def events(times: Sequence[float] | np.ndarray, labels: Sequence[Any]) -> list[Event]:

@@ -40,7 +40,7 @@ from hds_pbd.demonstrator import (  # noqa: E402
     parse_strategy,
     truth_signature,
 )
-from hds_pbd.metrics import path_agrees, state_path  # noqa: E402
+from hds_pbd.metrics import path_agrees, path_differences, state_path  # noqa: E402
 from hds_pbd.recording import Recording, load_recording, save_recording  # noqa: E402
 
 STRATEGIES = tuple(
@@ -173,6 +173,10 @@ def interpretation(recordings: list[Recording], monitor: str, count: int = 100) 
         ms: sum(path_agrees(r.truth, r.times, p, brief_s=ms / 1e3) for r, p in scored)
         for ms in BRIEF_MS
     }
+    # How the paths that differ differ: only visits of the truth missed, or visits added.
+    differ = [path_differences(r.truth, r.times, p) for r, p in scored if p != truth_path(r)]
+    only_missed = [d for d in differ if not d.extra]
+    left_out = sorted(s for d in only_missed for _, s in d.missed) or [0.0]
     right = total = 0
     for rec, _ in scored:
         labels = run_monitor(monitor_for(rec), rec.times, rec.poses, rec.forces)
@@ -186,7 +190,16 @@ def interpretation(recordings: list[Recording], monitor: str, count: int = 100) 
         f"({brief}/{len(scored)} with the truth's visits under 25 ms left out; with "
         "its visits under T optional, shown or not: "
         + ", ".join(f"{n}/{len(scored)} at T = {ms} ms" for ms, n in optional.items())
-        + ")"
+        + f"); of the {len(differ)} that differ, {len(only_missed)} only leave out visits of "
+        "the truth"
+        + (
+            f" ({sum(len(d.missed) for d in only_missed)} visits, median "
+            f"{1e3 * left_out[len(left_out) // 2]:.0f} ms, longest {1e3 * left_out[-1]:.0f} ms)"
+            if only_missed
+            else ""
+        )
+        + f" and {len(differ) - len(only_missed)} show a visit the truth has not "
+        f"({sum(len(d.extra) for d in differ)} such visits)"
     )
 
 

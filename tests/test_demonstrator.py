@@ -335,6 +335,8 @@ def test_scripts_report_and_relabel_saved_recordings(tmp_path):
     assert "head=guided,body=push-forward" in text and "success 1/1" in text
     assert "head=delayed,body=direct-body" in text
     assert "all: success 2/2" in text
+    # How the geometric monitor's paths differ from the truth's: it adds visits to both.
+    assert "of the 2 that differ, 0 only leave out visits of the truth and 2 show" in text
 
     copy = tmp_path / "set"
     shutil.copytree(src, copy)

@@ -14,6 +14,7 @@ from hds_pbd.metrics import (
     ideal_detection_delay,
     match_events,
     path_agrees,
+    path_differences,
     spurious_events,
     state_path,
 )
@@ -237,6 +238,44 @@ def test_path_agrees_properties(labels, brief):
     for path in (short, other, state_path(labels[::-1])):
         if path_agrees(labels, times, path, brief_s=brief):
             assert path_agrees(labels, times, path, brief_s=2 * brief + 0.01)
+
+
+def test_path_differences_by_hand():
+    # A 40 ms, B 20 ms, A 30 ms, C 40 ms, D the last (its own 0 ms: one sample).
+    labels = list("AAAABBAAACCCCD")
+    times = np.arange(len(labels)) * 0.01
+    assert path_differences(labels, times, list("ABACD")) == ([], [])
+    missed, extra = path_differences(labels, times, list("ACD"))
+    assert [m[0] for m in missed] == ["B", "A"] and extra == []
+    assert [m[1] for m in missed] == pytest.approx([0.02, 0.03])
+    missed, extra = path_differences(labels, times, list("AXBACCD"))  # repeats merged
+    assert missed == [] and extra == ["X"]
+    missed, extra = path_differences(labels, times, list("ABAE"))  # C and D read as E
+    assert [m[0] for m in missed] == ["C", "D"] and extra == ["E"]
+    assert missed[1][1] == 0.0
+    assert path_differences([], [], []) == ([], [])
+    with pytest.raises(ValueError, match="13 times for 14"):
+        path_differences(labels, times[:-1], list("ACD"))
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    labels=st.lists(st.sampled_from("ABC"), min_size=1, max_size=30),
+    path=st.lists(st.sampled_from("ABCD"), max_size=12),
+)
+def test_path_differences_properties(labels, path):
+    times = np.arange(len(labels)) * 0.005
+    missed, extra = path_differences(labels, times, path)
+    # Nothing differs exactly when the paths are equal; the aligned parts add up.
+    assert (not missed and not extra) == (state_path(path) == state_path(labels))
+    common = len(state_path(labels)) - len(missed)
+    assert common == len(state_path(path)) - len(extra) >= 0
+    # Durations are the visits' own: none negative, together at most the recording's.
+    assert all(d >= 0 for _, d in missed) and sum(d for _, d in missed) <= times[-1] + 1e-12
+    # A path made of the truth's visits, some left out, misses those and adds nothing.
+    kept = state_path(labels)[::2]
+    if state_path(kept) == kept:
+        assert path_differences(labels, times, kept).extra == []
 
 
 # --- ideal_detection_delay -----------------------------------------------------------------
