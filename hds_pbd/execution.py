@@ -258,6 +258,10 @@ class Perturbation:
         put them (x, y), m.
     spring_scale, friction_scale : float
         Factors on the spindle's cap spring stiffness and on every friction coefficient, 1.
+    grasp_offset : tuple of float, shape (3,)
+        Where the gripper holds the spindle relative to the grasp the controller assumes:
+        along the spindle's axis (m), across it (m), turned (rad)
+        (:attr:`~hds_pbd.plant.config.GraspConfig.offset`).
     pose_std : tuple of float, shape (4,) or None
         Position sensor noise (x m, y m, θ rad, δ m); ``None`` keeps the plant scenario's.
     force_std : float or None
@@ -271,6 +275,7 @@ class Perturbation:
     support_offset: tuple[float, float] = (0.0, 0.0)
     spring_scale: float = 1.0
     friction_scale: float = 1.0
+    grasp_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
     pose_std: tuple[float, float, float, float] | None = None
     force_std: float | None = None
     seed: int = 0
@@ -281,15 +286,26 @@ class Perturbation:
         return dc.asdict(self)
 
 
-_DIST_KEYS = ("support_offset_m", "spring_scale", "friction_scale", "pose_std", "force_std")
+_DIST_KEYS = (
+    "support_offset_m",
+    "spring_scale",
+    "friction_scale",
+    "grasp_offset_m",
+    "grasp_yaw_rad",
+    "pose_std",
+    "force_std",
+)
+_UNIFORM_KEYS = _DIST_KEYS[:5]
 
 
 def load_perturbation_distribution(spec: str | Path) -> dict[str, Any]:
     """Read a perturbation distribution YAML (``"default"``: the bundled one).
 
     Keys: ``support_offset_m`` (``uniform: [lo, hi]``, drawn for x and y), ``spring_scale``
-    and ``friction_scale`` (``uniform: [lo, hi]``), ``pose_std`` (4 numbers) and
-    ``force_std`` (a number). Absent keys are not perturbed.
+    and ``friction_scale`` (``uniform: [lo, hi]``), ``grasp_offset_m`` (``uniform: [lo,
+    hi]``, drawn along the spindle's axis and across it), ``grasp_yaw_rad`` (``uniform:
+    [lo, hi]``), ``pose_std`` (4 numbers) and ``force_std`` (a number). Absent keys are
+    not perturbed.
     """
     import yaml
 
@@ -304,7 +320,7 @@ def load_perturbation_distribution(spec: str | Path) -> dict[str, Any]:
     for key, value in data.items():
         if key not in _DIST_KEYS:
             raise InputError(f"unknown key (known: {', '.join(_DIST_KEYS)})", str(path), field=key)
-        if key in ("support_offset_m", "spring_scale", "friction_scale"):
+        if key in _UNIFORM_KEYS:
             lo_hi = value.get("uniform") if isinstance(value, dict) else None
             if (
                 not isinstance(lo_hi, list)
@@ -342,12 +358,19 @@ def sample_perturbation(distribution: Mapping[str, Any] | None, seed: int) -> Pe
     offset = uniform("support_offset_m", 2)
     spring = uniform("spring_scale")
     friction = uniform("friction_scale")
+    # Drawn after the others, so that a distribution without them draws as before.
+    grasp = uniform("grasp_offset_m", 2)
+    yaw = uniform("grasp_yaw_rad")
     pose_std = distribution.get("pose_std")
     force_std = distribution.get("force_std")
     return Perturbation(
         support_offset=(0.0, 0.0) if offset is None else (float(offset[0]), float(offset[1])),
         spring_scale=1.0 if spring is None else float(spring[0]),
         friction_scale=1.0 if friction is None else float(friction[0]),
+        grasp_offset=(
+            *((0.0, 0.0) if grasp is None else (float(grasp[0]), float(grasp[1]))),
+            0.0 if yaw is None else float(yaw[0]),
+        ),
         pose_std=None if pose_std is None else tuple(float(v) for v in pose_std),
         force_std=None if force_std is None else float(force_std),
         seed=int(seed),
@@ -482,7 +505,12 @@ def MakeExecutionDiagram(
     )
     if "noise_block" in {f.name for f in dc.fields(sensors)}:
         sensors = dc.replace(sensors, noise_block=1000)
-    scenario = dc.replace(scenario, sensors=sensors, initial_pose=list(DIMENSIONS.start_pose))
+    scenario = dc.replace(
+        scenario,
+        sensors=sensors,
+        initial_pose=list(DIMENSIONS.start_pose),
+        grasp=dc.replace(scenario.grasp, offset=[float(v) for v in p.grasp_offset]),
+    )
     builder = DiagramBuilder()
     robot_diagram = MakeHybridControlDiagram(
         scenario,

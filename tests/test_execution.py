@@ -25,6 +25,7 @@ from hds_pbd.execution import (
     without_loops,
 )
 from hds_pbd.planner import NoPathError
+from hds_pbd.plant.dimensions import DIMENSIONS
 
 CAT = load_spindle_catalogue()
 ID = {f.label: f.id for f in CAT.formations}
@@ -85,7 +86,23 @@ def test_perturbations_are_seeded_and_within_their_bounds(tmp_path):
     springs = np.array([d.spring_scale for d in harsh])
     assert springs.min() >= 0.6 and springs.max() <= 1.4 and springs.min() < 0.7
     assert harsh[0].force_std == 0.2
+    # The grasp's offset, drawn after the rest: adding it leaves the other draws as they were.
+    grasp = tmp_path / "grasp.yaml"
+    base = (Path(execution_module.__file__).parent / "data" / "perturbations.yaml").read_text()
+    grasp.write_text(
+        base + "grasp_offset_m: {uniform: [-0.001, 0.001]}\ngrasp_yaw_rad: {uniform: [0, 0.02]}\n"
+    )
+    with_grasp = [sample_perturbation(load_perturbation_distribution(grasp), s) for s in range(200)]
+    for a, b in zip(draws, with_grasp):
+        assert a.grasp_offset == (0.0, 0.0, 0.0)
+        assert dataclasses.replace(b, grasp_offset=(0.0, 0.0, 0.0)) == a
+    held = np.array([d.grasp_offset for d in with_grasp])
+    assert np.all(np.abs(held[:, :2]) <= 0.001) and held[:, :2].std(axis=0).min() > 0.0004
+    assert held[:, 2].min() >= 0.0 and held[:, 2].max() <= 0.02 and held[:, 2].std() > 0.004
     bad = tmp_path / "p.yaml"
+    bad.write_text("grasp_yaw_rad: 0.01\n")
+    with pytest.raises(InputError, match="grasp_yaw_rad: needs 'uniform: \\[lo, hi\\]'"):
+        load_perturbation_distribution(bad)
     bad.write_text("spring_scale: {uniform: [1.2, 0.8]}\n")
     with pytest.raises(InputError, match="spring_scale"):
         load_perturbation_distribution(bad)
@@ -152,6 +169,25 @@ def test_a_sensor_fault_ends_the_run_with_its_reason(learned):
     )
     assert not result.success and result.reason == "sensor fault"
     assert result.execution_time == pytest.approx(0.3, abs=0.02)
+
+
+def test_a_grasp_offset_reaches_the_simulated_arm(learned):
+    # Held 3 mm along its axis and turned 2° from the grasp the controller assumes: with
+    # exact sensors the spindle is sensed that far from the start pose at once.
+    planner = make_planner(learned, "time")
+    config = load_execution_config("quick", time_limit_s=0.1, check_s=0.01)
+    offset = (0.003, 0.0, math.radians(2.0))
+    result = execute(
+        planner,
+        learned.commands,
+        config,
+        perturbation=Perturbation(grasp_offset=offset, pose_std=(0.0,) * 4, force_std=0.0),
+    )
+    first = result.timeline.iloc[0]
+    start = DIMENSIONS.start_pose
+    assert first["x"] - start[0] == pytest.approx(offset[0], abs=2e-4)
+    assert first["theta"] - start[2] == pytest.approx(offset[2], abs=2e-3)
+    assert result.reason == "time limit"
 
 
 class _LostMonitor:

@@ -116,3 +116,25 @@ def test_free_spindle_actuation_input():
     assert x == pytest.approx(0.5 * 0.17 / mass * 0.2**2, rel=0.02)
     # PD gains but desired state unconnected: the plant ignores the actuation input too.
     assert abs(_pushed_x("{}", desired=False)) < 1e-6
+
+
+@pytest.mark.parametrize("name", ["scorbot_weld", "scorbot_bushing"])
+def test_a_grasp_offset_moves_the_spindle_not_the_arm(name):
+    from hds_pbd.plant.kinematics import grasp_offset_transform
+
+    # Held 2 mm further along its axis, 1 mm across and turned 1.5° from where the arm's
+    # inverse kinematics (the controller's model) put it: at the start pose (θ = 0) the
+    # spindle is at the start pose plus exactly that.
+    offset = [0.002, 0.001, float(np.radians(1.5))]
+    text = f"{{grasp: {{offset: {offset}}}}}"
+    diagram = MakeSpindlePlantDiagram(load_plant_scenario(name, scenario_text=text))
+    truth = diagram.GetOutputPort("truth.spindle_pose").Eval(diagram.CreateDefaultContext())
+    assert DIMENSIONS.start_pose[2] == 0.0
+    np.testing.assert_allclose(truth, np.add(DIMENSIONS.start_pose, [*offset, 0.0]), atol=1e-9)
+    # The transform itself: a turn about the spindle's vertical axis after the shift.
+    T = grasp_offset_transform([0.01, -0.02, np.pi / 2])
+    np.testing.assert_allclose(T @ [1.0, 0.0, 0.0, 1.0], [0.01, 0.98, 0.0, 1.0], atol=1e-12)
+    with pytest.raises(ValueError, match="grasp.offset needs 3 values, got 2"):
+        load_plant_scenario(name, scenario_text="{grasp: {offset: [0.0, 0.0]}}")
+    with pytest.raises(ValueError, match="grasp.offset must be finite"):
+        load_plant_scenario(name, scenario_text="{grasp: {offset: [0.0, .nan, 0.0]}}")

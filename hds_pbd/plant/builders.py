@@ -37,6 +37,7 @@ from hds_pbd.plant.config import PlantScenario
 from hds_pbd.plant.dimensions import DIMENSIONS, TaskDimensions
 from hds_pbd.plant.kinematics import (
     X_TOOL_SPINDLE,
+    grasp_offset_transform,
     solve_spindle_ik,
     spindle_pose_from_joints,
     world_from_base,
@@ -138,7 +139,8 @@ def MakeScorbotSpindlePlant(
     plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("pedestal", arm), X_W0)
     tool = plant.GetFrameByName("tool", arm)
     tube = plant.GetBodyByName("spindle_tube")
-    X_TS = RigidTransform(X_TOOL_SPINDLE)
+    # The spindle where the gripper really holds it (the controller assumes X_TOOL_SPINDLE).
+    X_TS = RigidTransform(X_TOOL_SPINDLE @ grasp_offset_transform(scenario.grasp.offset))
     if scenario.grasp.kind == "weld":
         plant.WeldFrames(tool, tube.body_frame(), X_TS)
     else:
@@ -176,9 +178,8 @@ def MakeScorbotSpindlePlant(
     plant.SetDefaultPositions(arm, q0)
     plant.GetJointByName("spindle_cap_slider").set_default_translation(pose[3])
     if scenario.grasp.kind == "bushing":
-        plant.SetDefaultFloatingBaseBodyPose(
-            tube, RigidTransform(spindle_pose_from_joints(q0, dims))
-        )
+        X_WS = spindle_pose_from_joints(q0, dims) @ grasp_offset_transform(scenario.grasp.offset)
+        plant.SetDefaultFloatingBaseBodyPose(tube, RigidTransform(X_WS))
 
     if scenario.arm.gravity_compensation:
         gravity = builder.AddNamedSystem(

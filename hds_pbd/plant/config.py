@@ -5,6 +5,7 @@ Drake's own :class:`~pydrake.multibody.plant.MultibodyPlantConfig`, nested.
 """
 
 import dataclasses as dc
+import math
 from pathlib import Path
 
 from pydrake.common.yaml import yaml_load_typed
@@ -50,6 +51,11 @@ class GraspConfig:
         N·m/rad and N·m·s/rad. The bushing is an explicit force element: keep
         gain/inertia well below 1/time_step² (the spindle's inertia about its own axis is
         only ~2e-5 kg·m²) or the discrete solver diverges.
+    offset : list of float
+        Where the spindle sits in the gripper relative to the nominal grasp that the
+        controller and the inverse kinematics assume: along its axis (m), across it in the
+        task plane (m), turned about the vertical (rad); see
+        :func:`~hds_pbd.plant.kinematics.grasp_offset_transform`. Default no offset.
     """
 
     kind: str = "weld"
@@ -57,6 +63,7 @@ class GraspConfig:
     force_damping: float = 5.0
     torque_stiffness: list[float] = dc.field(default_factory=lambda: [0.5, 20.0, 20.0])
     torque_damping: list[float] = dc.field(default_factory=lambda: [0.002, 0.1, 0.1])
+    offset: list[float] = dc.field(default_factory=lambda: [0.0, 0.0, 0.0])
 
 
 @dc.dataclass
@@ -177,6 +184,7 @@ class PlantScenario:
             ("arm.kd", self.arm.kd, 5),
             ("grasp.torque_stiffness", self.grasp.torque_stiffness, 3),
             ("grasp.torque_damping", self.grasp.torque_damping, 3),
+            ("grasp.offset", self.grasp.offset, 3),
             ("hand.kp", self.hand.kp, 3),
             ("hand.kd", self.hand.kd, 3),
             ("hand.effort_limits", self.hand.effort_limits, 3),
@@ -184,6 +192,8 @@ class PlantScenario:
         ):
             if len(vals) != n:
                 raise ValueError(f"PlantScenario.{name} needs {n} values, got {len(vals)}")
+        if not all(math.isfinite(float(v)) for v in self.grasp.offset):
+            raise ValueError(f"PlantScenario.grasp.offset must be finite, got {self.grasp.offset}")
         if self.initial_pose and len(self.initial_pose) != 4:
             raise ValueError("PlantScenario.initial_pose needs 4 values (x, y, theta, delta)")
         if not self.plant_config.time_step > 0:

@@ -17,6 +17,7 @@ __all__ = [
     "ScorbotReachError",
     "X_TOOL_SPINDLE",
     "dh_transform",
+    "grasp_offset_transform",
     "scorbot_fk",
     "spindle_pose_from_joints",
     "solve_spindle_ik",
@@ -28,6 +29,24 @@ X_TOOL_SPINDLE = np.array(
 )
 """Pose of the spindle frame S in the tool frame 5 when grasped, homogeneous (4, 4): the
 spindle axis x_S along y_5, z_S = -z_5, origin at the tool point."""
+
+
+def grasp_offset_transform(offset) -> np.ndarray:
+    """The spindle frame where it is held, in the frame where it should be, homogeneous (4, 4).
+
+    A grasp off by ``offset`` puts the spindle frame S at ``X_TOOL_SPINDLE @
+    grasp_offset_transform(offset)`` in the tool frame instead of ``X_TOOL_SPINDLE``.
+
+    Parameters
+    ----------
+    offset : array_like, shape (3,)
+        Along the spindle's axis x_S (m), across it in the task plane y_S (m), and a turn
+        about z_S (rad; z_S points up when the gripper points down, so it adds to the
+        spindle's task-plane angle θ).
+    """
+    dx, dy, yaw = (float(v) for v in offset)
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[c, -s, 0.0, dx], [s, c, 0.0, dy], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
 
 
 class ScorbotReachError(ValueError):
