@@ -86,19 +86,20 @@ def test_perturbations_are_seeded_and_within_their_bounds(tmp_path):
     springs = np.array([d.spring_scale for d in harsh])
     assert springs.min() >= 0.6 and springs.max() <= 1.4 and springs.min() < 0.7
     assert harsh[0].force_std == 0.2
-    # The grasp's offset, drawn after the rest: adding it leaves the other draws as they were.
-    grasp = tmp_path / "grasp.yaml"
-    base = (Path(execution_module.__file__).parent / "data" / "perturbations.yaml").read_text()
-    grasp.write_text(
-        base + "grasp_offset_m: {uniform: [-0.001, 0.001]}\ngrasp_yaw_rad: {uniform: [0, 0.02]}\n"
-    )
-    with_grasp = [sample_perturbation(load_perturbation_distribution(grasp), s) for s in range(200)]
-    for a, b in zip(draws, with_grasp):
-        assert a.grasp_offset == (0.0, 0.0, 0.0)
-        assert dataclasses.replace(b, grasp_offset=(0.0, 0.0, 0.0)) == a
-    held = np.array([d.grasp_offset for d in with_grasp])
+    held = np.array([d.grasp_offset for d in harsh])
+    assert np.abs(held[:, :2]).max() <= 0.002 and np.abs(held[:, 2]).max() <= math.radians(2.0)
+    assert np.abs(held[:, 2]).max() > math.radians(1.8)
+    # The grasp's offset (1 mm, 1°), drawn after the rest: without it the others are the same.
+    held = np.array([d.grasp_offset for d in draws])
     assert np.all(np.abs(held[:, :2]) <= 0.001) and held[:, :2].std(axis=0).min() > 0.0004
-    assert held[:, 2].min() >= 0.0 and held[:, 2].max() <= 0.02 and held[:, 2].std() > 0.004
+    assert np.abs(held[:, 2]).max() <= math.radians(1.0) and held[:, 2].std() > 0.008
+    lines = (Path(execution_module.__file__).parent / "data" / "perturbations.yaml").read_text()
+    no_grasp = tmp_path / "no_grasp.yaml"
+    no_grasp.write_text("".join(ln for ln in lines.splitlines(True) if "grasp_" not in ln))
+    without = [sample_perturbation(load_perturbation_distribution(no_grasp), s) for s in range(200)]
+    for a, b in zip(draws, without):
+        assert b.grasp_offset == (0.0, 0.0, 0.0)
+        assert dataclasses.replace(a, grasp_offset=(0.0, 0.0, 0.0)) == b
     bad = tmp_path / "p.yaml"
     bad.write_text("grasp_yaw_rad: 0.01\n")
     with pytest.raises(InputError, match="grasp_yaw_rad: needs 'uniform: \\[lo, hi\\]'"):
