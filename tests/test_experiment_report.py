@@ -158,3 +158,23 @@ def test_paper_table_2_is_the_one_in_the_spec():
     assert [len(r.path.split("-")) - 1 for r in PAPER_TABLE_2] == [8, 10, 6, 8]
     assert paper_row("demonstrations").path == paper_row("reliability").path
     assert paper_row("copy") is None
+
+
+def test_the_pattern_section_checks_the_summary(report):
+    from hds_pbd.experiment.pattern import pattern_checks
+
+    out, md = report
+    header, rows = _table(md.read_text(), "## Seed 001's pattern")
+    assert header == ["claim", "seed 001", "this run", "verdict"]
+    summary = pd.read_csv(out / "summary.csv", keep_default_na=False, na_values=[""])
+    summary["path"] = summary["path"].fillna("")
+    expected = pattern_checks(summary)
+    assert [r[0] for r in rows] == [c.claim for c in expected]
+    assert [r[3] for r in rows] == [c.verdict for c in expected]
+    # The fake trials report one path for time and reliability, so the claims between them
+    # are not tested; those against copying are; no effort path ran.
+    verdicts = dict(zip((c.claim for c in expected), (c.verdict for c in expected)))
+    assert verdicts["the time path is the fastest"] == "not tested"
+    assert verdicts["the effort path has the fewest events"] == "not tested"
+    assert verdicts["the reliability path seats at least as often as copying"] != "not tested"
+    assert verdicts["the time path is at least as fast as copying"] != "not tested"

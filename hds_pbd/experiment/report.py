@@ -1,6 +1,7 @@
 """The experiment report: ``report.md`` and ``report.html`` with tables and plots.
 
 :func:`write_report` puts the per-path statistics beside seed 001's Table 2 (robot trials),
+checks seed 001's pattern on them claim by claim (:mod:`hds_pbd.experiment.pattern`),
 draws the success rate (with its Wilson 95 % interval) and the execution times per path,
 the force and formation timelines of one logged trial per path, and links the picture of
 graph A with the selected paths, the execution diagram's SVG and each Meshcat replay.
@@ -23,6 +24,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from hds_pbd.experiment.pattern import pattern_checks
 from hds_pbd.experiment.stats import summarise
 
 
@@ -498,6 +500,26 @@ def write_report(
     )
     header, rows = comparison_table(summary, paper_table)
     blocks.append(_Table(header, tuple(rows), "lllrrrrrlrrrr"))
+    blocks.append(_Heading(2, "Seed 001's pattern"))
+    blocks.append(
+        _Para(
+            "Each claim of seed 001's Table 2 on this run, against every planned path of "
+            "another disposition that is not the same path, then each path against copying "
+            "in the area it was planned for. Differences with 95 % intervals: Welch's normal "
+            "approximation for means (execution time over the successful trials, events and "
+            "compute over all), Newcombe's hybrid score interval for success rates. A claim "
+            "holds when the whole interval is on its side, and holds or does not hold "
+            "within the noise when the interval spans no difference."
+        )
+    )
+    checks = pattern_checks(summary)
+    blocks.append(
+        _Table(
+            ("claim", "seed 001", "this run", "verdict"),
+            tuple((c.claim, c.paper, c.simulation, c.verdict) for c in checks),
+            "llll",
+        )
+    )
     blocks.append(_Heading(2, "Per path"))
     header, rows = detail_table(summary)
     blocks.append(_Table(header, tuple(rows)))
