@@ -45,6 +45,7 @@ __all__ = [
     "load_execution_config",
     "load_perturbation_distribution",
     "learn_from_recordings",
+    "perturbation_file",
     "make_planner",
     "most_frequent_path",
     "run_trial",
@@ -298,6 +299,11 @@ _DIST_KEYS = (
 _UNIFORM_KEYS = _DIST_KEYS[:5]
 
 
+def perturbation_file(spec: str | Path) -> Path:
+    """The distribution file ``spec`` names: ``"default"`` is the bundled one."""
+    return _PACKAGED_PERTURB if str(spec) == "default" else Path(spec)
+
+
 def load_perturbation_distribution(spec: str | Path) -> dict[str, Any]:
     """Read a perturbation distribution YAML (``"default"``: the bundled one).
 
@@ -309,7 +315,7 @@ def load_perturbation_distribution(spec: str | Path) -> dict[str, Any]:
     """
     import yaml
 
-    path = _PACKAGED_PERTURB if str(spec) == "default" else Path(spec)
+    path = perturbation_file(spec)
     text = read_text(path)
     try:
         data = yaml.safe_load(text) or {}

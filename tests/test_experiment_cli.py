@@ -210,3 +210,15 @@ def test_the_execution_scenario_reaches_every_trial_and_is_checked(example, tmp_
         run_experiment_command(_parse([*_argv(example, out)]))
     # Without --scenario the trials run the default one.
     assert _parse(_argv(example, out)).scenario == "default"
+
+
+def test_a_perturbation_file_whose_contents_changed_is_refused_on_resume(example, tmp_path):
+    out = tmp_path / "exp"
+    dist = tmp_path / "p.yaml"
+    dist.write_text("spring_scale: {uniform: [0.9, 1.1]}\n")
+    run_experiment_command(_parse([*_argv(example, out), "--perturb", str(dist)]))
+    assert json.loads((out / "experiment.json").read_text())["perturb_sha256"]
+    run_experiment_command(_parse([*_argv(example, out), "--perturb", str(dist)]))  # same
+    dist.write_text("spring_scale: {uniform: [0.5, 1.5]}\n")
+    with pytest.raises(InputError, match="--perturb = .*: .*exp holds trials drawn from other"):
+        run_experiment_command(_parse([*_argv(example, out), "--perturb", str(dist)]))

@@ -46,6 +46,7 @@ _FIXED = (
     "scenario",
     "monitor",
     "perturb",
+    "perturb_sha256",
     "time_limit",
     "demos",
     "demo_monitor",
@@ -368,6 +369,15 @@ def _check_scenario(name: str) -> None:
         raise InputError(e.message, e.source, field="--scenario", value=name) from None
 
 
+def _perturbation_digest(perturb: str) -> str:
+    """SHA-256 of the perturbation distribution file (``"default"``: the bundled one)."""
+    import hashlib
+
+    from hds_pbd.execution import perturbation_file
+
+    return hashlib.sha256(perturbation_file(perturb).read_bytes()).hexdigest()
+
+
 def _default_demos(out: Path, monitor: str = "geometric") -> str:
     """The shipped recordings, learned once by ``monitor`` into ``out/demos.csv``."""
     demos = out / "demos.csv"
@@ -386,6 +396,13 @@ def _check_settings(out: Path, settings: dict[str, Any], paths: dict[str, str]) 
     if file.is_file():
         before = json.loads(file.read_text())
         for key in _FIXED:
+            if key == "perturb_sha256" and key in before and before[key] != settings[key]:
+                raise InputError(
+                    f"{out} holds trials drawn from other contents of this perturbation "
+                    "file; give another --out",
+                    field="--perturb",
+                    value=settings["perturb"],
+                )
             if key in before and before[key] != settings[key]:
                 raise InputError(
                     f"{out} holds trials run with {key} = {before[key]!r}; "
@@ -519,6 +536,8 @@ def run_experiment_command(args: argparse.Namespace) -> str:
         "seed": seed,
         "scenario": scenario,
         "perturb": perturb,
+        # The file's contents too: the bundled default may change between versions.
+        "perturb_sha256": _perturbation_digest(perturb),
         "time_limit": time_limit,
         "demos": demos_path,
         "monitor": monitor,
