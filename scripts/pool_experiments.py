@@ -1,0 +1,133 @@
+"""Pool the trials of several ``hds-pbd experiment`` runs that differ only in their seed.
+
+    python scripts/pool_experiments.py build/exp_s0 build/exp_s1 build/exp_s2
+
+Each directory's ``experiment.json`` must agree with the first's on every setting but
+``seed`` (the perturbations, monitors, cost model, scenario, ...; the demonstrations, task
+and perturbation files by their contents), and every path name the
+directories share must have planned the same path; the seeds must differ, so no trial is
+counted twice. Prints the pooled table (the lines ``hds-pbd experiment`` prints) and seed
+001's pattern checked on it (:func:`hds_pbd.experiment.pattern.pattern_checks`);
+``--json`` prints both as one object instead.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import os
+import sys
+from pathlib import Path
+from typing import Any
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+os.environ.setdefault("DRAKE_ALLOW_NETWORK", "none")
+
+import pandas as pd  # noqa: E402
+
+from hds_pbd.errors import InputError  # noqa: E402
+from hds_pbd.experiment.cli import format_summary  # noqa: E402
+from hds_pbd.experiment.pattern import PatternCheck, pattern_checks  # noqa: E402
+from hds_pbd.experiment.runner import load_results  # noqa: E402
+from hds_pbd.experiment.stats import summarise  # noqa: E402
+
+
+def _same_file(a: Any, b: Any) -> bool:
+    """Whether two paths name files of the same bytes (False if either is missing)."""
+    if not (isinstance(a, str) and isinstance(b, str)):
+        return False
+    pa, pb = Path(a), Path(b)
+    return pa.is_file() and pb.is_file() and pa.read_bytes() == pb.read_bytes()
+
+
+def pool(dirs: list[str | Path]) -> tuple[pd.DataFrame, dict[str, str]]:
+    """The trials of ``dirs`` together and the path each name planned.
+
+    Raises
+    ------
+    InputError
+        A directory without ``experiment.json`` or ``results.csv``, settings other than the
+        seed that differ from the first directory's, a seed used twice, or a path name
+        that planned another path.
+    """
+    if not dirs:
+        raise InputError("no experiment directories given")
+    first: dict[str, Any] | None = None
+    seeds: dict[int, str] = {}
+    paths: dict[str, str] = {}
+    frames = []
+    for d in map(Path, dirs):
+        file = d / "experiment.json"
+        if not file.is_file() or not (d / "results.csv").is_file():
+            raise InputError(
+                "not an experiment directory (no experiment.json or results.csv)", str(d)
+            )
+        settings = json.loads(file.read_text())
+        if first is None:
+            first = settings
+        for key in sorted((set(first) | set(settings)) - {"seed", "paths"}):
+            if key in ("demos", "task", "perturb") and _same_file(
+                first.get(key), settings.get(key)
+            ):
+                continue  # each run learns its own DIR/demos.csv: files compare by contents
+            if first.get(key) != settings.get(key):
+                raise InputError(
+                    f"{key} differs from {dirs[0]}'s ({first.get(key)!r})",
+                    str(file),
+                    field=key,
+                    value=settings.get(key),
+                )
+        seed = int(settings.get("seed", 0))
+        if seed in seeds:
+            raise InputError(f"seed {seed} is also {seeds[seed]}'s", str(file), field="seed")
+        seeds[seed] = str(d)
+        for name, path in settings.get("paths", {}).items():
+            if paths.setdefault(name, path) != path:
+                raise InputError(
+                    f"{name} planned {path} here and {paths[name]} before", str(file), field=name
+                )
+        frames.append(load_results(d / "results.csv").assign(base_seed=seed))
+    return pd.concat(frames, ignore_index=True), paths
+
+
+def pooled_summary(dirs: list[str | Path]) -> tuple[pd.DataFrame, list[PatternCheck]]:
+    """The per-path summary of the pooled trials (``path`` the planned one) and the checks."""
+    results, paths = pool(dirs)
+    order = [n for n in paths if n in set(results["path_name"])]
+    summary = summarise(results, order)
+    summary["path"] = [paths[n] for n in summary["path_name"]]
+    return summary, pattern_checks(summary)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("dirs", nargs="+", metavar="DIR", help="experiment output directories")
+    ap.add_argument("--json", action="store_true", help="print one JSON object")
+    args = ap.parse_args(argv)
+    try:
+        summary, checks = pooled_summary(args.dirs)
+    except InputError as e:
+        print(f"pool_experiments: {e}", file=sys.stderr)
+        return 2
+    if args.json:
+        print(
+            json.dumps(
+                {
+                    "summary": json.loads(summary.to_json(orient="records")),
+                    "pattern": [dataclasses.asdict(c) for c in checks],
+                },
+                indent=2,
+            )
+        )
+        return 0
+    print(f"{len(args.dirs)} runs pooled")
+    print(format_summary(summary))
+    print("\nseed 001's pattern:")
+    for c in checks:
+        print(f"- {c.claim}: {c.verdict} ({c.simulation})")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,57 @@
+"""scripts/pool_experiments.py: runs that differ in their seed pooled, anything else refused."""
+
+import json
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from hds_pbd.errors import InputError
+from hds_pbd.experiment.cli import run_experiment_command
+from tests.helpers import write_example
+from tests.test_experiment_cli import _argv, _parse
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
+import pool_experiments  # noqa: E402
+
+
+@pytest.fixture
+def example(tmp_path):
+    return write_example(tmp_path)
+
+
+def _run(files, out, *more):
+    run_experiment_command(_parse([*_argv(files, out), "--workers", "0", *more]))
+    return out
+
+
+def test_runs_on_two_seeds_pool_into_one_summary(example, tmp_path, capsys):
+    a = _run(example, tmp_path / "s0")
+    b = _run(example, tmp_path / "s1", "--seed", "1")
+    summary, checks = pool_experiments.pooled_summary([a, b])
+    results = pd.concat([pd.read_csv(a / "results.csv"), pd.read_csv(b / "results.csv")])
+    by_name = summary.set_index("path_name")
+    for name, group in results.groupby("path_name"):
+        assert by_name.loc[name, "n"] == len(group) == 6
+        assert by_name.loc[name, "successes"] == int(group["success"].sum())
+    plan = json.loads((a / "experiment.json").read_text())["paths"]
+    assert dict(zip(summary["path_name"], summary["path"])) == plan
+    assert [c.claim for c in checks][0] == "the time path is the fastest"
+    assert pool_experiments.main([str(a), str(b)]) == 0
+    text = capsys.readouterr().out
+    assert text.startswith("2 runs pooled") and "seed 001's pattern:" in text
+    assert pool_experiments.main([str(a), str(b), "--json"]) == 0
+    assert len(json.loads(capsys.readouterr().out)["summary"]) == 3
+
+
+def test_pooling_refuses_other_settings_and_a_seed_twice(example, tmp_path, capsys):
+    a = _run(example, tmp_path / "s0")
+    other = _run(example, tmp_path / "long", "--seed", "2", "--time-limit", "60")
+    with pytest.raises(InputError, match="time_limit = 60.0: time_limit differs"):
+        pool_experiments.pool([a, other])
+    again = _run(example, tmp_path / "again")
+    with pytest.raises(InputError, match="seed 0 is also"):
+        pool_experiments.pool([a, again])
+    assert pool_experiments.main([str(a), str(tmp_path / "none")]) == 2
+    assert "not an experiment directory" in capsys.readouterr().err
