@@ -8,7 +8,9 @@ and perturbation files by their contents), and every path name the
 directories share must have planned the same path; the seeds must differ, so no trial is
 counted twice. Prints the pooled table (the lines ``hds-pbd experiment`` prints) and seed
 001's pattern checked on it (:func:`hds_pbd.experiment.pattern.pattern_checks`);
-``--json`` prints both as one object instead.
+``--split-at ID,...`` also counts each path's failures before and after the trials first
+reached one of those states (where along the task the paths fail); ``--json`` prints it
+all as one object instead.
 """
 
 from __future__ import annotations
@@ -100,13 +102,52 @@ def pooled_summary(dirs: list[str | Path]) -> tuple[pd.DataFrame, list[PatternCh
     return summary, pattern_checks(summary)
 
 
+def failure_split(results: pd.DataFrame, states: set[str]) -> pd.DataFrame:
+    """Per path name: the failed trials that never reached any of ``states`` and the rest.
+
+    A trial has reached a state when its recognised path (``realised_path``, state ids
+    joined by ``-``) holds it, at any time: a run that got there, went back to its start and
+    failed before getting there again counts as after.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``path_name``, ``n``, ``failed``, ``failed_before``, ``failed_after``.
+    """
+    rows = []
+    counted = results[~results["infra_failure"].astype(bool)]
+    for name, group in counted.groupby("path_name", sort=False):
+        failed = group[~group["success"].astype(bool)]
+        after = sum(bool(states & set(str(p).split("-"))) for p in failed["realised_path"])
+        rows.append(
+            {
+                "path_name": name,
+                "n": len(group),
+                "failed": len(failed),
+                "failed_before": len(failed) - after,
+                "failed_after": after,
+            }
+        )
+    return pd.DataFrame(rows, columns=["path_name", "n", "failed", "failed_before", "failed_after"])
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("dirs", nargs="+", metavar="DIR", help="experiment output directories")
+    ap.add_argument(
+        "--split-at",
+        metavar="ID,ID",
+        help="also count each path's failures before and after the trial first reached one "
+        "of these state ids (e.g. the head inserted: 20,62)",
+    )
     ap.add_argument("--json", action="store_true", help="print one JSON object")
     args = ap.parse_args(argv)
     try:
         summary, checks = pooled_summary(args.dirs)
+        split = None
+        if args.split_at:
+            states = {t.strip() for t in args.split_at.split(",") if t.strip()}
+            split = failure_split(pool(args.dirs)[0], states)
     except InputError as e:
         print(f"pool_experiments: {e}", file=sys.stderr)
         return 2
@@ -116,6 +157,7 @@ def main(argv: list[str] | None = None) -> int:
                 {
                     "summary": json.loads(summary.to_json(orient="records")),
                     "pattern": [dataclasses.asdict(c) for c in checks],
+                    "split": None if split is None else split.to_dict(orient="records"),
                 },
                 indent=2,
             )
@@ -126,6 +168,13 @@ def main(argv: list[str] | None = None) -> int:
     print("\nseed 001's pattern:")
     for c in checks:
         print(f"- {c.claim}: {c.verdict} ({c.simulation})")
+    if split is not None:
+        print(f"\nfailures before and after first reaching {args.split_at}:")
+        for _, r in split.iterrows():
+            print(
+                f"- {r['path_name']}: {r['failed']} of {r['n']} failed, {r['failed_before']} "
+                f"before, {r['failed_after']} after"
+            )
     return 0
 
 

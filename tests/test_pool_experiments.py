@@ -55,3 +55,21 @@ def test_pooling_refuses_other_settings_and_a_seed_twice(example, tmp_path, caps
         pool_experiments.pool([a, again])
     assert pool_experiments.main([str(a), str(tmp_path / "none")]) == 2
     assert "not an experiment directory" in capsys.readouterr().err
+
+
+def test_failures_split_where_the_trials_had_got_to(capsys, example, tmp_path):
+    results = pd.DataFrame(
+        {
+            "path_name": ["a", "a", "a", "a", "b", "b"],
+            "success": [True, False, False, False, False, True],
+            "infra_failure": [False, False, False, True, False, False],
+            "realised_path": ["2-5-1", "2-5", "2-7-2", "2-5-2-7", "2-9", "2-5-1"],
+        }
+    )
+    split = pool_experiments.failure_split(results, {"5"}).set_index("path_name")
+    # a: 3 counted (the infrastructure failure left out), 2 failed, one of them after 5.
+    assert split.loc["a"].tolist() == [3, 2, 1, 1]
+    assert split.loc["b"].tolist() == [2, 1, 1, 0]
+    a = _run(example, tmp_path / "s0")
+    assert pool_experiments.main([str(a), "--split-at", "B"]) == 0
+    assert "failures before and after first reaching B:" in capsys.readouterr().out
