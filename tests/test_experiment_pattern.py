@@ -114,6 +114,7 @@ def test_pattern_checks_say_what_holds_and_what_is_within_the_noise():
     most = checks["the reliability path seats most often"]
     assert most.verdict == HOLDS_WITHIN_NOISE
     assert "20/20 against time's 19/20" in most.simulation and "effort's 10/20" in most.simulation
+    assert "even" not in most.simulation  # time's path, compared once
     assert checks["the effort path has the fewest events"].verdict == HOLDS
     assert checks["the effort path needs the least compute"].verdict == HOLDS
     assert checks["the time path is at least as fast as copying"].verdict == HOLDS

@@ -179,8 +179,9 @@ def pattern_checks(summary: pd.DataFrame, copy: str = "copy") -> list[PatternChe
     -------
     list of PatternCheck
         The time path the fastest, the reliability path the most often seated, the effort
-        path the fewest events and the least compute (each against every planned path of
-        another disposition that is not the same path), then each of those paths against
+        path the fewest events and the least compute (each against every other planned
+        path, once per path under the first name that planned it), then each of those paths
+        against
         copying, in its own area. A claim whose paths are absent, or whose path every
         other planned path shares, is :data:`NOT_TESTED`.
     """
@@ -203,7 +204,11 @@ def pattern_checks(summary: pd.DataFrame, copy: str = "copy") -> list[PatternChe
             checks.append(PatternCheck(claim, paper, f"no {name} path in this run", NOT_TESTED))
             continue
         me = planned[name]
-        others = [r for n, r in planned.items() if n != name and r["path"] != me["path"]]
+        others, seen = [], {me["path"]}
+        for r in planned.values():  # one comparison per other path, by its first name
+            if r["path"] not in seen:
+                seen.add(r["path"])
+                others.append(r)
         if not others:
             checks.append(
                 PatternCheck(claim, paper, f"every planned path is {me['path']}", NOT_TESTED)

@@ -503,13 +503,14 @@ def write_report(
     blocks.append(_Heading(2, "Seed 001's pattern"))
     blocks.append(
         _Para(
-            "Each claim of seed 001's Table 2 on this run, against every planned path of "
-            "another disposition that is not the same path, then each path against copying "
-            "in the area it was planned for. Differences with 95 % intervals: Welch's normal "
-            "approximation for means (execution time over the successful trials, events and "
-            "compute over all), Newcombe's hybrid score interval for success rates. A claim "
-            "holds when the whole interval is on its side, and holds or does not hold "
-            "within the noise when the interval spans no difference."
+            "Each claim of seed 001's Table 2 on this run, against every other planned path "
+            "(once per path, under the first name that planned it), then each path against "
+            "copying in the area it was planned for. Differences with 95 % intervals: "
+            "Welch's normal approximation for means (execution time over the successful "
+            "trials, events and compute over all), Newcombe's hybrid score interval for "
+            "success rates. A claim holds when the whole interval is on its side, and holds "
+            "or does not hold within the noise (by the difference's sign) when the interval "
+            "includes zero."
         )
     )
     checks = pattern_checks(summary)
