@@ -168,6 +168,19 @@ def state_path(
     return path
 
 
+def _visits(
+    truth: Sequence[Any], times: Sequence[float] | np.ndarray
+) -> tuple[list[Any], list[float]]:
+    """The truth's visits: their labels and durations (s, from a visit's first sample to
+    the next visit's first; the last visit's to its own last sample)."""
+    if len(times) != len(truth):
+        raise ValueError(f"{len(times)} times for {len(truth)} truth labels")
+    t = np.asarray(times, dtype=float)
+    starts = [k for k in range(len(truth)) if k == 0 or truth[k] != truth[k - 1]]
+    ends = [*starts[1:], len(truth) - 1]
+    return [truth[k] for k in starts], [float(t[e] - t[s]) for s, e in zip(starts, ends)]
+
+
 def path_agrees(
     truth: Sequence[Any],
     times: Sequence[float] | np.ndarray,
@@ -202,17 +215,11 @@ def path_agrees(
     """
     if not (math.isfinite(brief_s) and brief_s >= 0):
         raise ValueError(f"brief_s must be finite and >= 0, got {brief_s!r}")
-    if len(times) != len(truth):
-        raise ValueError(f"{len(times)} times for {len(truth)} truth labels")
-    t = np.asarray(times, dtype=float)
-    runs: list[tuple[Any, bool]] = []  # (label, optional)
-    starts: list[int] = []
-    for k, label in enumerate(truth):
-        if not runs or label != runs[-1][0]:
-            runs.append((label, False))
-            starts.append(k)
-    for i in range(len(runs) - 1):
-        runs[i] = (runs[i][0], bool(t[starts[i + 1]] - t[starts[i]] < brief_s))
+    labels, durations = _visits(truth, times)
+    last = len(labels) - 1
+    runs = [
+        (label, i < last and d < brief_s) for i, (label, d) in enumerate(zip(labels, durations))
+    ]
     path = state_path(path)
     if not runs:
         return not path
@@ -269,13 +276,7 @@ def path_differences(
     ValueError
         When ``times`` is not of the truth's length.
     """
-    if len(times) != len(truth):
-        raise ValueError(f"{len(times)} times for {len(truth)} truth labels")
-    t = np.asarray(times, dtype=float)
-    starts = [k for k in range(len(truth)) if k == 0 or truth[k] != truth[k - 1]]
-    labels = [truth[k] for k in starts]
-    ends = [*starts[1:], len(truth) - 1]
-    durations = [float(t[e] - t[s]) for s, e in zip(starts, ends)]
+    labels, durations = _visits(truth, times)
     path = state_path(path)
     n, m = len(labels), len(path)
     # cost[i][j]: (visits unmatched, missed time) aligning labels[i:] with path[j:].
