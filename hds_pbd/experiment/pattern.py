@@ -18,7 +18,9 @@ can tell a result from the noise:
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import pandas as pd
 
@@ -164,7 +166,21 @@ def _compare(a: pd.Series, b: pd.Series, metric: str) -> tuple[str, str]:
     return text, verdict(d, better)
 
 
-def pattern_checks(summary: pd.DataFrame, copy: str = "copy") -> list[PatternCheck]:
+def _paper(table: Sequence[Any], name: str, field: str, unit: str = "") -> str:
+    """What the published table shows for ``name``'s row against the others on ``field``."""
+    mine = next((r for r in table if name in r.dispositions), None)
+    if mine is None:
+        return "-"
+    if field == "successes":
+        others = sorted({f"{r.successes}" for r in table if r is not mine}, key=int)
+        return f"{mine.successes}/{mine.trials} against {others[0]}-{others[-1]}/{mine.trials}"
+    values = [getattr(r, field) for r in table if r is not mine]
+    return f"{getattr(mine, field):g}{unit} against {min(values):g}-{max(values):g}{unit}"
+
+
+def pattern_checks(
+    summary: pd.DataFrame, copy: str = "copy", table: Sequence[Any] | None = None
+) -> list[PatternCheck]:
     """Seed 001's pattern, claim by claim, on the rows of an experiment's summary.
 
     Parameters
@@ -174,6 +190,9 @@ def pattern_checks(summary: pd.DataFrame, copy: str = "copy") -> list[PatternChe
         the planned paths (as the report writes it); rows with ``n = 0`` are left out.
     copy
         The name of the copy-a-demonstration baseline's row.
+    table
+        The published rows each claim quotes (default: seed 001's Table 2,
+        :data:`~hds_pbd.experiment.report.PAPER_TABLE_2`).
 
     Returns
     -------
@@ -181,21 +200,39 @@ def pattern_checks(summary: pd.DataFrame, copy: str = "copy") -> list[PatternChe
         The time path the fastest, the reliability path the most often seated, the effort
         path the fewest events and the least compute (each against every other planned
         path, once per path under the first name that planned it), then each of those paths
-        against
-        copying, in its own area. A claim whose paths are absent, or whose path every
-        other planned path shares, is :data:`NOT_TESTED`.
+        against copying, in its own area. A claim whose paths are absent, or whose path
+        every other planned path shares, is :data:`NOT_TESTED`.
     """
+    if table is None:
+        from hds_pbd.experiment.report import PAPER_TABLE_2
+
+        table = PAPER_TABLE_2
     rows = {r["path_name"]: r for _, r in summary.iterrows() if int(r["n"]) > 0}
     planned = {name: r for name, r in rows.items() if name != copy}
     claims = (
-        ("time", "exec_time", "the time path is the fastest", "34.3 s against 39.1-52.7 s"),
-        ("reliability", "success", "the reliability path seats most often", "10/10 against 6-8/10"),
-        ("effort", "events", "the effort path has the fewest events", "5 against 8-10"),
+        (
+            "time",
+            "exec_time",
+            "the time path is the fastest",
+            _paper(table, "time", "exec_time", " s"),
+        ),
+        (
+            "reliability",
+            "success",
+            "the reliability path seats most often",
+            _paper(table, "reliability", "successes"),
+        ),
+        (
+            "effort",
+            "events",
+            "the effort path has the fewest events",
+            _paper(table, "effort", "events"),
+        ),
         (
             "effort",
             "compute",
             "the effort path needs the least compute",
-            "0.81 s against 1.04-1.29 s",
+            _paper(table, "effort", "compute_time", " s"),
         ),
     )
     checks = []

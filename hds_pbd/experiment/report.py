@@ -513,7 +513,7 @@ def write_report(
             "includes zero."
         )
     )
-    checks = pattern_checks(summary)
+    checks = pattern_checks(summary, table=paper_table)
     blocks.append(
         _Table(
             ("claim", "seed 001", "this run", "verdict"),
