@@ -95,7 +95,14 @@ def pool(dirs: list[str | Path]) -> tuple[pd.DataFrame, dict[str, str]]:
 
 def pooled_summary(dirs: list[str | Path]) -> tuple[pd.DataFrame, list[PatternCheck]]:
     """The per-path summary of the pooled trials (``path`` the planned one) and the checks."""
-    results, paths = pool(dirs)
+    return summary_of(*pool(dirs))
+
+
+def summary_of(
+    results: pd.DataFrame, paths: dict[str, str]
+) -> tuple[pd.DataFrame, list[PatternCheck]]:
+    """The per-path summary of ``results`` with ``path`` the one ``paths`` names, and the
+    pattern checked on it."""
     order = [n for n in paths if n in set(results["path_name"])]
     summary = summarise(results, order)
     summary["path"] = [paths[n] for n in summary["path_name"]]
@@ -143,11 +150,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", action="store_true", help="print one JSON object")
     args = ap.parse_args(argv)
     try:
-        summary, checks = pooled_summary(args.dirs)
+        results, paths = pool(args.dirs)
+        summary, checks = summary_of(results, paths)
         split = None
         if args.split_at:
             states = {t.strip() for t in args.split_at.split(",") if t.strip()}
-            split = failure_split(pool(args.dirs)[0], states)
+            split = failure_split(results, states)
     except InputError as e:
         print(f"pool_experiments: {e}", file=sys.stderr)
         return 2
