@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import subprocess
 import sys
 from dataclasses import replace
@@ -26,8 +27,9 @@ from hds_pbd.contact.learned import (
 )
 from hds_pbd.contact.monitor_api import MonitorState, run_monitor
 from hds_pbd.contact.monitors import GeometricMonitor, NoiseModel, make_monitor
+from hds_pbd.demonstrator import default_demonstrations_dir
 from hds_pbd.errors import InputError
-from hds_pbd.recording import make_recording, save_recording
+from hds_pbd.recording import load_recording, make_recording, save_recording
 
 # No contact, a-4 (head vertex on the left rebate floor), C-da, B-ab, and some of their
 # neighbours: a handful of formations, some of them close in position.
@@ -504,3 +506,64 @@ def test_synthetic_context_noise_is_the_averages() -> None:
         full.previous_poses - full.true_poses
     )
     assert ratio == pytest.approx(np.sqrt(0.05 / 1.95), rel=0.1)
+
+
+#: sha256 of the shipped learned monitor's full state after every sample of each bundled
+#: demonstration (the monitor expecting the header's noise): ``repr`` of (current,
+#: candidate, count, since, evidence, filtered), one line per sample. Recorded before the
+#: per-sample step was made cheaper: a faster step must read the same.
+LEARNED_STATES_SHA256 = {
+    "demo1.csv": "c137bb4d7e5a446821a36f1ae11e6aa98682ea7efaa550dd6302273315c10f98",
+    "demo2.csv": "df02ba689e031c7452e916711a7b9ab888b2f3bed33b88bea58a7aa39fbcaf47",
+    "demo3.csv": "99d13de3548b612a2bbc5a03d8f0d89bebb737cf2adfa3f438ceec9f9e1f6baf",
+    "demo4.csv": "865a075d0a85fc9562ca359a557a04c3c4b51483b44b39abff97f499ddef933b",
+    "demo5.csv": "004bf73d33f76a52def121bdc7bf494d1b392bbf9ac287f55b80459c299f19cc",
+    "demo6.csv": "4a33f6ed9e9595fd8fd0b4e844c5879b0f686c634e32e7c4ab1cba070e014243",
+}
+
+
+def _states(monitor: LearnedMonitor, times, poses, forces) -> tuple[str, list[tuple[int, str]]]:
+    """The digest of every state (see :data:`LEARNED_STATES_SHA256`) and the events
+    (sample index, formation entered)."""
+    state, rows, changes = monitor.initial_state(), [], []
+    for k, t in enumerate(times):
+        before = state.current if k else None
+        state = monitor.step(state, float(t), poses[k], forces[k])
+        fields = (state.current, state.candidate, state.count, state.since, state.evidence)
+        rows.append(repr((*fields, state.filtered)))
+        if state.current != before:
+            changes.append((k, state.current))
+    return hashlib.sha256("\n".join(rows).encode()).hexdigest(), changes
+
+
+def test_learned_states_on_the_bundled_demonstrations_unchanged() -> None:
+    """Regression: the shipped learned monitor's every state on the bundled demonstrations,
+    and on a 1 kHz series read in 5 ms blocks with an exponential context."""
+    paths = sorted(default_demonstrations_dir().glob("demo*.csv"))
+    assert [p.name for p in paths] == sorted(LEARNED_STATES_SHA256)
+    for path in paths:
+        rec = load_recording(path)
+        monitor = make_monitor("learned", rec.header.get("noise"))
+        digest, changes = _states(monitor, rec.times, rec.poses, rec.forces)
+        assert digest == LEARNED_STATES_SHA256[path.name], path.name
+        if path.name == "demo2.csv":
+            assert changes == [
+                (0, "2"),
+                (637, "33"),
+                (642, "62"),
+                (1116, "20"),
+                (1147, "61"),
+                (1330, "1"),
+            ]
+    # The block path: the shipped net reading demo1's first 1500 samples as if 1 ms apart.
+    shipped = load_learned_monitor()
+    blocks = LearnedMonitor(
+        shipped.net, shipped.ids, shipped.catalogue, shipped.noise, shipped.config,
+        shipped.geometry, context_alpha=0.5, block_s=0.005,
+    )  # fmt: skip
+    rec = load_recording(default_demonstrations_dir() / "demo1.csv")
+    n = 1500
+    digest, changes = _states(blocks, np.arange(1, n + 1) * 1e-3, rec.poses[:n], rec.forces[:n])
+    assert digest == "fd9f94284cceb46a3f24c1069a4bc52497a4b9841f024672531d66319b67d369"
+    expected = [(0, "2"), (519, "12"), (1019, "153"), (1159, "74"), (1279, "62"), (1359, "20")]
+    assert changes == [*expected, (1429, "123"), (1484, "20")]
