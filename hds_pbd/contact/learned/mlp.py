@@ -74,18 +74,31 @@ class MLP:
         """
         folded = self.__dict__.get("_folded")
         if folded is None:
-            w0 = (self.weights[0] / self.scale[:, None]).astype(np.float32)
-            b0 = (self.biases[0] - (self.mean / self.scale) @ self.weights[0]).astype(np.float32)
-            folded = [(w0, b0), *zip(self.weights[1:], self.biases[1:])]
-            self.__dict__["_folded"] = folded
+            folded = self._fold()
+        # ``ndarray.dot`` is the same product as ``@`` (one float32 gemv, the same bits)
+        # with less dispatch; the ReLU's zero is an array, not a Python float to convert.
+        *hidden, (w_out, b_out) = folded
         h = x
-        last = len(folded) - 1
-        for k, (w, b) in enumerate(folded):
-            h = h @ w
+        for w, b in hidden:
+            h = h.dot(w)
             h += b
-            if k < last:
-                np.maximum(h, 0.0, out=h)
+            np.maximum(h, _ZERO, out=h)
+        h = h.dot(w_out)
+        h += b_out
         return h
+
+    def _fold(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        """The layers with the input standardisation folded into the first (kept)."""
+        w0 = (self.weights[0] / self.scale[:, None]).astype(np.float32)
+        b0 = (self.biases[0] - (self.mean / self.scale) @ self.weights[0]).astype(np.float32)
+        folded = [(w0, b0), *zip(self.weights[1:], self.biases[1:])]
+        self.__dict__["_folded"] = folded
+        return folded
+
+
+_ZERO = np.zeros((), dtype=np.float32)
+"""The ReLU's floor, a float32 array (read-only)."""
+_ZERO.flags.writeable = False
 
 
 def train_mlp(
