@@ -103,8 +103,11 @@ class FeatureMap:
         if np.abs(feats @ coef - target).max() > 1e-6:
             raise AssertionError("FeatureMap: the distances are not linear in the pose features")
         self._coef = coef
-        # Clipping: distances to [-4, 8], distances from the edge's ends to [-4, 4].
-        self._hi = np.stack([np.full(n, 8.0), np.full(n, 4.0)])
+        # Clipping: distances to [-4, 8], distances from the edge's ends to [-4, 4]
+        # (the first and second n features).
+        self._hi = np.concatenate([np.full(n, 8.0), np.full(n, 4.0)])
+        self._lo = np.full(2 * n, -4.0)
+        self._n2 = 2 * n
         self._inv_3sigma_f = 1.0 / (3.0 * self.sigma_f)
         self._inv_10sigma_f = 1.0 / (10.0 * self.sigma_f)
         self._pose_scale = (10.0, 10.0, 1.0, 1.0 / max(g.cap_travel, 1e-6))
@@ -181,11 +184,17 @@ class FeatureMap:
         """
         x, y, th, de = pose.tolist() if isinstance(pose, np.ndarray) else map(float, pose)
         c, s = math.cos(th), math.sin(th)
-        r = np.dot(self._pose_features(x, y, th, de, c, s), self._coef).reshape(3, -1)
-        # Row 1: the contact point's distance from the nearer end of its edge.
-        np.minimum(r[1], r[2], out=r[1])
-        ds = r[:2]
-        np.minimum(np.maximum(ds, -4.0, out=ds), self._hi, out=ds)
+        # The per-sample path keeps to few numpy calls on 1-d slices, with array operands
+        # (a Python scalar operand, a 2-d row or a cast in a ufunc each cost more than the
+        # arithmetic): ``r`` is the distances, then the two distances from the edge's ends.
+        n, n2 = self.n_prim, self._n2
+        r = np.array(self._pose_features(x, y, th, de, c, s)).dot(self._coef)
+        ds, near = r[:n2], r[n:n2]
+        # The second n: the contact point's distance from the nearer end of its edge.
+        np.minimum(near, r[n2:], out=near)
+        np.minimum(np.maximum(ds, self._lo, out=ds), self._hi, out=ds)
+        out = np.empty(self.size, dtype=np.float32)
+        out[:n2] = ds
         fl_x, fl_y, fr_x, fr_y = (
             forces.tolist() if isinstance(forces, np.ndarray) else map(float, forces)
         )
@@ -227,9 +236,6 @@ class FeatureMap:
                 ]
         if self.sensor:
             tail += list(sensor_features(self.noise, 1) if sensor is None else sensor)
-        out = np.empty(self.size, dtype=np.float32)
-        n2 = 2 * self.n_prim
-        out[:n2] = ds.reshape(-1)
         out[n2:] = tail
         return out
 
@@ -249,9 +255,14 @@ class FeatureMap:
         """
         if c is None or s is None:
             c, s = math.cos(th), math.sin(th)
-        f = [c, s, x, y, 1.0, c * de, s * de, x * c, y * c, x * s, y * s, de]
+        cd, sd, xc, yc, xs, ys = c * de, s * de, x * c, y * c, x * s, y * s
         inv = 1.0 / (self._shrinking - de)
-        return f + [v * inv for v in f]
+        # One list, written out (the per-sample path builds it at every sample).
+        return [
+            c, s, x, y, 1.0, cd, sd, xc, yc, xs, ys, de,
+            c * inv, s * inv, x * inv, y * inv, inv, cd * inv, sd * inv,
+            xc * inv, yc * inv, xs * inv, ys * inv, de * inv,
+        ]  # fmt: skip
 
 
 def context_reference(values: np.ndarray, alpha: float = 1.0) -> np.ndarray:
