@@ -318,11 +318,10 @@ class LearnedMonitor:
         if self.config.neighbours_only:
             nodes = self._allowed_nodes(current)
             sub = logits[nodes]
-            j = int(np.argmax(sub))
-            k = int(nodes[j])
+            k = int(nodes[sub.argmax()])
         else:
             sub = logits
-            k = int(np.argmax(logits))
+            k = int(logits.argmax())
         if c is None:
             return self.ids[k], 1.0
         if k == c:
@@ -347,7 +346,11 @@ class LearnedMonitor:
         end time, or the first sample of a later block). ``state.evidence`` counts the
         candidate's consecutive sure wins (see :class:`LearnedMonitorConfig`).
         """
-        sample = (*(float(v) for v in pose), *(float(v) for v in forces))
+        # ``tolist`` gives the 8 values as Python floats at once (``float`` of each
+        # element, one by one, costs more than the rest of the bookkeeping).
+        q = pose.tolist() if isinstance(pose, np.ndarray) else pose
+        f = forces.tolist() if isinstance(forces, np.ndarray) else forces
+        sample = tuple(map(float, [*q, *f]))
         if self.block_s <= 0.0:
             return self._decide(state, t, sample, 1, state.filtered, ())
         block = block_of(t, self.block_s)
@@ -373,7 +376,7 @@ class LearnedMonitor:
                 t,
                 state.evidence,
             )
-        mean = tuple(v / n for v in sums)
+        mean = sums if n == 1 else tuple(v / n for v in sums)  # v / 1 is v
         return self._decide(state, t, mean, n, reference, (block, 0))
 
     def _decide(
@@ -394,7 +397,8 @@ class LearnedMonitor:
         best, gap = self.vote(current, sample[:4], sample[4:], reference, samples)
         alpha = self.context_alpha
         if alpha != 1.0 and len(reference) == 8:
-            sample = tuple((1.0 - alpha) * r + alpha * v for r, v in zip(reference, sample))
+            keep = 1.0 - alpha
+            sample = tuple([keep * r + alpha * v for r, v in zip(reference, sample)])
         filtered = (*block, *((0.0,) * 8 if block else ()), *sample)
         if best == current:
             return MonitorState(current, "", 0, state.since, filtered, t)
