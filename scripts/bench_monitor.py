@@ -184,14 +184,15 @@ def load_monitors_module(path: str) -> Callable[..., Any]:
 
 def compare(recs: list[Recording], kind: str, other: Callable[..., Any], rounds: int) -> dict:
     """Time per sample of this and the other ``make_monitor``'s monitor, best of alternating
-    rounds per recording; and the recordings where their formations differ somewhere."""
+    rounds per recording; and the recordings where their formations differ somewhere. Both
+    take the same constructor options (``--weights``)."""
     best = {"this": [math.inf] * len(recs), "other": [math.inf] * len(recs)}
     differ = []
     for _ in range(rounds):
         for i, rec in enumerate(recs):
             labels = {}
             for name, make in (("this", make_monitor), ("other", other)):
-                monitor = make(kind, NOISE)
+                monitor = make(kind, NOISE, **MONITOR_OPTIONS.get(kind, {}))
                 t0 = time.perf_counter()
                 labels[name] = run_monitor(monitor, rec.times, rec.poses, rec.forces)
                 best[name][i] = min(best[name][i], (time.perf_counter() - t0) / len(rec))
