@@ -345,6 +345,14 @@ class LearnedMonitor:
         reference (after the first block); a block is read at its end (the sample at its
         end time, or the first sample of a later block). ``state.evidence`` counts the
         candidate's consecutive sure wins (see :class:`LearnedMonitorConfig`).
+
+        The step is pure: the returned state is a new value and ``state`` is left as it
+        was. The monitor keeps only constants made once (the net's folded first layer,
+        the feature map's coefficients and bounds, the neighbours), never a buffer that a
+        step writes into, so that one monitor may step several series at once (a replay
+        beside a simulation) and a state may be kept and stepped again; the few small
+        arrays of a sample are allocated afresh (what that costs is measured in
+        ``docs/results/monitor.md``).
         """
         # ``tolist`` gives the 8 values as Python floats at once (``float`` of each
         # element, one by one, costs more than the rest of the bookkeeping).
