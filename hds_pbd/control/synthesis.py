@@ -307,6 +307,11 @@ class PathFollower:
         # Per demonstrated path (by identity): its rows and segment lengths, see _geometry.
         self._paths: dict[int, list] = {}
 
+    @property
+    def half_length(self) -> float:
+        """The length that weighs yaw against translation in C-space distances, m."""
+        return self._half_length
+
     def _geometry(self, path: np.ndarray) -> list:
         """``[path, rows, segments, beyond]`` of a path, computed once per path object (the
         paths of an :class:`EventCommand` are never changed): its rows as lists of floats,

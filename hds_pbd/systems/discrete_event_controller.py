@@ -307,7 +307,7 @@ class DiscreteEventController(LeafSystem):
                 f"DiscreteEventController home_hold_s must be >= 0, got {home_hold_s!r}"
             )
         self._home_hold_s = float(home_hold_s)
-        self._trail_w = (1.0, 1.0, float(self._follower._w[2]))
+        self._trail_w = (1.0, 1.0, self._follower.half_length)
         self._trail_max = 5000
         self._fallback: dict[tuple[str, str], EventCommand] = {}
         self._geometry = TaskGeometry() if self._local else None
