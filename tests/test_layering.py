@@ -33,10 +33,12 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ),
     # the plant's model: dimensions, kinematics, SDF, scenario, sensors, builders
     ("hds_pbd.plant",),
-    # the discrete model and data formats: task, database, costs, planner, recordings
+    # the discrete model and data formats: task, database, costs, planner and its policy,
+    # recordings
     (
         "hds_pbd.task",
         "hds_pbd.planner",
+        "hds_pbd.planner_policy",
         "hds_pbd.demos",
         "hds_pbd.costs",
         "hds_pbd.explain",
