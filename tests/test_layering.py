@@ -82,12 +82,10 @@ FORWARDS: set[tuple[str, str]] = {
     ("hds_pbd.interpreter", "hds_pbd.cli.learn"),
 }
 
-# LeafSystem modules allowed over the 400-line limit until their decisions move out into
-# pure step functions over frozen state (the pending "pure policies, thin systems" step).
-LEAF_SYSTEM_SIZE_EXEMPT = {
-    "hds_pbd.systems.discrete_event_controller",
-    "hds_pbd.systems.event_path_planner",
-}
+# LeafSystem modules allowed over the 400-line limit: none. A system's decisions belong in
+# a pure step over frozen state below it (as hds_pbd.control.dec_policy and
+# hds_pbd.planner_policy are for the Discrete Event Controller and the planner).
+LEAF_SYSTEM_SIZE_EXEMPT: set[str] = set()
 
 MAX_LINES = 800
 MAX_LEAF_SYSTEM_LINES = 400
