@@ -11,9 +11,13 @@ controller_plant
     ``MakeScorbotControllerPlant``: the controller's contact-free model of the arm.
 synthesis
     ``synthesise_commands``: per-event commands from the demonstrations (no Drake).
+dec_policy
+    The Discrete Event Controller's decisions, ``DecPolicy.step`` over the frozen
+    ``DecState`` (no Drake).
 
-The LeafSystem is :class:`hds_pbd.systems.hybrid_controller.HybridForceVelocityController`;
-the diagram that wires it to the plant is
+The LeafSystems are :class:`hds_pbd.systems.hybrid_controller.HybridForceVelocityController`
+and :class:`hds_pbd.systems.discrete_event_controller.DiscreteEventController`;
+the diagram that wires the former to the plant is
 :func:`hds_pbd.station.hybrid_control.MakeHybridControlDiagram` (still importable from the
 old ``hds_pbd.control.diagram``).
 The names below import no Drake; import the Drake-facing modules by name.
