@@ -57,6 +57,7 @@ import numpy as np
 from hds_pbd.contact.evaluation import (
     BENCHMARK_NOISE,
     BOUND_Z,
+    every_nth,
     ideal_bounds,
     per_event,
     spindle_labeller,
@@ -65,22 +66,12 @@ from hds_pbd.contact.monitor_api import run_monitor
 from hds_pbd.contact.monitors import make_monitor
 from hds_pbd.demonstration.scripted import HOVER_GAPS, hover_path, simulate_motion
 from hds_pbd.metrics import accuracy, events, match_events
-from hds_pbd.recording import Recording, load_recording, make_recording
+from hds_pbd.recording import Recording, load_recording
 
 CATALOGUE_LABELLER = spindle_labeller()
 CATALOGUE = CATALOGUE_LABELLER.catalogue
 NOISE = BENCHMARK_NOISE
 simulate = simulate_motion  # the name scripts/simulate_*.py import
-
-
-def every_nth(rec: Recording, n: int) -> Recording:
-    """The samples of ``rec`` at whole multiples of ``n`` ms (as a Process Monitor updated
-    every ``n`` ms reads 1 kHz sensors: the closed loop's, ``n = 5``)."""
-    k = np.flatnonzero(np.abs(rec.times * 1e3 / n - np.round(rec.times * 1e3 / n)) < 1e-6)
-    truth = None if rec.truth is None else [rec.truth[i] for i in k]
-    return make_recording(
-        rec.times[k], rec.poses[k], rec.forces[k], truth=truth, header=rec.header, source=rec.source
-    )
 
 
 #: Constructor options by monitor kind (``--weights`` sets the learned monitor's ``path``).

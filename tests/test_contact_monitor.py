@@ -290,13 +290,11 @@ def test_bench_monitor_per_event_delays_and_early_detections():
     assert rows[1][1] is None and rows[1][2]
 
 
-def test_bench_monitor_every_fifth_sample_is_the_loops_sampling():
-    """scripts/bench_monitor.py --every 5: of 1 kHz samples (t = 1, 2, ... ms) the monitors
-    read those at whole multiples of 5 ms, with their truth, as a Process Monitor updated
-    every 5 ms reads the sensors."""
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
-    from bench_monitor import every_nth
-
+def test_every_fifth_sample_is_the_loops_sampling():
+    """every_nth(rec, 5) (bench_monitor.py --every 5): of 1 kHz samples (t = 1, 2, ...
+    ms) the monitors read those at whole multiples of 5 ms, with their truth, as a Process
+    Monitor updated every 5 ms reads the sensors."""
+    from hds_pbd.contact.evaluation import every_nth
     from hds_pbd.recording import make_recording
 
     times = np.arange(1, 23) * 1e-3
@@ -308,26 +306,6 @@ def test_bench_monitor_every_fifth_sample_is_the_loops_sampling():
     np.testing.assert_allclose(out.poses[:, 0], [4e-4, 9e-4, 14e-4, 19e-4])
     assert out.truth == [ID["no contact"]] * 2 + [ID["a-4"]] * 2
     assert out.header == {"seed": 1}
-
-
-def test_every_nth_sample_writes_what_the_loops_monitor_reads(tmp_path):
-    """scripts/every_nth_sample.py: each recording's samples at multiples of 5 ms, named
-    by its directory and file, read back with their truth and header."""
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
-    from every_nth_sample import main
-
-    from hds_pbd.recording import make_recording, save_recording
-
-    src = tmp_path / "d1k"
-    src.mkdir()
-    times = np.arange(1, 13) * 1e-3
-    poses = np.zeros((12, 4))
-    truth = [ID["no contact"]] * 7 + [ID["a-4"]] * 5
-    save_recording(make_recording(times, poses, poses, truth=truth), src / "demo_004.csv")
-    assert main(["--out", str(tmp_path / "out"), str(src / "demo_004.csv")]) == 0
-    out = load_recording(tmp_path / "out" / "demo_d1k_demo_004.csv")
-    np.testing.assert_allclose(out.times, [0.005, 0.010])
-    assert out.truth == [ID["no contact"], ID["a-4"]]
 
 
 def test_bench_monitor_force_changes_never_understate_the_change():

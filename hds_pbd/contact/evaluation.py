@@ -16,7 +16,7 @@ import numpy as np
 from hds_pbd.contact.formations import load_spindle_catalogue
 from hds_pbd.contact.labelling import FormationLabeller
 from hds_pbd.metrics import events, ideal_detection_delay
-from hds_pbd.recording import Recording
+from hds_pbd.recording import Recording, make_recording
 
 __all__ = [
     "BENCHMARK_NOISE",
@@ -25,6 +25,7 @@ __all__ = [
     "BOUND_Z",
     "EARLY_S",
     "force_changes",
+    "every_nth",
     "ideal_bounds",
     "per_event",
     "pose_evidence",
@@ -142,3 +143,30 @@ def ideal_bounds(
         needed = float(np.sqrt(np.sum(change[:within] ** 2)) / 4.0)
         out.append((f"{source.label} -> {target.label}", force_only, with_pose, needed))
     return out
+
+
+def every_nth(rec: Recording, n: int) -> Recording:
+    """The samples of a recording at whole multiples of ``n`` ms.
+
+    What a Process Monitor updated every ``n`` ms reads of 1 kHz sensors (the closed loop's
+    monitor, ``n = 5``, reads the latest sample at each update).
+
+    Parameters
+    ----------
+    rec : Recording
+        The recording, times in s.
+    n : int
+        The period of the reading, ms (>= 1).
+
+    Returns
+    -------
+    Recording
+        The samples at t = k·n ms, with their truth, header and source.
+    """
+    if n < 1:
+        raise ValueError(f"every_nth: n must be >= 1 ms, got {n}")
+    k = np.flatnonzero(np.abs(rec.times * 1e3 / n - np.round(rec.times * 1e3 / n)) < 1e-6)
+    truth = None if rec.truth is None else [rec.truth[i] for i in k]
+    return make_recording(
+        rec.times[k], rec.poses[k], rec.forces[k], truth=truth, header=rec.header, source=rec.source
+    )
