@@ -9,6 +9,7 @@ Sizes: no source file over 800 lines, no module defining a LeafSystem over 400.
 from __future__ import annotations
 
 import ast
+import re
 from functools import cache
 from pathlib import Path
 
@@ -267,3 +268,14 @@ def test_forwards_import_their_home_only_on_first_use(name, home):
     rest = ast.Module(body=[n for n in tree.body if n is not forward], type_ignores=[])
     assert home in inside, f"{name}.__getattr__ does not import {home}"
     assert home not in _imported(name, path, rest), f"{name} imports {home} elsewhere"
+
+
+def test_no_test_takes_code_from_scripts():
+    """Library code lives in the package: no test puts ``scripts/`` on ``sys.path`` to
+    import from it (a test may run a script as a program)."""
+    offenders = [
+        p.name
+        for p in sorted(PACKAGE.parent.joinpath("tests").glob("*.py"))
+        if re.search(r"sys\.path\.(insert|append)\([^\n]*scripts", p.read_text())
+    ]
+    assert offenders == []
