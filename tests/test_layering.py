@@ -31,6 +31,8 @@ LAYERS: tuple[tuple[str, ...], ...] = (
         "hds_pbd.plots",
         "hds_pbd.tolerances",
     ),
+    # the task model file: a planar assembly (part, fixtures, workspace, goal) as data
+    ("hds_pbd.task_model",),
     # the plant's model: dimensions, kinematics, SDF, scenario, sensors, builders
     ("hds_pbd.plant",),
     # the discrete model and data formats: task, database, costs, planner and its policy,
