@@ -247,7 +247,7 @@ def enumerate_formations(
             progress(f"seeded {r + 1}/{len(g.primitives)} primitives: {len(found)} formations")
 
     # The goal: seated, both head and tail faces on their rebate floors.
-    goal = record(np.array(g.dims.goal_pose, dtype=float))
+    goal = record(np.array(g.goal_pose, dtype=float))
     if goal is None or not goal:
         raise AssertionError("the goal pose is not a valid contact formation")
 
@@ -308,11 +308,11 @@ def _place(g: TaskGeometry, prim, n: int, rng: np.random.Generator) -> np.ndarra
 
 def _is_seated(g: TaskGeometry, key: frozenset, witnesses: list[np.ndarray]) -> bool:
     """Both ends in their rebates, the head on the left floor and the tail on the right."""
-    floors = {e.number for e in g.edges if e.name == "rebate floor"}
+    floors = {e.label for e in g.edges if e.name == "rebate floor"}
     head_on_floor = tail_on_floor = False
     for label in key:
         p = g.primitives[g.index[label]]
-        if p.kind == "VE" and g.edges[p.edge].number in floors:
+        if p.kind == "VE" and g.edges[p.edge].label in floors:
             if p.involves_head and p.side == "left":
                 head_on_floor = True
             elif not p.involves_head and p.side == "right":
@@ -353,7 +353,7 @@ def _catalogue(
                 members=tuple(tuple(sorted(k)) for k in sorted(seated_keys, key=_label)),
             )
         )
-    start_q = np.array(g.dims.start_pose, dtype=float)
+    start_q = np.array(g.start_pose, dtype=float)
     formations.append(
         Formation(
             id=NO_CONTACT_ID,

@@ -1,7 +1,11 @@
-"""The 2-D task geometry of the spindle task, from the plant's single source of dimensions.
+"""The 2-D task geometry: the part and the fixtures in the task plane, built from a task model.
 
-Top view, world x to the right, y away from the robot. The spindle is a rectangle whose
-length shrinks with its compression δ; its vertices are lettered::
+:class:`TaskGeometry` reads a task model (:mod:`hds_pbd.task_model`; by default the bundled
+spindle task, ``models/spindle/task_model.yaml``): the part's convex outline in its own
+frame, the vertices its compliant element moves by δ, and every fixture's outline, edges,
+convex vertices and convex pieces. For the spindle task, top view, world x to the right, y
+away from the robot, the spindle is a rectangle whose length shrinks with its
+compression δ; its vertices are lettered::
 
     d ----------- c        back side (+y_S)          head = spindle's spring-loaded end
     |  head   tail |                                  cap, on the left at θ = 0
@@ -29,71 +33,81 @@ The convex support vertices are lettered in upper case: ``A`` front-inner corner
 corner (inner face / rebate front wall), ``C`` rebate mouth corner (back wall / inner face),
 ``D`` back-inner corner, ``E`` back-outer corner, ``F`` front-outer corner on the left
 support; ``G``-``L`` the same on the right. The rebate's two inner corners are concave and
-take no vertex contact.
+take no vertex contact (in any task: only a fixture's convex vertices do).
 
-A contact primitive is a spindle vertex on a support edge (``a-4``) or a support vertex on
-a spindle edge (``B-ab``). Its signed distance is positive when apart, zero in contact,
+Order. The part's vertices and edges in outline order (edge k from vertex k to k + 1);
+the fixtures in file order, within each its edges and convex vertices by name in natural
+order (digits compared as numbers: ``2`` before ``10``). Primitives: every part vertex on
+every fixture edge, then every fixture vertex on every part edge.
+
+A contact primitive is a part vertex on a fixture edge (``a-4``) or a fixture vertex on
+a part edge (``B-ab``). Its signed distance is positive when apart, zero in contact,
 negative when penetrating.
 """
 
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cache
 
 import numpy as np
 
 from hds_pbd.plant.dimensions import DIMENSIONS, TaskDimensions
+from hds_pbd.task_model import AssemblyTask, bundled_task_model_path, load_task_model
 
 SPINDLE_VERTICES = ("a", "b", "c", "d")
+"""The spindle's vertex names (as ``models/spindle/task_model.yaml`` gives them)."""
 SPINDLE_EDGES = ("ab", "bc", "cd", "da")
+"""The spindle's edge names."""
 HEAD_VERTICES = ("a", "d")
+"""The spindle's vertices on its cap (moved by δ)."""
 
-EDGE_NAMES = (
-    "front edge",
-    "inner face of the lip",
-    "front wall of the rebate",
-    "rebate floor",
-    "back wall of the rebate",
-    "inner face behind the rebate",
-    "back edge",
-    "outer face",
-)
-VERTEX_NAMES = (
-    "front-inner corner",
-    "lip corner",
-    "rebate mouth corner",
-    "back-inner corner",
-    "back-outer corner",
-    "front-outer corner",
-)
+
+@cache
+def spindle_task_model() -> AssemblyTask:
+    """The bundled spindle task model (``models/spindle/task_model.yaml``), read once."""
+    return load_task_model(bundled_task_model_path("spindle"))
+
+
+def natural_key(name: str) -> tuple:
+    """Sort key of a name in natural order: runs of digits compare as numbers."""
+    return tuple(
+        (0, int(t), "") if t.isdigit() else (1, 0, t) for t in re.findall(r"\d+|\D+", name)
+    )
 
 
 @dataclass(frozen=True)
 class SupportEdge:
-    """One numbered support edge.
+    """One fixture edge (a support edge in the spindle task).
 
     Attributes
     ----------
-    number
-        1-8 left, 9-16 right.
+    label
+        Its name in the task model (``"4"``): the part of a primitive's label after ``-``.
     side
-        ``"left"`` or ``"right"``.
+        The fixture's name (``"left"`` or ``"right"``).
     name
-        What it is (``"rebate floor"``).
+        What it is (``"rebate floor"``; the task model's description).
     p0, p1
-        End points, m, shape (2,).
+        End points, m, shape (2,): the contact parameter runs from 0 at p0 to 1 at p1.
     normal
         Outward unit normal (from the support into free space), shape (2,).
     """
 
-    number: int
+    label: str
     side: str
     name: str
     p0: np.ndarray
     p1: np.ndarray
     normal: np.ndarray
+
+    @property
+    def number(self) -> int:
+        """The edge's number, for a numbered edge (the spindle's supports: 1-16)."""
+        return int(self.label)
 
     @property
     def length(self) -> float:
@@ -103,7 +117,8 @@ class SupportEdge:
 
 @dataclass(frozen=True)
 class SupportVertex:
-    """One lettered (convex) support vertex: position, m, shape (2,)."""
+    """One convex fixture vertex: its name (a letter in the spindle task), the fixture,
+    what it is, position, m, shape (2,)."""
 
     letter: str
     side: str
@@ -118,15 +133,17 @@ class Primitive:
     Attributes
     ----------
     label
-        ``"a-4"`` (spindle vertex on support edge) or ``"B-ab"`` (support vertex on
-        spindle edge).
+        ``"a-4"`` (part vertex on fixture edge) or ``"B-ab"`` (fixture vertex on part
+        edge).
     kind
         ``"VE"`` or ``"EV"``.
     vertex, edge
-        Indices: VE: spindle vertex 0-3 and support edge 0-15; EV: support vertex 0-11 and
-        spindle edge 0-3.
+        Indices: VE: part vertex and fixture edge; EV: fixture vertex and part edge.
     side
-        The support involved.
+        The fixture involved.
+    involves_head
+        Whether it touches what the part's compliant element moves (a moved vertex, or an
+        edge between two moved vertices), so that δ can change.
     """
 
     label: str
@@ -134,13 +151,7 @@ class Primitive:
     vertex: int
     edge: int
     side: str
-
-    @property
-    def involves_head(self) -> bool:
-        """Whether the primitive touches the spindle's head (so δ can change)."""
-        if self.kind == "VE":
-            return SPINDLE_VERTICES[self.vertex] in HEAD_VERTICES
-        return SPINDLE_EDGES[self.edge] == "da"
+    involves_head: bool = False
 
 
 def _rot(theta: np.ndarray) -> np.ndarray:
@@ -148,81 +159,98 @@ def _rot(theta: np.ndarray) -> np.ndarray:
     return np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)
 
 
+def _axes(normals: np.ndarray) -> np.ndarray:
+    """The directions of ``normals`` (shape (n, 2)) without the antiparallel repeats."""
+    kept: list[np.ndarray] = []
+    for n in normals:
+        if not any(abs(float(n @ k)) > 1.0 - 1e-12 for k in kept):
+            kept.append(n)
+    return np.array(kept)
+
+
 class TaskGeometry:
-    """Spindle and supports in the task plane, and the contact primitives between them.
+    """Part and fixtures in the task plane, and the contact primitives between them.
 
     Parameters
     ----------
+    task
+        The task model (default: the bundled spindle task,
+        :func:`spindle_task_model`).
     dims
-        The task's dimensions (default: :data:`hds_pbd.plant.dimensions.DIMENSIONS`).
+        The plant's dimensions, read only by what is still the spindle's own:
+        :meth:`seated`, :meth:`signed_distance_to_goal` and the formation enumeration's
+        region (default: :data:`hds_pbd.plant.dimensions.DIMENSIONS`).
     """
 
-    def __init__(self, dims: TaskDimensions = DIMENSIONS) -> None:
+    def __init__(self, task: AssemblyTask | None = None, dims: TaskDimensions = DIMENSIONS) -> None:
+        if isinstance(task, TaskDimensions):
+            raise TypeError("TaskGeometry(task): pass a task model (dims= for the plant's)")
+        task = spindle_task_model() if task is None else task
+        self.task = task
         self.dims = dims
-        sp, su = dims.spindle, dims.supports
-        self.radius = sp.radius
-        self.half_length = sp.half_length
-        self.cap_travel = sp.cap_travel
-        self.friction = min(sp.friction, su.friction)
+        part = task.part
+        self.part_vertices = tuple(v.name for v in part.vertices)
+        self.part_edges = tuple(e.name for e in part.edges)
+        moving = part.compliance.vertices if part.compliance else ()
+        self.head_vertices = tuple(self.part_vertices[i] for i in moving)
+        self.radius = part.half_width
+        self.half_length = part.half_length
+        self.cap_travel = part.stroke
+        self.friction = task.friction
+        self.goal_pose = task.goal.pose
+        self.start_pose = task.start
+        n_v = len(part.vertices)
+        self._local_vertices = np.array([v.xy for v in part.vertices], dtype=float)
+        self._head_mask = np.array([i in moving for i in range(n_v)], dtype=float)
+        direction = np.array(part.compliance.direction if part.compliance else (1.0, 0.0))
+        self._delta_direction = direction
+        self._delta_shift = self._head_mask[:, None] * direction
         edges: list[SupportEdge] = []
         vertices: list[SupportVertex] = []
-        for k, side in enumerate(("left", "right")):
-            s = su.sign(side)
-            inner, floor = 0.5 * su.gap, 0.5 * su.gap + su.rebate_depth
-            outer = 0.5 * su.gap + su.thickness
-            y1, y2, y3 = su.lip, su.lip + su.rebate_width, su.depth
-            # Outline in the order of the edge numbers, as |x| (mirrored for the left side).
-            pts = [
-                (outer, 0.0),
-                (inner, 0.0),
-                (inner, y1),
-                (floor, y1),
-                (floor, y2),
-                (inner, y2),
-                (inner, y3),
-                (outer, y3),
-            ]
-            pts_w = [np.array([s * px, py]) for px, py in pts]
-            for i in range(8):
-                p0, p1 = pts_w[i], pts_w[(i + 1) % 8]
+        pieces: list[np.ndarray] = []
+        for fixture in task.fixtures:
+            pts = [np.array(v.xy, dtype=float) for v in fixture.vertices]
+            n_f = len(pts)
+            for e in sorted(fixture.edges, key=lambda e: natural_key(e.name)):
+                p0, p1 = pts[e.start], pts[e.end]
                 t = (p1 - p0) / np.linalg.norm(p1 - p0)
-                # The |x| traversal runs clockwise round the right support (solid on its
-                # right): the outward normal is the left-hand one; mirrored, the other one.
-                n = np.array([-t[1], t[0]])
-                if s < 0:
-                    n = -n
-                edges.append(
-                    SupportEdge(
-                        number=8 * k + i + 1, side=side, name=EDGE_NAMES[i], p0=p0, p1=p1, normal=n
-                    )
-                )
-            corner_pts = [
-                (inner, 0.0),
-                (inner, y1),
-                (inner, y2),
-                (inner, y3),
-                (outer, y3),
-                (outer, 0.0),
-            ]
-            for i, (px, py) in enumerate(corner_pts):
-                vertices.append(
-                    SupportVertex(
-                        letter="ABCDEFGHIJKL"[6 * k + i],
-                        side=side,
-                        name=VERTEX_NAMES[i],
-                        p=np.array([s * px, py]),
-                    )
-                )
+                # Outward: the right-hand normal of the counter-clockwise outline, so the
+                # left-hand one of an edge that runs clockwise.
+                if e.end == (e.start + 1) % n_f:
+                    n = np.array([t[1], -t[0]])
+                else:
+                    n = np.array([-t[1], t[0]])
+                edges.append(SupportEdge(e.name, fixture.name, e.description, p0, p1, n))
+            corners = sorted(
+                fixture.convex_vertices, key=lambda i: natural_key(fixture.vertices[i].name)
+            )
+            for i in corners:
+                v = fixture.vertices[i]
+                vertices.append(SupportVertex(v.name, fixture.name, v.description, pts[i]))
+            pieces += [np.array(p.points, dtype=float) for p in fixture.pieces]
         self.edges = tuple(edges)
         self.vertices = tuple(vertices)
+        self._pieces = pieces
+        self._pieces_of = [f.name for f in task.fixtures for _ in f.pieces]
+        self._piece_axes = [
+            _axes(
+                np.array(
+                    [[b[1] - a[1], a[0] - b[0]] for a, b in zip(p, np.roll(p, -1, 0), strict=True)]
+                )
+            )
+            for p in pieces
+        ]
+        self._piece_axes = [a / np.linalg.norm(a, axis=1, keepdims=True) for a in self._piece_axes]
         self._check_normals()
+        head = set(self.head_vertices)
         prims: list[Primitive] = []
-        for vi, v in enumerate(SPINDLE_VERTICES):
+        for vi, v in enumerate(self.part_vertices):
             for ei, e in enumerate(self.edges):
-                prims.append(Primitive(f"{v}-{e.number}", "VE", vi, ei, e.side))
+                prims.append(Primitive(f"{v}-{e.label}", "VE", vi, ei, e.side, v in head))
         for wi, w in enumerate(self.vertices):
-            for si, name in enumerate(SPINDLE_EDGES):
-                prims.append(Primitive(f"{w.letter}-{name}", "EV", wi, si, w.side))
+            for si, name in enumerate(self.part_edges):
+                both = {self.part_vertices[si], self.part_vertices[(si + 1) % n_v]} <= head
+                prims.append(Primitive(f"{w.letter}-{name}", "EV", wi, si, w.side, both))
         self.primitives = tuple(prims)
         self.index = {p.label: i for i, p in enumerate(prims)}
         self._ve = np.array([p.kind == "VE" for p in prims])
@@ -234,27 +262,18 @@ class TaskGeometry:
         self._edge_inv_len2 = 1.0 / (self._edge_seg**2).sum(-1)
         self._edge_n_p0 = (self._edge_n * self._edge_p0).sum(-1)
         self._edge_seg_p0 = (self._edge_seg * self._edge_p0).sum(-1)
-        r = self.radius
-        self._local_vertices = np.array(
-            [
-                [-self.half_length, -r],
-                [self.half_length, -r],
-                [self.half_length, r],
-                [-self.half_length, r],
-            ]
-        )
-        self._boxes = [b for side in ("left", "right") for b in su.boxes(side).values()]
         self._side_right = np.array([p.side == "right" for p in prims])
         self._head = np.array([p.involves_head for p in prims])
         # distances_stacked: VE distances and positions from one batched product (by the
-        # edge normals, then by the edge directions); EV from spindle edges ab, bc, cd, da.
+        # edge normals, then by the edge directions); EV from the part's edges in order.
         n_e = len(self.edges)
         self._ve_weights = np.ascontiguousarray(np.stack([self._edge_n.T, self._edge_seg.T]))
         self._ve_offset = np.stack([self._edge_n_p0, self._edge_seg_p0])[:, None, :]
         self._ve_scale = np.stack([np.ones(n_e), self._edge_inv_len2])[:, None, :]
-        self._next_vertex = np.array([1, 2, 3, 0])
+        self._next_vertex = (np.arange(n_v) + 1) % n_v
         self._normal_sign = np.array([[1.0], [-1.0]])
         self._linear = self._linear_coefficients()
+        self._part_axes = _axes(np.array(self._local_normals))
 
     def _linear_coefficients(self) -> np.ndarray:
         """The coefficients of :meth:`distances_linear`, shape (n_features, 2 n_primitives).
@@ -265,7 +284,9 @@ class TaskGeometry:
         c, s, x, y, one, cd, sd, xc, yc, xs, ys, de = range(12)
         n_feat = 24
         local = self._local_vertices  # at δ = 0
-        head = np.array([v in HEAD_VERTICES for v in SPINDLE_VERTICES], dtype=float)
+        head = self._head_mask
+        dx, dy = (float(v) for v in self._delta_direction)
+        n_v = len(local)
         coef = np.zeros((2, len(self.primitives), n_feat))
         n_e = len(self.edges)
         # VE (spindle vertex i on support edge e): w . v_i - w . p0_e for w the edge's normal
@@ -279,7 +300,8 @@ class TaskGeometry:
                 ):
                     k = coef[row, i * n_e + e]
                     k[c], k[s] = wx * lx + wy * ly, wy * lx - wx * ly
-                    k[cd], k[sd] = wx * head[i], wy * head[i]
+                    k[cd] = (wx * dx + wy * dy) * head[i]
+                    k[sd] = (wy * dx - wx * dy) * head[i]
                     k[x], k[y], k[one] = wx, wy, -w_p0
                     k *= scale
         # EV (support vertex p on spindle edge e, from vertex e to e + 1): the edge's
@@ -288,24 +310,24 @@ class TaskGeometry:
         # (p . R u - l_e . u - t . R u) / length.
         shrinking = None
         self._local_normals = []
-        for e in range(4):
-            nxt = (e + 1) % 4
+        for e in range(n_v):
+            nxt = (e + 1) % n_v
             sigma = local[nxt] - local[e]
             length = float(np.hypot(*sigma))
             u = sigma / length
             m = np.array([u[1], -u[0]])
             self._local_normals.append((float(m[0]), float(m[1])))
-            rate = (head[nxt] - head[e]) * u[0]  # d(length)/dδ
+            rate = (head[nxt] - head[e]) * (u[0] * dx + u[1] * dy)  # d(length)/dδ
             if rate != 0.0:
                 if abs(rate + 1.0) > 1e-12 or (shrinking is not None and shrinking != length):
                     raise AssertionError("distances_linear: the head edges must shrink alike")
                 shrinking = length
             for w, (px, py) in enumerate(self._vert_p):
-                col = 4 * n_e + 4 * w + e
+                col = n_v * n_e + n_v * w + e
                 for row, vec in ((0, m), (1, u)):
                     k = np.zeros(12)
                     k[c], k[s] = px * vec[0] + py * vec[1], py * vec[0] - px * vec[1]
-                    k[one], k[de] = -(local[e] @ vec), -head[e] * vec[0]
+                    k[one], k[de] = -(local[e] @ vec), -head[e] * (vec[0] * dx + vec[1] * dy)
                     k[xc], k[yc], k[ys], k[xs] = -vec[0], -vec[1], -vec[0], vec[1]
                     if row == 0:
                         coef[0, col, :12] = k
@@ -317,17 +339,13 @@ class TaskGeometry:
         return np.ascontiguousarray(coef.reshape(2 * len(self.primitives), n_feat).T)
 
     def _check_normals(self) -> None:
-        su = self.dims.supports
         for e in self.edges:
-            mid = 0.5 * (e.p0 + e.p1)
-            probe = mid + 1e-4 * e.normal
-            box = su.footprint(e.side)
-            inside_solid = any(
-                b.x_min < probe[0] < b.x_max and b.y_min < probe[1] < b.y_max
-                for b in su.boxes(e.side).values()
-            )
-            if inside_solid or not np.isfinite(box.x_min):
-                raise AssertionError(f"edge {e.number}: normal does not point outward")
+            probe = 0.5 * (e.p0 + e.p1) + 1e-4 * e.normal
+            for piece, side in zip(self._pieces, self._pieces_of, strict=True):
+                rel = probe - piece
+                seg = np.roll(piece, -1, 0) - piece
+                if side == e.side and np.all(seg[:, 0] * rel[:, 1] - seg[:, 1] * rel[:, 0] > 0):
+                    raise AssertionError(f"edge {e.label}: normal does not point outward")
 
     # --- spindle -------------------------------------------------------------------------
     def spindle_vertices(self, q: np.ndarray) -> np.ndarray:
@@ -344,18 +362,7 @@ class TaskGeometry:
             Shape (..., 4, 2), m.
         """
         q = np.asarray(q, dtype=float)
-        x_head = -self.half_length + q[..., 3]
-        x_tail = np.full_like(x_head, self.half_length)
-        r = self.radius
-        local = np.stack(
-            [
-                np.stack([x_head, np.full_like(x_head, -r)], -1),
-                np.stack([x_tail, np.full_like(x_head, -r)], -1),
-                np.stack([x_tail, np.full_like(x_head, r)], -1),
-                np.stack([x_head, np.full_like(x_head, r)], -1),
-            ],
-            -2,
-        )
+        local = self._local_vertices + q[..., 3, None, None] * self._delta_shift
         rot = _rot(q[..., 2])
         return np.einsum("...ij,...vj->...vi", rot, local) + q[..., None, :2]
 
@@ -436,15 +443,13 @@ class TaskGeometry:
         """
         x, y, th, de = float(q[0]), float(q[1]), float(q[2]), float(q[3])
         c, s_ = math.cos(th), math.sin(th)
-        local = self._local_vertices.copy()
-        local[0, 0] += de
-        local[3, 0] += de
+        local = self._local_vertices + de * self._delta_shift
         v = local @ np.array([[c, s_], [-s_, c]])
         v += (x, y)
         # VE: linear in the vertex positions: v . n_e - p0_e . n_e (and likewise along e).
         ve = (v @ self._ve_weights - self._ve_offset) * self._ve_scale  # (2, 4, 16)
         vt = v.T
-        ns = np.empty((2, 2, 4))  # spindle edges' normals and vectors, as columns
+        ns = np.empty((2, 2, len(local)))  # part edges' normals and vectors, as columns
         seg = np.subtract(vt[:, self._next_vertex], vt, out=ns[1])
         sq = seg * seg
         length2 = sq[0] + sq[1]
@@ -545,30 +550,28 @@ class TaskGeometry:
         return ((d[:4] - d[4:]) / (2 * step)).T
 
     def penetration(self, q: np.ndarray) -> np.ndarray:
-        """Deepest overlap of the spindle with any support block, m, shape (...,).
+        """Deepest overlap of the part with any fixture piece, m, shape (...,).
 
-        Separating-axis overlap of the spindle rectangle with each solid block of each
-        support; 0 when apart.
+        Separating-axis overlap of the (convex) part with each convex piece of each
+        fixture; 0 when apart.
         """
         q = np.asarray(q, dtype=float)
-        v = self.spindle_vertices(q)  # (..., 4, 2)
+        v = self.spindle_vertices(q)  # (..., n_v, 2)
         c, s = np.cos(q[..., 2]), np.sin(q[..., 2])
-        axis_s = np.stack([np.stack([c, s], -1), np.stack([-s, c], -1)], -2)  # (..., 2, 2)
+        mx, my = self._part_axes[:, 0], self._part_axes[:, 1]
+        # The part's edge normals, turned by θ: (..., n_axes, 2).
+        part_axes = np.stack(
+            [c[..., None] * mx - s[..., None] * my, s[..., None] * mx + c[..., None] * my], -1
+        )
+        pv_part = np.einsum("...vd,...ad->...av", v, part_axes)
         deepest = np.zeros(q.shape[:-1])
-        for box in self._boxes:
-            corners = box.corners()  # (4, 2)
-            overlap = np.full(q.shape[:-1], np.inf)
-            axes = [
-                np.broadcast_to(np.array([1.0, 0.0]), v.shape[:-2] + (2,)),
-                np.broadcast_to(np.array([0.0, 1.0]), v.shape[:-2] + (2,)),
-                axis_s[..., 0, :],
-                axis_s[..., 1, :],
-            ]
-            for ax in axes:
-                pv = np.einsum("...vd,...d->...v", v, ax)
-                pb = np.einsum("cd,...d->...c", corners, ax)
-                o = np.minimum(pv.max(-1) - pb.min(-1), pb.max(-1) - pv.min(-1))
-                overlap = np.minimum(overlap, o)
+        for corners, axes in zip(self._pieces, self._piece_axes, strict=True):
+            pv = np.einsum("...vd,ad->...av", v, axes)
+            pb = corners @ axes.T  # (n_corners, n_axes)
+            o1 = np.minimum(pv.max(-1) - pb.min(0), pb.max(0) - pv.min(-1))
+            pb2 = np.einsum("cd,...ad->...ac", corners, part_axes)
+            o2 = np.minimum(pv_part.max(-1) - pb2.min(-1), pb2.max(-1) - pv_part.min(-1))
+            overlap = np.minimum(o1.min(-1), o2.min(-1))
             deepest = np.maximum(deepest, np.maximum(overlap, 0.0))
         return deepest
 

@@ -62,7 +62,10 @@ part:
 # midway between the supports on the line of their front edges: dimensions.py). Each is a
 # body on a load cell. Outline counter-clockwise; the x values are ±gap/2 = ±0.120,
 # ±(gap/2 + rebate_depth) = ±0.135, ±(gap/2 + thickness) = ±0.150, the y values 0, lip =
-# 0.010, lip + rebate_width = 0.044, depth = 0.080 (dimensions.py SupportDimensions). The
+# 0.010, lip + rebate_width = 0.010 + 0.034, depth = 0.080 (dimensions.py SupportDimensions);
+# 0.044000000000000004 is that sum as the code computes it in double precision, so that
+# the geometry from this file is the code's to the last bit (the recorded event logs of
+# tests/test_regression_event_logs.py depend on it). The
 # two concave vertices of each rebate take no contact and no name (left.v4, left.v5,
 # right.v6, right.v7 are generated). Edges are numbered as geometry.py numbers them.
 fixtures:
@@ -80,8 +83,8 @@ fixtures:
       - {name: A, xy: [-0.120, 0.000], description: front-inner corner}
       - {name: B, xy: [-0.120, 0.010], description: lip corner}
       - [-0.135, 0.010]
-      - [-0.135, 0.044]
-      - {name: C, xy: [-0.120, 0.044], description: rebate mouth corner}
+      - [-0.135, 0.044000000000000004]
+      - {name: C, xy: [-0.120, 0.044000000000000004], description: rebate mouth corner}
       - {name: D, xy: [-0.120, 0.080], description: back-inner corner}
       - {name: E, xy: [-0.150, 0.080], description: back-outer corner}
     # Side k runs from vertex k to vertex k + 1, and so does its contact parameter.
@@ -98,7 +101,7 @@ fixtures:
     pieces:
       wall: [[-0.150, 0.000], [-0.135, 0.000], [-0.135, 0.080], [-0.150, 0.080]]
       lip: [[-0.135, 0.000], [-0.120, 0.000], [-0.120, 0.010], [-0.135, 0.010]]
-      back: [[-0.135, 0.044], [-0.120, 0.044], [-0.120, 0.080], [-0.135, 0.080]]
+      back: [[-0.135, 0.044000000000000004], [-0.120, 0.044000000000000004], [-0.120, 0.080], [-0.135, 0.080]]
   - name: right
     load_cell: true
     height: 0.130
@@ -109,8 +112,8 @@ fixtures:
       - {name: L, xy: [0.150, 0.000], description: front-outer corner}
       - {name: K, xy: [0.150, 0.080], description: back-outer corner}
       - {name: J, xy: [0.120, 0.080], description: back-inner corner}
-      - {name: I, xy: [0.120, 0.044], description: rebate mouth corner}
-      - [0.135, 0.044]
+      - {name: I, xy: [0.120, 0.044000000000000004], description: rebate mouth corner}
+      - [0.135, 0.044000000000000004]
       - [0.135, 0.010]
       - {name: H, xy: [0.120, 0.010], description: lip corner}
     # The mirror image of the left support: its edges run clockwise (geometry.py numbers
@@ -128,7 +131,7 @@ fixtures:
     pieces:
       wall: [[0.135, 0.000], [0.150, 0.000], [0.150, 0.080], [0.135, 0.080]]
       lip: [[0.120, 0.000], [0.135, 0.000], [0.135, 0.010], [0.120, 0.010]]
-      back: [[0.120, 0.044], [0.135, 0.044], [0.135, 0.080], [0.120, 0.080]]
+      back: [[0.120, 0.044000000000000004], [0.135, 0.044000000000000004], [0.135, 0.080], [0.120, 0.080]]
 
 # Where the task sits: the task plane is z = plane_height in world, the task frame is the
 # world frame (origin, yaw), the robot's base stands at robot_base (dimensions.py TaskLayout).
