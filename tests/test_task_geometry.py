@@ -206,3 +206,29 @@ def test_a_rigid_square_on_a_block():
     turned = np.array([0.0, 0.0, math.pi / 4, 0.0])
     assert 0.01 * math.sqrt(2) < 0.02 and g.penetration(turned) == 0.0  # the corner stays clear
     assert natural_key("9") < natural_key("10") < natural_key("block.e2")
+
+
+def test_shipped_peg_in_hole_loads_and_its_geometry_builds():
+    task = load_task_model(bundled_task_model_path("peg_in_hole"))
+    assert task.part.compliance is None and task.goal.compression_tolerance is None
+    (block,) = task.fixtures
+    assert [p.name for p in block.pieces] == ["left", "right", "base"]
+    g = TaskGeometry(task)
+    assert len(g.edges) == 10 and len(g.vertices) == 8 and len(g.primitives) == 4 * 10 + 8 * 4
+    assert [e.label for e in g.edges][:4] == ["block.e8", "block.e9", "block.e10", "bottom"]
+    assert {v.letter for v in g.vertices} >= {"mouth_left", "lip_left", "lip_right"}
+    walls = {e.label: e for e in g.edges}
+    assert walls["wall_left"].p0[0] - walls["wall_right"].p0[0] == pytest.approx(-0.021)
+    np.testing.assert_allclose(walls["wall_left"].normal, [1, 0], atol=1e-15)  # into the hole
+    # On the goal: the tip's two corners on the bottom, 0.5 mm clear of either wall.
+    q = np.array(task.goal.pose)
+    on = sorted(g.primitives[i].label for i in np.flatnonzero(g.active(q, 1e-9)))
+    assert on == ["b-bottom", "c-bottom"] and constraint_dof(g, q, on, task_dof=3) == 1
+    assert g.penetration(q) == pytest.approx(0.0, abs=1e-15)
+    assert g.penetration(q + [0.001, 0, 0, 0]) == pytest.approx(0.0005)  # into the right wall
+    # Tip corner c in the middle of the left chamfer.
+    q = np.array([-0.0015, -0.029, math.pi / 2, 0.0])
+    on = sorted(g.primitives[i].label for i in np.flatnonzero(g.active(q, 1e-9)))
+    assert on == ["c-chamfer_left"] and g.penetration(q) == pytest.approx(0.0, abs=1e-12)
+    start = np.array(task.start)
+    assert not g.active(start, 1e-3).any() and g.penetration(start) == 0.0

@@ -1,0 +1,98 @@
+# Task model of a peg-in-hole task (format: docs/task_model.md).
+#
+# A rigid rectangular peg, 60 × 20 mm, into a 21 mm wide, 40 mm deep hole with 2 × 2 mm
+# chamfers at its mouth: 0.5 mm clearance each side. The hole is cut into one block on a
+# load cell. Dimensions chosen for this example (not from a paper). Lengths m, angles rad.
+
+version: 1
+name: peg_in_hole
+description: >-
+  Rigid rectangular peg inserted into a chamfered hole with 0.5 mm clearance each side.
+
+part:
+  name: peg
+  # Part frame at the peg's centre, x along its length: the tip (bc) at +x. Inserted at
+  # θ = π/2, so that the tip points into the hole (+y).
+  vertices:
+    - {name: a, xy: [-0.030, -0.010]}
+    - {name: b, xy: [0.030, -0.010]}
+    - {name: c, xy: [0.030, 0.010]}
+    - {name: d, xy: [-0.030, 0.010]}
+  edges:
+    - {name: ab, description: side}
+    - {name: bc, description: tip}
+    - {name: cd, description: side}
+    - {name: da, description: back end}
+  shape: {kind: extrusion, height: 0.020}
+  mass: 0.05
+  material:
+    friction: 0.3
+    hydroelastic: compliant
+    hydroelastic_modulus: 5.0e6
+    resolution_hint: 0.002
+    relaxation_time: 0.01
+    hunt_crossley_dissipation: 5.0
+
+fixtures:
+  - name: block
+    load_cell: true
+    height: 0.040
+    mass: 2.0
+    material:
+      friction: 0.3
+      hydroelastic: rigid
+      relaxation_time: 0.01
+    # Counter-clockwise from the front-left outer corner; the hole's walls at x = ±0.0105
+    # (the peg's ±0.010 plus 0.5 mm), its bottom at y = 0.040, the chamfers from
+    # x = ±0.0125 on the front face to 2 mm inside the hole.
+    vertices:
+      - [-0.060, 0.000]
+      - {name: mouth_left, xy: [-0.0125, 0.000], description: chamfer's outer corner}
+      - {name: lip_left, xy: [-0.0105, 0.002], description: chamfer's inner corner}
+      - [-0.0105, 0.040]
+      - [0.0105, 0.040]
+      - {name: lip_right, xy: [0.0105, 0.002], description: chamfer's inner corner}
+      - {name: mouth_right, xy: [0.0125, 0.000], description: chamfer's outer corner}
+      - [0.060, 0.000]
+      - [0.060, 0.060]
+      - [-0.060, 0.060]
+    edges:
+      - {name: front_left, description: front face}
+      - {name: chamfer_left}
+      - {name: wall_left, description: hole's left wall}
+      - {name: bottom, description: hole's bottom}
+      - {name: wall_right, description: hole's right wall}
+      - {name: chamfer_right}
+      - {name: front_right, description: front face}
+      - null
+      - null
+      - null
+    pieces:
+      left: [[-0.060, 0.000], [-0.0125, 0.000], [-0.0105, 0.002], [-0.0105, 0.040],
+             [-0.060, 0.040]]
+      right: [[0.0125, 0.000], [0.060, 0.000], [0.060, 0.040], [0.0105, 0.040],
+              [0.0105, 0.002]]
+      base: [[-0.060, 0.040], [0.060, 0.040], [0.060, 0.060], [-0.060, 0.060]]
+
+workspace:
+  origin: [0.0, 0.0]
+  yaw: 0.0
+  plane_height: 0.10
+  robot: scorbot_er7
+  robot_base: {xy: [0.0, -0.50], yaw: 1.5707963267948966}
+
+grasp:
+  point: [-0.015, 0.0]    # held 15 mm behind the centre, clear of the hole
+  yaw: 0.0
+  finger_gap: 0.020
+
+start:
+  pose: [0.003, -0.045, 1.5707963267948966, 0.0]   # tip 15 mm in front, 3 mm off centre
+goal:
+  pose: [0.0, 0.010, 1.5707963267948966, 0.0]      # tip on the hole's bottom
+  tolerance: {position: 0.0005, angle: 0.01}
+
+sensors:
+  pose_std: [0.0005, 0.0005, 0.002, 0.0]
+  force_std: 0.05
+  period: 0.001
