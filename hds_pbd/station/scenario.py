@@ -1,11 +1,14 @@
 """The scenario of a closed-loop run: the loop's settings and the task's perturbations.
 
 :class:`ExecutionConfig` is one entry of the bundled ``execution.yaml`` (periods, limits,
-options); :class:`Perturbation` is one draw of the task's uncertainties from a distribution
-file (the bundled ``perturbations.yaml``). Plain Python: no Drake.
-"""
+options), read with Drake's ``yaml_load_typed`` (:func:`hds_pbd.typed_yaml.load_typed`,
+which imports Drake on its first call); :class:`Perturbation` is one draw of the task's
+uncertainties from a distribution file (the bundled ``perturbations.yaml``). Importing
+this module imports no Drake.
 
-from __future__ import annotations
+No ``from __future__ import annotations`` here: Drake's loader reads the dataclass fields'
+types, which must be types, not strings.
+"""
 
 import dataclasses as dc
 import math
@@ -42,9 +45,12 @@ EXECUTION_SCENARIOS = Path(
 _PACKAGED_PERTURB = Path(str(resources.files("hds_pbd") / "data" / "perturbations.yaml"))
 
 
-@dc.dataclass(frozen=True)
+@dc.dataclass
 class ExecutionConfig:
     """How a run is set up (one entry of the bundled ``execution.yaml``).
+
+    The schema of :func:`load_execution_config` (``yaml_load_typed``): a scenario sets any
+    of these fields, the others keep the defaults below; an unknown key is an error.
 
     Attributes
     ----------
@@ -200,28 +206,52 @@ def load_execution_config(
 ) -> ExecutionConfig:
     """Read execution scenario ``name`` from a YAML file (default the bundled one).
 
+    The scenario (a top-level key of the file) is read into :class:`ExecutionConfig` with
+    Drake's ``yaml_load_typed``: the keys it leaves out keep the defaults, an unknown key
+    or a value of the wrong type is an error; ``overrides`` (field names) are applied on
+    top, and the whole is checked by :meth:`ExecutionConfig.validate`.
+
+    Parameters
+    ----------
+    name
+        The scenario: a top-level key of the file.
+    path
+        The scenario file (default :data:`EXECUTION_SCENARIOS`).
+    **overrides
+        Field values that replace the scenario's.
+
+    Returns
+    -------
+    ExecutionConfig
+
     Raises
     ------
     InputError
         Unknown scenario or field, or a bad value (the message names file and field).
     """
+    from hds_pbd.typed_yaml import load_typed
+
     path = Path(path) if path is not None else EXECUTION_SCENARIOS
     text = read_text(path)
     data = load_yaml(text, str(path)) or {}
     if not isinstance(data, dict) or name not in data:
         known = ", ".join(sorted(data)) if isinstance(data, dict) else "none"
         raise InputError(f"no scenario {name!r} (known: {known})", str(path))
-    entry = dict(data[name] or {})
-    entry.update(overrides)
+    if data[name] is None:  # a scenario of defaults only
+        config = ExecutionConfig()
+    elif not isinstance(data[name], dict):
+        raise InputError("must be a mapping of fields", str(path), field=name)
+    else:
+        config = load_typed(ExecutionConfig, text, str(path), child_name=name)
     names = {f.name for f in dc.fields(ExecutionConfig)}
-    for key in entry:
+    for key in overrides:
         if key not in names:
             raise InputError(
                 f"unknown field (known: {', '.join(sorted(names))})",
                 str(path),
                 field=f"{name}.{key}",
             )
-    config = ExecutionConfig(**entry)
+    config = dc.replace(config, **overrides)
     config.validate(str(path))
     return config
 
