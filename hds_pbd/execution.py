@@ -52,9 +52,7 @@ from hds_pbd.station.scenario import (
     ExecutionConfig,
     Perturbation,
     load_execution_config,
-    load_perturbation_distribution,
     perturbation_file,
-    sample_perturbation,
 )
 from hds_pbd.tolerances import COST_SLACK, TIME_SLACK_S
 
@@ -72,21 +70,29 @@ __all__ = [
     "TrialSpec",
     "MakeExecutionDiagram",  # noqa: F822 (loaded on first use, by __getattr__)
     "Perturbation",
+    "PerturbationDistribution",  # noqa: F822 (loaded on first use, by __getattr__)
     "execute",
     "load_execution_config",
-    "load_perturbation_distribution",
+    "load_perturbation_distribution",  # noqa: F822
     "learn_from_recordings",
     "perturbation_file",
     "make_planner",
     "meshcat_allowed",
     "most_frequent_path",
     "run_trial",
-    "sample_perturbation",
+    "sample_perturbation",  # noqa: F822
     "save_meshcat_recording",
     "start_meshcat_recording",
     "without_loops",
     "write_run_logs",
 ]
+
+
+_PERTURBATION_NAMES = (
+    "PerturbationDistribution",
+    "load_perturbation_distribution",
+    "sample_perturbation",
+)
 
 
 def __getattr__(name: str) -> Any:
@@ -96,6 +102,10 @@ def __getattr__(name: str) -> Any:
         from hds_pbd.station import execution
 
         return getattr(execution, name)
+    if name in _PERTURBATION_NAMES:
+        from hds_pbd.station import perturbations
+
+        return getattr(perturbations, name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
@@ -491,6 +501,8 @@ def run_trial(spec: TrialSpec | Mapping[str, Any]) -> dict[str, Any]:
         cost_model=config.cost_model,
         path=spec.path,
     )
+    from hds_pbd.station.perturbations import load_perturbation_distribution, sample_perturbation
+
     dist = load_perturbation_distribution(spec.perturb) if spec.perturb else None
     perturbation = sample_perturbation(dist, spec.seed)
     # A replay needs Meshcat's local server: under DRAKE_ALLOW_NETWORK=none there is none.

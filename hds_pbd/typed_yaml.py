@@ -137,6 +137,12 @@ def _shown(node: Any) -> Any:
     return " ".join(yaml.serialize(flow).split()).removesuffix("...").strip()
 
 
+def _options(text: str) -> str:
+    """The types of a Drake sum type's repr, as a file writes them (``!Uniform``)."""
+    names = [c.rsplit(".", 1)[-1].split("𝓣")[0] for c in re.findall(r"<class '([^']+)'>", text)]
+    return ", ".join(_KINDS.get(n, f"!{n}") for n in names if n != "NoneType")
+
+
 def _plain(error: Exception) -> str:
     """Drake's message for ``error`` in a few words."""
     text = str(error).splitlines()[0] if str(error) else type(error).__name__
@@ -152,9 +158,12 @@ def _plain(error: Exception) -> str:
         return f"unknown key {m[1]}"
     m = re.search(r"The yaml type tag value '(\w+)' did not match .* \((\(.*\))\)", text)
     if m:
-        names = [c.rsplit(".", 1)[-1].split("𝓣")[0] for c in re.findall(r"<class '([^']+)'>", m[2])]
-        options = [_KINDS.get(n, f"!{n}") for n in names if n != "NoneType"]
-        return f"!{m[1]} is not one of: {', '.join(options)}"
+        return f"!{m[1]} is not one of: {_options(m[2])}"
+    m = re.search(
+        r"cannot accept a yaml value .* of type <class '(\w+)'>; only one of (.*) are", text
+    )
+    if m:
+        return f"must be one of: {_options(m[2])}; not {_KINDS.get(m[1], m[1])}"
     m = re.search(r"could not convert string to (\w+)", text)
     if m:
         return f"must be {_KINDS.get(m[1], m[1])}"

@@ -100,11 +100,10 @@ def test_perturbations_are_seeded_and_within_their_bounds(tmp_path):
         assert b.grasp_offset == (0.0, 0.0, 0.0)
         assert dataclasses.replace(a, grasp_offset=(0.0, 0.0, 0.0)) == b
     bad = tmp_path / "p.yaml"
-    bad.write_text("grasp_yaw_rad: 0.01\n")
-    with pytest.raises(InputError, match="grasp_yaw_rad: needs 'uniform: \\[lo, hi\\]'"):
-        load_perturbation_distribution(bad)
-    bad.write_text("spring_scale: {uniform: [1.2, 0.8]}\n")
-    with pytest.raises(InputError, match="spring_scale"):
+    bad.write_text("grasp_yaw_rad: 0.01\n")  # a fixed value
+    assert sample_perturbation(load_perturbation_distribution(bad), 0).grasp_offset[2] == 0.01
+    bad.write_text("spring_scale: !Uniform {min: 1.2, max: 0.8}\n")
+    with pytest.raises(InputError, match="spring_scale: needs min <= max"):
         load_perturbation_distribution(bad)
     bad.write_text("wind: 3\n")
     with pytest.raises(InputError, match="wind"):

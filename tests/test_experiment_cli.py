@@ -267,10 +267,10 @@ def test_the_execution_scenario_reaches_every_trial_and_is_checked(example, tmp_
 def test_a_perturbation_file_whose_contents_changed_is_refused_on_resume(example, tmp_path):
     out = tmp_path / "exp"
     dist = tmp_path / "p.yaml"
-    dist.write_text("spring_scale: {uniform: [0.9, 1.1]}\n")
+    dist.write_text("spring_scale: !Uniform {min: 0.9, max: 1.1}\n")
     run_experiment_command(_parse([*_argv(example, out), "--perturb", str(dist)]))
     assert json.loads((out / "experiment.json").read_text())["perturb_sha256"]
     run_experiment_command(_parse([*_argv(example, out), "--perturb", str(dist)]))  # same
-    dist.write_text("spring_scale: {uniform: [0.5, 1.5]}\n")
+    dist.write_text("spring_scale: !Uniform {min: 0.5, max: 1.5}\n")
     with pytest.raises(InputError, match="--perturb = .*: .*exp holds trials drawn from other"):
         run_experiment_command(_parse([*_argv(example, out), "--perturb", str(dist)]))

@@ -259,10 +259,11 @@ def test_monitor_noise_out_of_range(capsys, rec, tmp_path, text, match):
 @pytest.mark.parametrize(
     "text, match",
     [
-        ("spring_scale: {uniform: [-1.0, -0.5]}\n", "spring_scale.uniform.lo = -1.0"),
-        ("friction_scale: {uniform: [-0.5, 1.0]}\n", "friction_scale.uniform.lo = -0.5"),
-        ("friction_scale: {uniform: [1.0, 1e9]}\n", "friction_scale.uniform.hi = 1000000000.0"),
-        ("support_offset_m: {uniform: [1.0, 1.0]}\n", "support_offset_m.uniform.lo = 1.0"),
+        ("spring_scale: !Uniform {min: -1.0, max: -0.5}\n", "spring_scale.min = -1.0"),
+        ("friction_scale: !Uniform {min: -0.5, max: 1.0}\n", "friction_scale.min = -0.5"),
+        ("friction_scale: !Uniform {min: 1.0, max: 1e9}\n", "friction_scale.max = 1000000000.0"),
+        ("support_offset_m: [1.0, 0.0]\n", "support_offset_m[0] = 1.0"),
+        ("spring_scale: {uniform: [0.9, 1.1]}\n", "spring_scale: the {uniform: [lo, hi]} form"),
         ("force_std: 1.0e300\n", "force_std = 1e+300"),
     ],
 )

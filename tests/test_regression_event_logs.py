@@ -21,9 +21,9 @@ DATA = Path(__file__).resolve().parent / "data" / "event_logs"
 
 # seed, disposition, SHA-256 of the run's timeline.csv (one row every 10 ms)
 TRIALS = (
-    (1, "reliability", "896f5af5926fe26ebbb0cb9730cbb61e50fd8dd78268945243dfc737f028f73a"),
-    (2, "time", "c29fd11f0b28f72d9bcd95eb3eb2227292d70a9ec744a23bb6808572f0b52a08"),
-    (3, "even", "63bfabd59fe2165b5959381ed0b44b45ba5ea0a916c561139a42d2c164926e95"),
+    (1, "reliability", "fcc148cc76de1a7ecf2c4898439f0e9a19dc3951c3437ece800500db5ec1dce6"),
+    (2, "time", "a6bad6625971eef9eaead486504288df91bbdaf312e1ffef4a8fcf2839127a7d"),
+    (3, "even", "3f0cfca86c9af3854b6cd148c579e08f6f1a34446e065a5d06e2fcd08ac21458"),
 )
 TIME_LIMIT_S = 20.0  # each of the three seats within it
 

@@ -3,6 +3,7 @@ the file, the line, the key and the value."""
 
 import dataclasses as dc
 
+import numpy as np
 import pytest
 
 from hds_pbd.errors import InputError
@@ -66,3 +67,100 @@ def test_load_typed_reads_a_dataclass_and_locates_drakes_errors():
         load_typed(Outer, "inner: {k: 1}\n", "f.yaml")
     with pytest.raises(InputError, match=r"f\.yaml:2: broken YAML"):
         load_typed(Outer, "inner: [\n", "f.yaml")
+
+
+# ------------------------------------------------------------------ perturbation distributions
+
+
+def _distribution(tmp_path, text):
+    from hds_pbd.station.perturbations import load_perturbation_distribution
+
+    path = tmp_path / "perturb.yaml"
+    path.write_text(text)
+    return load_perturbation_distribution(path)
+
+
+def test_a_deterministic_distribution_gives_its_value(tmp_path):
+    from hds_pbd.station.perturbations import sample_perturbation
+
+    dist = _distribution(
+        tmp_path,
+        "support_offset_m: !DeterministicVector {value: [0.001, -0.0005]}\n"
+        "spring_scale: !Deterministic {value: 1.1}\n"
+        "friction_scale: 0.9\n"
+        "grasp_offset_m: [0.0002, 0.0]\n",
+    )
+    for seed in (0, 7):
+        p = sample_perturbation(dist, seed)
+        assert p.support_offset == (0.001, -0.0005)
+        assert (p.spring_scale, p.friction_scale) == (1.1, 0.9)
+        assert p.grasp_offset == (0.0002, 0.0, 0.0)  # yaw not perturbed
+        assert (p.pose_std, p.force_std, p.seed) == (None, None, seed)
+
+
+def test_uniform_draws_lie_in_range_and_repeat_for_a_seed(tmp_path):
+    from hds_pbd.station.perturbations import sample_perturbation
+
+    dist = _distribution(
+        tmp_path,
+        "support_offset_m: !UniformVector {min: [-0.002, 0.001], max: [0.0, 0.003]}\n"
+        "spring_scale: !Uniform {min: 0.8, max: 1.2}\n",
+    )
+    draws = [sample_perturbation(dist, seed) for seed in range(100)]
+    assert sample_perturbation(dist, 42) == draws[42]
+    offsets = np.array([d.support_offset for d in draws])
+    assert np.all(offsets[:, 0] >= -0.002) and np.all(offsets[:, 0] <= 0.0)
+    assert np.all(offsets[:, 1] >= 0.001) and np.all(offsets[:, 1] <= 0.003)
+    springs = np.array([d.spring_scale for d in draws])
+    assert springs.min() >= 0.8 and springs.max() <= 1.2 and springs.std() > 0.09
+    assert len({d.spring_scale for d in draws}) == 100  # every seed its own draw
+
+
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [
+        ("wind: 3\n", r":1: wind: unknown field \(known: "),
+        (
+            "spring_scale: !Uniform {min: 0.8, mx: 1.2}\n",
+            r":1: spring_scale = .*: unknown key 'mx'",
+        ),
+        (
+            "spring_scale: !Gaussian {mean: 1, stddev: 0.1}\n",
+            r"spring_scale = .*: !Gaussian is not",
+        ),
+        ("spring_scale: abc\n", r":1: spring_scale = 'abc': "),
+        ("spring_scale: !Uniform {min: 1.2, max: 0.8}\n", r"spring_scale: needs min <= max"),
+        ("support_offset_m: [0.001]\n", r"support_offset_m: needs 2 values, got 1"),
+        ("support_offset_m: 0.001\n", r"= 0\.001: must be one of: a list of numbers, !Determ"),
+        ("support_offset_m: !UniformVector {min: [0, 0], max: [0.5, 0]}\n", r"max\[0\] = 0\.5"),
+        ("force_std: -1\n", r"force_std = -1\.0: needs a number >= 0"),
+    ],
+)
+def test_a_bad_perturbation_file_names_file_key_and_value(tmp_path, text, expected):
+    with pytest.raises(InputError, match=expected) as e:
+        _distribution(tmp_path, text)
+    assert str(e.value).startswith(str(tmp_path / "perturb.yaml"))
+
+
+def test_the_old_uniform_form_is_refused_with_the_text_to_write(tmp_path):
+    with pytest.raises(InputError, match=r":2: spring_scale: .* write `spring_scale: !Uniform "):
+        _distribution(tmp_path, "force_std: 0.1\nspring_scale: {uniform: [0.8, 1.2]}\n")
+    message = (
+        "support_offset_m: the {uniform: [lo, hi]} form is no longer read; write "
+        "`support_offset_m: !UniformVector {min: [-0.002, -0.002], max: [0.002, 0.002]}`"
+    )
+    with pytest.raises(InputError) as e:
+        _distribution(tmp_path, "support_offset_m: {uniform: [-0.002, 0.002]}\n")
+    assert str(e.value).endswith(message)
+
+
+def test_the_bundled_distributions_are_uniform_where_they_were():
+    from pydrake.common.schema import Uniform, UniformVector
+
+    from hds_pbd.station.perturbations import load_perturbation_distribution
+
+    dist = load_perturbation_distribution("default")
+    assert isinstance(dist.spring_scale, Uniform)
+    assert (dist.spring_scale.min, dist.spring_scale.max) == (0.8, 1.2)
+    assert isinstance(dist.support_offset_m, UniformVector[2])
+    np.testing.assert_array_equal(dist.support_offset_m.max, [0.002, 0.002])

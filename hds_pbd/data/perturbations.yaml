@@ -4,10 +4,10 @@
 # where the gripper holds the spindle, off the grasp the controller assumes (along its axis
 # and across it, m; turned, rad: 1 mm and 1 deg); sensor noise as the contact-state targets
 # state it (0.5 mm, 0.5 deg, 0.2 N).
-support_offset_m: {uniform: [-0.002, 0.002]}
-spring_scale: {uniform: [0.8, 1.2]}
-friction_scale: {uniform: [0.8, 1.2]}
-grasp_offset_m: {uniform: [-0.001, 0.001]}
-grasp_yaw_rad: {uniform: [-0.017453, 0.017453]}
+support_offset_m: !UniformVector {min: [-0.002, -0.002], max: [0.002, 0.002]}
+spring_scale: !Uniform {min: 0.8, max: 1.2}
+friction_scale: !Uniform {min: 0.8, max: 1.2}
+grasp_offset_m: !UniformVector {min: [-0.001, -0.001], max: [0.001, 0.001]}
+grasp_yaw_rad: !Uniform {min: -0.017453, max: 0.017453}
 pose_std: [0.0005, 0.0005, 0.008727, 0.0002]
 force_std: 0.2

@@ -3,10 +3,10 @@
 # spindle), the cap spring's stiffness and every friction coefficient scaled by 0.6-1.4,
 # the grasp off by up to 2 mm and 2 deg; the same sensor noise as the default (0.5 mm,
 # 0.5 deg, 0.2 N).
-support_offset_m: {uniform: [-0.003, 0.003]}
-spring_scale: {uniform: [0.6, 1.4]}
-friction_scale: {uniform: [0.6, 1.4]}
-grasp_offset_m: {uniform: [-0.002, 0.002]}
-grasp_yaw_rad: {uniform: [-0.034907, 0.034907]}
+support_offset_m: !UniformVector {min: [-0.003, -0.003], max: [0.003, 0.003]}
+spring_scale: !Uniform {min: 0.6, max: 1.4}
+friction_scale: !Uniform {min: 0.6, max: 1.4}
+grasp_offset_m: !UniformVector {min: [-0.002, -0.002], max: [0.002, 0.002]}
+grasp_yaw_rad: !Uniform {min: -0.034907, max: 0.034907}
 pose_std: [0.0005, 0.0005, 0.008727, 0.0002]
 force_std: 0.2

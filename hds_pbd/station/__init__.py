@@ -16,6 +16,9 @@ meshcat
 scenario
     :class:`~hds_pbd.station.scenario.ExecutionConfig` and
     :class:`~hds_pbd.station.scenario.Perturbation`, the run's settings (no Drake).
+perturbations
+    :class:`~hds_pbd.station.perturbations.PerturbationDistribution`: Drake's schema
+    distributions of the task's uncertainties, and their seeded sampling.
 
 The names below are re-exported, each loaded on first use.
 """
@@ -34,8 +37,9 @@ _HOME = {
     "ExecutionConfig": "scenario",
     "Perturbation": "scenario",
     "load_execution_config": "scenario",
-    "load_perturbation_distribution": "scenario",
-    "sample_perturbation": "scenario",
+    "PerturbationDistribution": "perturbations",
+    "load_perturbation_distribution": "perturbations",
+    "sample_perturbation": "perturbations",
 }
 
 

@@ -3,8 +3,9 @@
 :class:`ExecutionConfig` is one entry of the bundled ``execution.yaml`` (periods, limits,
 options), read with Drake's ``yaml_load_typed`` (:func:`hds_pbd.typed_yaml.load_typed`,
 which imports Drake on its first call); :class:`Perturbation` is one draw of the task's
-uncertainties from a distribution file (the bundled ``perturbations.yaml``). Importing
-this module imports no Drake.
+uncertainties from a distribution file (the bundled ``perturbations.yaml``; the
+distribution, its loader and its sampling are in :mod:`hds_pbd.station.perturbations`,
+which imports Drake). Importing this module imports no Drake.
 
 No ``from __future__ import annotations`` here: Drake's loader reads the dataclass fields'
 types, which must be types, not strings.
@@ -12,16 +13,13 @@ types, which must be types, not strings.
 
 import dataclasses as dc
 import math
-from collections.abc import Mapping
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from hds_pbd.contact.monitor_api import DEFAULT_MONITOR, MONITOR_KINDS
 from hds_pbd.errors import InputError
-from hds_pbd.limits import DEFAULT_TIME_LIMIT_S, check_noise, check_range
+from hds_pbd.limits import DEFAULT_TIME_LIMIT_S
 from hds_pbd.plant.dimensions import DIMENSIONS, TaskDimensions
 from hds_pbd.safeio import load_yaml, read_text
 from hds_pbd.systems.periods import HDS_PERIOD_S
@@ -31,10 +29,8 @@ __all__ = [
     "ExecutionConfig",
     "Perturbation",
     "load_execution_config",
-    "load_perturbation_distribution",
     "perturbation_file",
     "perturbed_dimensions",
-    "sample_perturbation",
 ]
 
 EXECUTION_SCENARIOS = Path(
@@ -298,101 +294,9 @@ class Perturbation:
         return dc.asdict(self)
 
 
-_DIST_KEYS = (
-    "support_offset_m",
-    "spring_scale",
-    "friction_scale",
-    "grasp_offset_m",
-    "grasp_yaw_rad",
-    "pose_std",
-    "force_std",
-)
-_UNIFORM_KEYS = _DIST_KEYS[:5]
-
-
 def perturbation_file(spec: str | Path) -> Path:
     """The distribution file ``spec`` names: ``"default"`` is the bundled one."""
     return _PACKAGED_PERTURB if str(spec) == "default" else Path(spec)
-
-
-def load_perturbation_distribution(spec: str | Path) -> dict[str, Any]:
-    """Read a perturbation distribution YAML (``"default"``: the bundled one).
-
-    Keys: ``support_offset_m`` (``uniform: [lo, hi]``, drawn for x and y), ``spring_scale``
-    and ``friction_scale`` (``uniform: [lo, hi]``), ``grasp_offset_m`` (``uniform: [lo,
-    hi]``, drawn along the spindle's axis and across it), ``grasp_yaw_rad`` (``uniform:
-    [lo, hi]``), ``pose_std`` (4 numbers) and ``force_std`` (a number). Absent keys are
-    not perturbed.
-    """
-    path = perturbation_file(spec)
-    text = read_text(path)
-    data = load_yaml(text, str(path)) or {}
-    if not isinstance(data, dict):
-        raise InputError("must be a mapping of perturbation names", str(path))
-    for key, value in data.items():
-        if key not in _DIST_KEYS:
-            raise InputError(f"unknown key (known: {', '.join(_DIST_KEYS)})", str(path), field=key)
-        if key in _UNIFORM_KEYS:
-            lo_hi = value.get("uniform") if isinstance(value, dict) else None
-            if (
-                not isinstance(lo_hi, list)
-                or len(lo_hi) != 2
-                or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in lo_hi)
-                or lo_hi[0] > lo_hi[1]
-            ):
-                raise InputError(
-                    f"needs 'uniform: [lo, hi]' with lo <= hi, got {value!r}", str(path), field=key
-                )
-        if key == "pose_std" and not (
-            isinstance(value, list)
-            and len(value) == 4
-            and all(isinstance(v, (int, float)) and v >= 0 for v in value)
-        ):
-            raise InputError(f"needs 4 numbers >= 0, got {value!r}", str(path), field=key)
-        if key == "force_std" and not (isinstance(value, (int, float)) and value >= 0):
-            raise InputError(f"needs a number >= 0, got {value!r}", str(path), field=key)
-        if key in _UNIFORM_KEYS:
-            for end, v in zip(("lo", "hi"), value["uniform"]):
-                check_range(v, key, source=str(path), field=f"{key}.uniform.{end}")
-    check_noise(
-        {k: data[k] for k in ("pose_std", "force_std") if k in data}, source=str(path), field=""
-    )
-    data["_source"] = str(path)
-    return data
-
-
-def sample_perturbation(distribution: Mapping[str, Any] | None, seed: int) -> Perturbation:
-    """One seeded draw from a distribution (``None``: no perturbation, noise seed ``seed``)."""
-    if not distribution:
-        return Perturbation(seed=int(seed))
-    rng = np.random.default_rng([int(seed), 7])
-
-    def uniform(key: str, n: int = 1) -> np.ndarray | None:
-        if key not in distribution:
-            return None
-        lo, hi = distribution[key]["uniform"]
-        return rng.uniform(lo, hi, n)
-
-    offset = uniform("support_offset_m", 2)
-    spring = uniform("spring_scale")
-    friction = uniform("friction_scale")
-    # Drawn after the others, so that a distribution without them draws as before.
-    grasp = uniform("grasp_offset_m", 2)
-    yaw = uniform("grasp_yaw_rad")
-    pose_std = distribution.get("pose_std")
-    force_std = distribution.get("force_std")
-    return Perturbation(
-        support_offset=(0.0, 0.0) if offset is None else (float(offset[0]), float(offset[1])),
-        spring_scale=1.0 if spring is None else float(spring[0]),
-        friction_scale=1.0 if friction is None else float(friction[0]),
-        grasp_offset=(
-            *((0.0, 0.0) if grasp is None else (float(grasp[0]), float(grasp[1]))),
-            0.0 if yaw is None else float(yaw[0]),
-        ),
-        pose_std=None if pose_std is None else tuple(float(v) for v in pose_std),
-        force_std=None if force_std is None else float(force_std),
-        seed=int(seed),
-    )
 
 
 def perturbed_dimensions(p: Perturbation) -> TaskDimensions:
