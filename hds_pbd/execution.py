@@ -15,8 +15,11 @@ reads it). The run's settings and perturbations are in :mod:`hds_pbd.station.sce
 
 :func:`execute` runs one trial and returns an :class:`ExecutionResult`: success (the goal
 formation recognised and held ``goal_hold_s``, and the true pose seated) or failure with
-its reason, the event log, the execution time, the number of replans and the wall time
-spent in the monitor, the planner and the controllers. :func:`run_trial` is the same for
+its reason (a run ends through ``Simulator.set_monitor``: at each outcome check the
+monitor records the timeline and, once the run has an outcome, returns
+``EventStatus.ReachedTermination`` with the reason), the event log, the execution time,
+the number of replans and the wall time spent in the monitor, the planner and the
+controllers. :func:`run_trial` is the same for
 one :class:`TrialSpec` (or the picklable dict of a Monte Carlo trial).
 """
 
@@ -119,7 +122,9 @@ class ExecutionResult:
         The goal formation was recognised and held ``goal_hold_s`` and the true state is
         seated.
     reason : str
-        ``"seated"``, or why it failed: ``"time limit"``, ``"stuck in <formation>"``,
+        The message of the ``EventStatus.ReachedTermination`` with which the
+        Simulator's monitor ended the run (or of the fault that did): ``"seated"``, or why
+        it failed: ``"time limit"``, ``"stuck in <formation>"``,
         ``"no progress (<formations visited>)"``, ``"no way back to <start> (...)"``
         (a restart that did not get home within ``stuck_s``),
         ``"excessive force"``, ``"no plan from <formation>"``, ``"sensor fault"``,
@@ -220,7 +225,7 @@ def execute(
         The demonstrations' contact gaps for the support localiser (:attr:`Learned.gaps`).
     """
     import pandas as pd
-    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.analysis import Simulator, SimulatorStatus
 
     from hds_pbd.contact.formations import load_spindle_catalogue
     from hds_pbd.station.execution import MakeExecutionDiagram
@@ -241,115 +246,33 @@ def execute(
     )
     sim = Simulator(diagram)
     root = sim.get_context()
-    rc = h.robot.GetMyContextFromRoot(root)
-    mc = h.monitor.GetMyContextFromRoot(root)
+    watch = _RunWatch(diagram, h, planner, config, labels, progress)
+    sim.set_monitor(watch)
     pc = h.planner.GetMyContextFromRoot(root)
-    if h.pose_source is h.robot:
-        pose_port, pose_ctx = h.robot.GetOutputPort("sensors.spindle_pose"), rc
-    else:
-        pose_port = h.pose_source.get_output_port()
-        pose_ctx = h.pose_source.GetMyContextFromRoot(root)
-    left_port = h.robot.GetOutputPort("sensors.left_force")
-    right_port = h.robot.GetOutputPort("sensors.right_force")
-    form_port = h.monitor.GetOutputPort("formation")
-    true_pose_port = h.robot.GetOutputPort("truth.spindle_pose")
-    contacts_port = h.robot.GetOutputPort("plant.contact_results")
-    goal = planner.goal
-    rows: list[tuple] = []
+    mc = h.monitor.GetMyContextFromRoot(root)
     reason = "time limit"
-    success = False
-    t_goal = math.nan
-    last_change = 0.0
-    best_cost, last_progress = math.inf, 0.0
-    visited_since: list[str] = []
-    last_form = None
-    to_go: dict[str, float] = {}
-
-    def cost_to_go(state: str) -> float:
-        # Progress is measured on the disposition's own costs: failure penalties raise
-        # the plan's cost without the robot being any farther from the goal.
-        if state not in to_go:
-            try:
-                to_go[state] = planner.plan(state).cost
-            except (KeyError, NoPathError):
-                to_go[state] = math.inf
-        return to_go[state]
-
-    max_force = 0.0
     initial_plan = ""
-    restarts_port = h.planner.GetOutputPort("restarts")
-    restarts, homing, home = 0, False, None
     try:
         sim.Initialize()
         initial_plan = "-".join(h.planner.GetOutputPort("event_path").Eval(pc))
         if not initial_plan:
-            reason = f"no plan from {form_port.Eval(mc)}"
+            reason = f"no plan from {h.monitor.GetOutputPort('formation').Eval(mc)}"
+        watch.home = h.monitor.GetOutputPort("formation").Eval(mc)
         t = 0.0
-        next_progress = 1.0
-        home = form_port.Eval(mc)
         while initial_plan:
+            # Each check time in turn; the monitor ends the run (ReachedTermination).
             t = min(t + config.check_s, config.time_limit_s)
-            sim.AdvanceTo(t)
-            pose = np.asarray(pose_port.Eval(pose_ctx))
-            fl, fr = np.asarray(left_port.Eval(rc)), np.asarray(right_port.Eval(rc))
-            form = form_port.Eval(mc)
-            truth = h.truth.formation(true_pose_port.Eval(rc), contacts_port.Eval(rc))
-            rows.append((t, form, truth, *pose, *fl, *fr))
-            if not (
-                np.all(np.isfinite(pose)) and np.all(np.isfinite(fl)) and np.all(np.isfinite(fr))
-            ):
-                reason = "sensor fault"
-                break
-            max_force = max(max_force, float(np.hypot(*fl)), float(np.hypot(*fr)))
-            if max_force > config.max_force_n:
-                reason = "excessive force"
-                break
-            if form != last_form:
-                last_form, last_change = form, t
-                if form not in visited_since:
-                    visited_since.append(form)
-                if form == goal:
-                    t_goal = t
-            if form == goal:
-                if t - t_goal >= config.goal_hold_s - TIME_SLACK_S:
-                    if truth == goal:
-                        success, reason = True, "seated"
-                    else:
-                        reason = "false goal"
-                    break
-            elif not h.planner.GetOutputPort("event_path").Eval(pc):
-                reason = f"no plan from {labels.get(form, form)}"
-                break
-            elif t - last_change > config.stuck_s:
-                reason = f"stuck in {labels.get(form, form)}"
-                break
-            count = int(restarts_port.Eval(pc)[0])
-            if count != restarts:
-                # Sent back to start again: progress counts afresh from the return home.
-                restarts, homing, last_progress = count, True, t
-                visited_since = [form]
-            if homing and form == home:
-                homing, best_cost, last_progress = False, cost_to_go(form), t
-                visited_since = [form]
-            cost = cost_to_go(form)
-            if homing:
-                if t - last_progress > config.stuck_s:
-                    seen = ", ".join(labels.get(f, f) for f in visited_since)
-                    reason = f"no way back to {labels.get(home, home)} ({seen})"
-                    break
-            elif cost < best_cost - COST_SLACK:
-                best_cost, last_progress, visited_since = cost, t, [form]
-            elif t - last_progress > config.stuck_s:
-                reason = f"no progress ({', '.join(labels.get(f, f) for f in visited_since)})"
+            watch.check_at = t
+            status = sim.AdvanceTo(t)
+            if status.reason() == SimulatorStatus.ReturnReason.kReachedTerminationCondition:
+                reason = status.message()
                 break
             if t >= config.time_limit_s:
-                reason = "time limit"
-                break
-            if progress is not None and t >= next_progress:
-                progress(t, labels.get(form, form))
-                next_progress += 1.0
+                raise RuntimeError(f"the run's monitor did not act at t = {t} s")
     except Exception as exc:  # a fault of the simulation ends the run, never the caller
         reason = f"simulation fault: {type(exc).__name__}: {str(exc).splitlines()[0][:200]}"
+    rows, max_force, t_goal = watch.rows, watch.max_force, watch.t_goal
+    success = reason == "seated"
     t_end = rows[-1][0] if rows else 0.0
     timeline = pd.DataFrame(
         rows,
@@ -374,7 +297,7 @@ def execute(
     except Exception:
         log = []
     replans = int(h.planner.GetOutputPort("replans").Eval(pc)[0]) if initial_plan else 0
-    restarts = int(restarts_port.Eval(pc)[0]) if initial_plan else 0
+    restarts = int(h.planner.GetOutputPort("restarts").Eval(pc)[0]) if initial_plan else 0
     return ExecutionResult(
         success=success,
         reason=reason,
@@ -393,6 +316,125 @@ def execute(
         support_offset=support_offset,
         restarts=restarts,
     )
+
+
+class _RunWatch:
+    """The Simulator's monitor of one run: at each outcome check time it records the
+    timeline's row and, once the run has an outcome, ends it with
+    ``EventStatus.ReachedTermination(diagram, reason)``.
+
+    The run advances the simulator to each check time in turn (``check_s`` apart) and sets
+    :attr:`check_at` before; the monitor, called at the end of every step, acts at the
+    step that ends there only. Its bookkeeping (the formations visited, progress, restarts,
+    the largest force) is the run's, outside the diagram: scoring and stopping, which no
+    block of the loop reads.
+    """
+
+    def __init__(
+        self,
+        diagram: Any,
+        handles: Any,
+        planner: Planner,
+        config: ExecutionConfig,
+        labels: Mapping[str, str],
+        progress: Callable[[float, str], None] | None,
+    ) -> None:
+        self.diagram, self.h, self.planner, self.config = diagram, handles, planner, config
+        self.labels, self.progress = labels, progress
+        self.check_at: float | None = None
+        self.rows: list[tuple] = []
+        self.max_force = 0.0
+        self.t_goal = math.nan
+        self.home: str | None = None
+        self._last_change, self._last_form = 0.0, None
+        self._best_cost, self._last_progress = math.inf, 0.0
+        self._visited: list[str] = []
+        self._restarts, self._homing = 0, False
+        self._next_progress = 1.0
+        self._to_go: dict[str, float] = {}
+
+    def _cost_to_go(self, state: str) -> float:
+        # Progress is measured on the disposition's own costs: failure penalties raise
+        # the plan's cost without the robot being any farther from the goal.
+        if state not in self._to_go:
+            try:
+                self._to_go[state] = self.planner.plan(state).cost
+            except (KeyError, NoPathError):
+                self._to_go[state] = math.inf
+        return self._to_go[state]
+
+    def __call__(self, root: Any) -> Any:
+        from pydrake.systems.framework import EventStatus
+
+        t = root.get_time()
+        if self.check_at is None or t != self.check_at:
+            return EventStatus.DidNothing()
+        reason = self.check(root, t)
+        if reason is None:
+            return EventStatus.DidNothing()
+        return EventStatus.ReachedTermination(self.diagram, reason)
+
+    def check(self, root: Any, t: float) -> str | None:
+        """Record the row at time ``t``; the reason the run ends there, if it does."""
+        h, config, labels = self.h, self.config, self.labels
+        rc = h.robot.GetMyContextFromRoot(root)
+        mc = h.monitor.GetMyContextFromRoot(root)
+        pc = h.planner.GetMyContextFromRoot(root)
+        if h.pose_source is h.robot:
+            pose = np.asarray(h.robot.GetOutputPort("sensors.spindle_pose").Eval(rc))
+        else:
+            source = h.pose_source
+            pose = np.asarray(source.get_output_port().Eval(source.GetMyContextFromRoot(root)))
+        fl = np.asarray(h.robot.GetOutputPort("sensors.left_force").Eval(rc))
+        fr = np.asarray(h.robot.GetOutputPort("sensors.right_force").Eval(rc))
+        form = h.monitor.GetOutputPort("formation").Eval(mc)
+        truth = h.truth.formation(
+            h.robot.GetOutputPort("truth.spindle_pose").Eval(rc),
+            h.robot.GetOutputPort("plant.contact_results").Eval(rc),
+        )
+        self.rows.append((t, form, truth, *pose, *fl, *fr))
+        if not (np.all(np.isfinite(pose)) and np.all(np.isfinite(fl)) and np.all(np.isfinite(fr))):
+            return "sensor fault"
+        self.max_force = max(self.max_force, float(np.hypot(*fl)), float(np.hypot(*fr)))
+        if self.max_force > config.max_force_n:
+            return "excessive force"
+        goal = self.planner.goal
+        if form != self._last_form:
+            self._last_form, self._last_change = form, t
+            if form not in self._visited:
+                self._visited.append(form)
+            if form == goal:
+                self.t_goal = t
+        if form == goal:
+            if t - self.t_goal >= config.goal_hold_s - TIME_SLACK_S:
+                return "seated" if truth == goal else "false goal"
+        elif not h.planner.GetOutputPort("event_path").Eval(pc):
+            return f"no plan from {labels.get(form, form)}"
+        elif t - self._last_change > config.stuck_s:
+            return f"stuck in {labels.get(form, form)}"
+        count = int(h.planner.GetOutputPort("restarts").Eval(pc)[0])
+        if count != self._restarts:
+            # Sent back to start again: progress counts afresh from the return home.
+            self._restarts, self._homing, self._last_progress = count, True, t
+            self._visited = [form]
+        if self._homing and form == self.home:
+            self._homing, self._best_cost, self._last_progress = False, self._cost_to_go(form), t
+            self._visited = [form]
+        cost = self._cost_to_go(form)
+        seen = ", ".join(labels.get(f, f) for f in self._visited)
+        if self._homing:
+            if t - self._last_progress > config.stuck_s:
+                return f"no way back to {labels.get(self.home, self.home)} ({seen})"
+        elif cost < self._best_cost - COST_SLACK:
+            self._best_cost, self._last_progress, self._visited = cost, t, [form]
+        elif t - self._last_progress > config.stuck_s:
+            return f"no progress ({seen})"
+        if t >= config.time_limit_s:
+            return "time limit"
+        if self.progress is not None and t >= self._next_progress:
+            self.progress(t, labels.get(form, form))
+            self._next_progress += 1.0
+        return None
 
 
 @dc.dataclass(frozen=True)

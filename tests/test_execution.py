@@ -169,6 +169,41 @@ def test_a_sensor_fault_ends_the_run_with_its_reason(learned):
     assert result.execution_time == pytest.approx(0.3, abs=0.02)
 
 
+@pytest.mark.parametrize(
+    ("fault_s", "reason", "end_s"), [(0.15, "sensor fault", 0.15), (None, "time limit", 0.3)]
+)
+def test_the_simulators_monitor_ends_a_run_with_its_reason(
+    learned, monkeypatch, fault_s, reason, end_s
+):
+    from pydrake.systems.analysis import Simulator, SimulatorStatus
+
+    statuses = []
+    advance = Simulator.AdvanceTo
+
+    def recorded(self, t):
+        statuses.append(advance(self, t))
+        return statuses[-1]
+
+    monkeypatch.setattr(Simulator, "AdvanceTo", recorded)
+    planner = make_planner(learned, "time")
+    config = load_execution_config("quick", time_limit_s=0.3)
+    result = execute(
+        planner, learned.commands, config, perturbation=Perturbation(sensor_fault_s=fault_s)
+    )
+    assert result.reason == reason and not result.success
+    # Every check time but the last reached its boundary; the last ended the run there,
+    # through Simulator.set_monitor, the reason its message.
+    ReturnReason = SimulatorStatus.ReturnReason
+    assert [s.reason() for s in statuses[:-1]] == [ReturnReason.kReachedBoundaryTime] * (
+        len(statuses) - 1
+    )
+    last = statuses[-1]
+    assert last.reason() == ReturnReason.kReachedTerminationCondition
+    assert last.message() == reason and last.system().get_name() == "execution"
+    assert last.return_time() == pytest.approx(end_s, abs=1e-9)
+    assert result.timeline["t"].iloc[-1] == pytest.approx(end_s, abs=1e-9)
+
+
 def test_a_grasp_offset_reaches_the_simulated_arm(learned):
     # Held 3 mm along its axis and turned 2° from the grasp the controller assumes: with
     # exact sensors the spindle is sensed that far from the start pose at once.
