@@ -9,6 +9,7 @@ Sizes: no source file over 800 lines, no module defining a LeafSystem over 400.
 from __future__ import annotations
 
 import ast
+import re
 from functools import cache
 from pathlib import Path
 
@@ -31,12 +32,16 @@ LAYERS: tuple[tuple[str, ...], ...] = (
         "hds_pbd.plots",
         "hds_pbd.tolerances",
     ),
+    # the task model file: a planar assembly (part, fixtures, workspace, goal) as data
+    ("hds_pbd.task_model",),
     # the plant's model: dimensions, kinematics, SDF, scenario, sensors, builders
     ("hds_pbd.plant",),
-    # the discrete model and data formats: task, database, costs, planner, recordings
+    # the discrete model and data formats: task, database, costs, planner and its policy,
+    # recordings
     (
         "hds_pbd.task",
         "hds_pbd.planner",
+        "hds_pbd.planner_policy",
         "hds_pbd.demos",
         "hds_pbd.costs",
         "hds_pbd.explain",
@@ -80,12 +85,10 @@ FORWARDS: set[tuple[str, str]] = {
     ("hds_pbd.interpreter", "hds_pbd.cli.learn"),
 }
 
-# LeafSystem modules allowed over the 400-line limit until their decisions move out into
-# pure step functions over frozen state (the pending "pure policies, thin systems" step).
-LEAF_SYSTEM_SIZE_EXEMPT = {
-    "hds_pbd.systems.discrete_event_controller",
-    "hds_pbd.systems.event_path_planner",
-}
+# LeafSystem modules allowed over the 400-line limit: none. A system's decisions belong in
+# a pure step over frozen state below it (as hds_pbd.control.dec_policy and
+# hds_pbd.planner_policy are for the Discrete Event Controller and the planner).
+LEAF_SYSTEM_SIZE_EXEMPT: set[str] = set()
 
 MAX_LINES = 800
 MAX_LEAF_SYSTEM_LINES = 400
@@ -267,3 +270,14 @@ def test_forwards_import_their_home_only_on_first_use(name, home):
     rest = ast.Module(body=[n for n in tree.body if n is not forward], type_ignores=[])
     assert home in inside, f"{name}.__getattr__ does not import {home}"
     assert home not in _imported(name, path, rest), f"{name} imports {home} elsewhere"
+
+
+def test_no_test_takes_code_from_scripts():
+    """Library code lives in the package: no test puts ``scripts/`` on ``sys.path`` to
+    import from it (a test may run a script as a program)."""
+    offenders = [
+        p.name
+        for p in sorted(PACKAGE.parent.joinpath("tests").glob("*.py"))
+        if re.search(r"sys\.path\.(insert|append)\([^\n]*scripts", p.read_text())
+    ]
+    assert offenders == []

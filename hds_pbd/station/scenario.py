@@ -1,24 +1,25 @@
 """The scenario of a closed-loop run: the loop's settings and the task's perturbations.
 
 :class:`ExecutionConfig` is one entry of the bundled ``execution.yaml`` (periods, limits,
-options); :class:`Perturbation` is one draw of the task's uncertainties from a distribution
-file (the bundled ``perturbations.yaml``). Plain Python: no Drake.
-"""
+options), read with Drake's ``yaml_load_typed`` (:func:`hds_pbd.typed_yaml.load_typed`,
+which imports Drake on its first call); :class:`Perturbation` is one draw of the task's
+uncertainties from a distribution file (the bundled ``perturbations.yaml``; the
+distribution, its loader and its sampling are in :mod:`hds_pbd.station.perturbations`,
+which imports Drake). Importing this module imports no Drake.
 
-from __future__ import annotations
+No ``from __future__ import annotations`` here: Drake's loader reads the dataclass fields'
+types, which must be types, not strings.
+"""
 
 import dataclasses as dc
 import math
-from collections.abc import Mapping
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from hds_pbd.contact.monitor_api import DEFAULT_MONITOR, MONITOR_KINDS
 from hds_pbd.errors import InputError
-from hds_pbd.limits import DEFAULT_TIME_LIMIT_S, check_noise, check_range
+from hds_pbd.limits import DEFAULT_TIME_LIMIT_S
 from hds_pbd.plant.dimensions import DIMENSIONS, TaskDimensions
 from hds_pbd.safeio import load_yaml, read_text
 from hds_pbd.systems.periods import HDS_PERIOD_S
@@ -28,10 +29,8 @@ __all__ = [
     "ExecutionConfig",
     "Perturbation",
     "load_execution_config",
-    "load_perturbation_distribution",
     "perturbation_file",
     "perturbed_dimensions",
-    "sample_perturbation",
 ]
 
 EXECUTION_SCENARIOS = Path(
@@ -42,9 +41,12 @@ EXECUTION_SCENARIOS = Path(
 _PACKAGED_PERTURB = Path(str(resources.files("hds_pbd") / "data" / "perturbations.yaml"))
 
 
-@dc.dataclass(frozen=True)
+@dc.dataclass
 class ExecutionConfig:
     """How a run is set up (one entry of the bundled ``execution.yaml``).
+
+    The schema of :func:`load_execution_config` (``yaml_load_typed``): a scenario sets any
+    of these fields, the others keep the defaults below; an unknown key is an error.
 
     Attributes
     ----------
@@ -200,28 +202,52 @@ def load_execution_config(
 ) -> ExecutionConfig:
     """Read execution scenario ``name`` from a YAML file (default the bundled one).
 
+    The scenario (a top-level key of the file) is read into :class:`ExecutionConfig` with
+    Drake's ``yaml_load_typed``: the keys it leaves out keep the defaults, an unknown key
+    or a value of the wrong type is an error; ``overrides`` (field names) are applied on
+    top, and the whole is checked by :meth:`ExecutionConfig.validate`.
+
+    Parameters
+    ----------
+    name
+        The scenario: a top-level key of the file.
+    path
+        The scenario file (default :data:`EXECUTION_SCENARIOS`).
+    **overrides
+        Field values that replace the scenario's.
+
+    Returns
+    -------
+    ExecutionConfig
+
     Raises
     ------
     InputError
         Unknown scenario or field, or a bad value (the message names file and field).
     """
+    from hds_pbd.typed_yaml import load_typed
+
     path = Path(path) if path is not None else EXECUTION_SCENARIOS
     text = read_text(path)
     data = load_yaml(text, str(path)) or {}
     if not isinstance(data, dict) or name not in data:
         known = ", ".join(sorted(data)) if isinstance(data, dict) else "none"
         raise InputError(f"no scenario {name!r} (known: {known})", str(path))
-    entry = dict(data[name] or {})
-    entry.update(overrides)
+    if data[name] is None:  # a scenario of defaults only
+        config = ExecutionConfig()
+    elif not isinstance(data[name], dict):
+        raise InputError("must be a mapping of fields", str(path), field=name)
+    else:
+        config = load_typed(ExecutionConfig, text, str(path), child_name=name)
     names = {f.name for f in dc.fields(ExecutionConfig)}
-    for key in entry:
+    for key in overrides:
         if key not in names:
             raise InputError(
                 f"unknown field (known: {', '.join(sorted(names))})",
                 str(path),
                 field=f"{name}.{key}",
             )
-    config = ExecutionConfig(**entry)
+    config = dc.replace(config, **overrides)
     config.validate(str(path))
     return config
 
@@ -268,101 +294,9 @@ class Perturbation:
         return dc.asdict(self)
 
 
-_DIST_KEYS = (
-    "support_offset_m",
-    "spring_scale",
-    "friction_scale",
-    "grasp_offset_m",
-    "grasp_yaw_rad",
-    "pose_std",
-    "force_std",
-)
-_UNIFORM_KEYS = _DIST_KEYS[:5]
-
-
 def perturbation_file(spec: str | Path) -> Path:
     """The distribution file ``spec`` names: ``"default"`` is the bundled one."""
     return _PACKAGED_PERTURB if str(spec) == "default" else Path(spec)
-
-
-def load_perturbation_distribution(spec: str | Path) -> dict[str, Any]:
-    """Read a perturbation distribution YAML (``"default"``: the bundled one).
-
-    Keys: ``support_offset_m`` (``uniform: [lo, hi]``, drawn for x and y), ``spring_scale``
-    and ``friction_scale`` (``uniform: [lo, hi]``), ``grasp_offset_m`` (``uniform: [lo,
-    hi]``, drawn along the spindle's axis and across it), ``grasp_yaw_rad`` (``uniform:
-    [lo, hi]``), ``pose_std`` (4 numbers) and ``force_std`` (a number). Absent keys are
-    not perturbed.
-    """
-    path = perturbation_file(spec)
-    text = read_text(path)
-    data = load_yaml(text, str(path)) or {}
-    if not isinstance(data, dict):
-        raise InputError("must be a mapping of perturbation names", str(path))
-    for key, value in data.items():
-        if key not in _DIST_KEYS:
-            raise InputError(f"unknown key (known: {', '.join(_DIST_KEYS)})", str(path), field=key)
-        if key in _UNIFORM_KEYS:
-            lo_hi = value.get("uniform") if isinstance(value, dict) else None
-            if (
-                not isinstance(lo_hi, list)
-                or len(lo_hi) != 2
-                or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in lo_hi)
-                or lo_hi[0] > lo_hi[1]
-            ):
-                raise InputError(
-                    f"needs 'uniform: [lo, hi]' with lo <= hi, got {value!r}", str(path), field=key
-                )
-        if key == "pose_std" and not (
-            isinstance(value, list)
-            and len(value) == 4
-            and all(isinstance(v, (int, float)) and v >= 0 for v in value)
-        ):
-            raise InputError(f"needs 4 numbers >= 0, got {value!r}", str(path), field=key)
-        if key == "force_std" and not (isinstance(value, (int, float)) and value >= 0):
-            raise InputError(f"needs a number >= 0, got {value!r}", str(path), field=key)
-        if key in _UNIFORM_KEYS:
-            for end, v in zip(("lo", "hi"), value["uniform"]):
-                check_range(v, key, source=str(path), field=f"{key}.uniform.{end}")
-    check_noise(
-        {k: data[k] for k in ("pose_std", "force_std") if k in data}, source=str(path), field=""
-    )
-    data["_source"] = str(path)
-    return data
-
-
-def sample_perturbation(distribution: Mapping[str, Any] | None, seed: int) -> Perturbation:
-    """One seeded draw from a distribution (``None``: no perturbation, noise seed ``seed``)."""
-    if not distribution:
-        return Perturbation(seed=int(seed))
-    rng = np.random.default_rng([int(seed), 7])
-
-    def uniform(key: str, n: int = 1) -> np.ndarray | None:
-        if key not in distribution:
-            return None
-        lo, hi = distribution[key]["uniform"]
-        return rng.uniform(lo, hi, n)
-
-    offset = uniform("support_offset_m", 2)
-    spring = uniform("spring_scale")
-    friction = uniform("friction_scale")
-    # Drawn after the others, so that a distribution without them draws as before.
-    grasp = uniform("grasp_offset_m", 2)
-    yaw = uniform("grasp_yaw_rad")
-    pose_std = distribution.get("pose_std")
-    force_std = distribution.get("force_std")
-    return Perturbation(
-        support_offset=(0.0, 0.0) if offset is None else (float(offset[0]), float(offset[1])),
-        spring_scale=1.0 if spring is None else float(spring[0]),
-        friction_scale=1.0 if friction is None else float(friction[0]),
-        grasp_offset=(
-            *((0.0, 0.0) if grasp is None else (float(grasp[0]), float(grasp[1]))),
-            0.0 if yaw is None else float(yaw[0]),
-        ),
-        pose_std=None if pose_std is None else tuple(float(v) for v in pose_std),
-        force_std=None if force_std is None else float(force_std),
-        seed=int(seed),
-    )
 
 
 def perturbed_dimensions(p: Perturbation) -> TaskDimensions:
