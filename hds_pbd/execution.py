@@ -352,6 +352,10 @@ class _RunWatch:
         self._restarts, self._homing = 0, False
         self._next_progress = 1.0
         self._to_go: dict[str, float] = {}
+        from pydrake.systems.framework import EventStatus
+
+        # Called after every simulator step: the status type is looked up once, here.
+        self._status = EventStatus
 
     def _cost_to_go(self, state: str) -> float:
         # Progress is measured on the disposition's own costs: failure penalties raise
@@ -364,15 +368,13 @@ class _RunWatch:
         return self._to_go[state]
 
     def __call__(self, root: Any) -> Any:
-        from pydrake.systems.framework import EventStatus
-
         t = root.get_time()
         if self.check_at is None or t != self.check_at:
-            return EventStatus.DidNothing()
+            return self._status.DidNothing()
         reason = self.check(root, t)
         if reason is None:
-            return EventStatus.DidNothing()
-        return EventStatus.ReachedTermination(self.diagram, reason)
+            return self._status.DidNothing()
+        return self._status.ReachedTermination(self.diagram, reason)
 
     def check(self, root: Any, t: float) -> str | None:
         """Record the row at time ``t``; the reason the run ends there, if it does."""
