@@ -69,6 +69,23 @@ def test_a_hand_built_demonstration():
     assert command_table(cmds)[0]["from"] == ID["no contact"]
 
 
+def test_each_path_point_carries_the_compression_shown_there():
+    # The cap compressed from 0 to 20 mm at 20 mm/s while the part moves 20 mm in +x.
+    t = np.arange(0, 2.0, 0.001)
+    poses = np.zeros((t.size, 4))
+    poses[:, 0] = np.minimum(t, 1.0) * 0.02
+    poses[:, 3] = np.minimum(t, 1.0) * 0.02
+    truth = [ID["no contact"] if tk < 1.5 else ID["a-4"] for tk in t]
+    rec = make_recording(t, poses, np.zeros((t.size, 4)), truth=truth)
+    (event,) = synthesise_commands([rec], CAT).values()
+    (path,), (compression,) = event.paths, event.compressions
+    assert compression.shape == (len(path),)
+    # δ rose as x did: at every kept point the compression equals the (smoothed) x.
+    np.testing.assert_allclose(compression, path[:, 0], atol=1e-12)
+    assert compression[0] == pytest.approx(0.0, abs=5e-4)  # the 50 ms smoothing
+    assert compression[-1] == pytest.approx(0.02, abs=5e-4)
+
+
 def test_default_demonstrations_give_every_event_a_command():
     from hds_pbd.demonstrator import load_default_demonstrations
 

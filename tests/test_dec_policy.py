@@ -70,6 +70,10 @@ def test_the_policy_imports_no_drake():
         ("trail_step_m", -0.001, "> 0"),
         ("trail_filter_s", -0.1, ">= 0"),
         ("home_hold_s", -0.1, ">= 0"),
+        ("compression_gain", -1.0, "finite and >= 0"),
+        ("compression_gain", math.inf, "finite and >= 0"),
+        ("compression_direction", (1.0, 1.0), "a unit vector (x, y)"),
+        ("compression_direction", "x", "a unit vector (x, y)"),
     ],
 )
 def test_parameters_are_checked_once_naming_the_parameter_and_value(name, value, rule):
@@ -183,3 +187,58 @@ def test_the_pose_filter_smooths_the_trail_pose():
     # A pose that is not finite leaves the filter where it was.
     third = policy.step(second, 0.02, A, (), np.array([math.nan, 0.0, 0.0, 0.0]))
     assert third.smoothed is second.smoothed
+
+
+def _pushing_in(shown_delta: float, force_x: float = -5.0) -> EventCommand:
+    """An event along ``LINE`` with world x force-controlled at ``force_x`` (N on the
+    supports; negative: pushing a part whose cap points along +x at θ = 0 into it), the
+    demonstrated compression ``shown_delta`` (m) at every point."""
+    return dc.replace(
+        _along_x(A, B),
+        command=TaskCommand(selection=(0, 1, 1), force=(force_x, 0.0, 0.0)),
+        compressions=(np.full(len(LINE), shown_delta),),
+    )
+
+
+def _force_at(policy: DecPolicy, delta: float, theta: float = 0.0) -> tuple:
+    pose = np.array([0.005, 0.0, theta, delta])
+    return policy.step(DecState(), 0.0, A, (A, B, C), pose).command.force
+
+
+def test_a_cap_compressed_less_than_shown_is_pushed_harder_by_the_gain():
+    policy = _policy({(A, B): _pushing_in(0.030)}, compression_gain=600.0)
+    # 4 mm short: 600 N/m x 0.004 m = 2.4 N more along the push (-x), by hand.
+    assert _force_at(policy, 0.026) == pytest.approx((-7.4, 0.0, 0.0), abs=1e-9)
+    # As compressed as shown, or more: the demonstrated force.
+    assert _force_at(policy, 0.030) == pytest.approx((-5.0, 0.0, 0.0))
+    assert _force_at(policy, 0.034) == pytest.approx((-5.0, 0.0, 0.0))
+
+
+def test_the_extra_push_is_bounded_by_max_push_and_off_at_gain_zero():
+    policy = _policy({(A, B): _pushing_in(0.030)}, compression_gain=600.0, max_push=1.2)
+    assert _force_at(policy, 0.0) == pytest.approx((-6.0, 0.0, 0.0))  # 1.2 x 5 N
+    off = _policy({(A, B): _pushing_in(0.030)})
+    assert _force_at(off, 0.0) == pytest.approx((-5.0, 0.0, 0.0))
+
+
+def test_no_extra_push_where_the_demonstration_did_not_push_the_cap_in():
+    # Pulling away (+x on the supports) is not a push into the cap.
+    policy = _policy({(A, B): _pushing_in(0.030, force_x=5.0)}, compression_gain=600.0)
+    assert _force_at(policy, 0.0) == pytest.approx((5.0, 0.0, 0.0))
+    # No compressions known (e.g. a retraced trail or a geometric command): as stored.
+    bare = _policy({(A, B): dc.replace(_pushing_in(0.03), compressions=())}, compression_gain=600.0)
+    assert _force_at(bare, 0.0) == pytest.approx((-5.0, 0.0, 0.0))
+
+
+def test_the_extra_push_follows_the_part_axis_onto_the_force_controlled_axes():
+    # Part turned 90 deg: the cap's push is along -y, and only x is force-controlled here,
+    # so nothing of it can be added; with both force-controlled, it all goes on y.
+    policy = _policy({(A, B): _pushing_in(0.030)}, compression_gain=600.0)
+    assert _force_at(policy, 0.026, theta=math.pi / 2) == pytest.approx((-5.0, 0.0, 0.0))
+    both = dc.replace(
+        _pushing_in(0.030, force_x=-3.0),
+        command=TaskCommand(selection=(0, 0, 1), force=(-3.0, -4.0, 0.0)),
+    )
+    policy = _policy({(A, B): both}, compression_gain=600.0)
+    # The push -(cos, sin)(90 deg) = (0, -1): shown 4 N along it, 2.4 N added on y.
+    assert _force_at(policy, 0.026, theta=math.pi / 2) == pytest.approx((-3.0, -6.4, 0.0))

@@ -62,6 +62,14 @@ def _finite_gain(value: float) -> bool:
     return math.isfinite(value) and value >= 1.0
 
 
+def _unit_pair(value: tuple) -> bool:
+    try:
+        x, y = (float(v) for v in value)
+    except (TypeError, ValueError):
+        return False
+    return math.isfinite(x) and math.isfinite(y) and abs(math.hypot(x, y) - 1.0) < 1e-6
+
+
 # (field, test, what the test asks), in the order the fields are checked.
 _RULES = (
     ("period_s", _positive, "> 0"),
@@ -75,6 +83,8 @@ _RULES = (
     ("trail_step_m", _positive, "> 0"),
     ("trail_filter_s", _non_negative, ">= 0"),
     ("home_hold_s", _non_negative, ">= 0"),
+    ("compression_gain", lambda v: math.isfinite(v) and v >= 0, "finite and >= 0"),
+    ("compression_direction", _unit_pair, "a unit vector (x, y)"),
 )
 
 
@@ -130,6 +140,17 @@ class DecParams:
         The trail starts afresh only once the start formation has been read this long, s:
         a moment's misread of no contact while in contact would otherwise start it in
         contact, and the way back would end there.
+    compression_gain
+        Where the demonstrations pushed along the part's compliant element (the spindle's
+        spring-loaded cap) and the sensed compression δ falls short of the demonstrated δ
+        at the follower's point of the path, the push along it is raised by this times
+        the shortfall, N/m (up to ``max_push`` times the demonstrated force): a spring
+        stiffer than the demonstrator's needs more force for the same compression, and a
+        person feels that and pushes harder. 0: off.
+    compression_direction
+        The unit direction (x, y) in the part frame in which the compliant element's
+        vertices move as δ grows; the push that compresses it is along minus that,
+        turned by the part's yaw.
 
     Raises
     ------
@@ -148,13 +169,17 @@ class DecParams:
     trail_step_m: float = 0.002
     trail_filter_s: float = 0.05
     home_hold_s: float = 0.2
+    compression_gain: float = 0.0
+    compression_direction: tuple[float, float] = (1.0, 0.0)
 
     def __post_init__(self) -> None:
         for name, ok, rule in _RULES:
             value = getattr(self, name)
             if not ok(value):
                 raise ValueError(f"DiscreteEventController {name} must be {rule}, got {value!r}")
-            if name != "undemonstrated":
+            if name == "compression_direction":
+                object.__setattr__(self, name, tuple(float(v) for v in value))
+            elif name != "undemonstrated":
                 object.__setattr__(self, name, float(value))
 
     @property
@@ -490,6 +515,8 @@ class DecPolicy:
         d.push = held.push if held.push[:2] == (current, d.acting) else ()
         if d.push and d.steered and d.push[2] != 1.0:
             d.command = dc.replace(d.command, force=tuple(f * d.push[2] for f in d.command.force))
+        if self._params.compression_gain > 0.0 and d.steered and d.retrace is None and finite:
+            d.command = self._compressing(d, pose)
         self._assume_made(d, path, t)
         stalls, stalled_in, headway, headway_at = self._count_stalls(d, held, current, t)
         return dict(
@@ -584,6 +611,40 @@ class DecPolicy:
                     d.arrived = math.nan
             else:
                 d.command = HOLD
+
+    def _compressing(self, d: _Draft, pose: np.ndarray) -> TaskCommand:
+        """``d.command`` with its push along the compliant element raised by
+        ``compression_gain`` times the compression short of the demonstrated one (see
+        :class:`DecParams`); unchanged where the demonstration did not push along it or
+        the compression is not short."""
+        stored = self.command_for(*d.acting)
+        follow = d.follow
+        if not stored.compressions or follow.path < 0:
+            return d.command
+        shown = stored.compressions[follow.path]
+        short = float(shown[min(follow.index, len(shown) - 1)]) - float(pose[3])
+        if not short > 0.0:
+            return d.command
+        command = d.command
+        # The push that compresses: minus the element's direction, turned by the part's yaw,
+        # in the command's frame.
+        ux, uy = self._params.compression_direction
+        c, s = math.cos(float(pose[2])), math.sin(float(pose[2]))
+        px, py = -(c * ux - s * uy), -(s * ux + c * uy)
+        cf, sf = math.cos(command.frame_yaw), math.sin(command.frame_yaw)
+        along = (cf * px + sf * py, -sf * px + cf * py)
+        force = list(command.force)
+        shown_push = sum(force[i] * along[i] for i in (0, 1) if command.selection[i] == 0)
+        if not shown_push > 0.0:
+            return command  # the demonstration did not push the element in
+        extra = min(
+            self._params.compression_gain * short,
+            (self._params.max_push - 1.0) * shown_push,
+        )
+        for i in (0, 1):
+            if command.selection[i] == 0:
+                force[i] += extra * along[i]
+        return dc.replace(command, force=tuple(force))
 
     def _assume_made(self, d: _Draft, path: tuple[str, ...], t: float) -> None:
         """On to the plan's next event once the motion making this one is done and has

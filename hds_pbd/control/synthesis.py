@@ -63,6 +63,10 @@ class EventCommand:
         The demonstrated trajectories of the event, each an array (n, 3) of world poses
         (x m, y m, θ rad) from entering ``source`` to entering ``target``, thinned to about
         one point per millimetre: what :class:`PathFollower` steers along.
+    compressions
+        The part's sensed compression δ (m) at every point of each path, one array (n,)
+        per path (smoothed as the paths are), or ``()`` when not known: how far the
+        demonstrator had compressed the compliant element there.
     """
 
     source: str
@@ -75,6 +79,7 @@ class EventCommand:
     approach: tuple[float, float] = (0.0, 0.0)
     speed: float = 0.0
     paths: tuple[np.ndarray, ...] = field(default=(), compare=False, repr=False)
+    compressions: tuple[np.ndarray, ...] = field(default=(), compare=False, repr=False)
 
 
 def contact_normals(
@@ -202,7 +207,9 @@ def synthesise_commands(
             acc["d"].append(smooth[b, :2] - smooth[a, :2])
             travel = np.linalg.norm(np.diff(smooth[a : b + 1, :2], axis=0), axis=1).sum()
             acc["s"].append(travel / max(float(rec.times[b] - rec.times[a]), 1e-9))
-            acc.setdefault("p", []).append(thin_path(smooth[a : b + 1, :3], g.half_length))
+            kept = thinned_indices(smooth[a : b + 1, :3], g.half_length)
+            acc.setdefault("p", []).append(smooth[a : b + 1, :3][kept].copy())
+            acc.setdefault("c", []).append(smooth[a : b + 1, 3][kept].copy())
     out: dict[tuple[str, str], EventCommand] = {}
     for (src, dst), acc in sums.items():
         formation = catalogue.by_id(src)
@@ -234,15 +241,17 @@ def synthesise_commands(
             approach=tuple(float(x) for x in (v / speed if speed > 1e-9 else np.zeros(2))),
             speed=float(speed_scale * np.median(acc["s"])),
             paths=tuple(acc["p"]),
+            compressions=tuple(acc["c"]),
         )
     return out
 
 
-def thin_path(poses: np.ndarray, half_length: float, step_m: float = 0.001) -> np.ndarray:
-    """Poses (n, 3) thinned to about one per ``step_m`` of C-space travel (ends kept)."""
+def thinned_indices(poses: np.ndarray, half_length: float, step_m: float = 0.001) -> list[int]:
+    """Which of the poses (n, 3) to keep for about one per ``step_m`` of C-space travel
+    (m; yaw weighs by ``half_length``, m), the ends kept: indices, ascending."""
     poses = np.asarray(poses, float)
     if len(poses) < 2:
-        return poses.copy()
+        return list(range(len(poses)))
     w = np.array([1.0, 1.0, half_length])
     travel = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(poses * w, axis=0), axis=1))])
     keep = [0]
@@ -250,7 +259,13 @@ def thin_path(poses: np.ndarray, half_length: float, step_m: float = 0.001) -> n
         if travel[k] - travel[keep[-1]] >= step_m:
             keep.append(k)
     keep.append(len(poses) - 1)
-    return poses[keep].copy()
+    return keep
+
+
+def thin_path(poses: np.ndarray, half_length: float, step_m: float = 0.001) -> np.ndarray:
+    """Poses (n, 3) thinned to about one per ``step_m`` of C-space travel (ends kept)."""
+    poses = np.asarray(poses, float)
+    return poses[thinned_indices(poses, half_length, step_m)].copy()
 
 
 @dataclass(frozen=True)

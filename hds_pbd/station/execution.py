@@ -21,6 +21,7 @@ from pydrake.geometry import Meshcat
 from pydrake.systems.framework import BasicVector, Context, Diagram, DiagramBuilder, LeafSystem
 
 from hds_pbd.contact.formations import FormationCatalogue, load_spindle_catalogue
+from hds_pbd.contact.geometry import spindle_task_model
 from hds_pbd.contact.localisation import SupportOffsetEstimator
 from hds_pbd.contact.monitor_api import ContactMonitor
 from hds_pbd.contact.monitors import make_monitor
@@ -206,6 +207,8 @@ def MakeExecutionDiagram(
             stall_after_s=config.stall_s,
             undemonstrated=config.undemonstrated,
             reach_m=config.reach_m,
+            compression_gain=config.compression_gain,
+            compression_direction=_compression_direction(),
         ),
     )
     builder.Connect(dec.GetOutputPort("stalls"), epp.GetInputPort("stalls"))
@@ -230,3 +233,9 @@ def MakeExecutionDiagram(
     return diagram, ExecutionHandles(
         robot, monitor, epp, dec, truth, logger, pose_source, localiser
     )
+
+
+def _compression_direction() -> tuple[float, float]:
+    """The direction (part frame) in which the spindle's cap vertices move as δ grows."""
+    compliance = spindle_task_model().part.compliance
+    return tuple(compliance.direction) if compliance is not None else (1.0, 0.0)

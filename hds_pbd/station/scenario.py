@@ -97,6 +97,10 @@ class ExecutionConfig:
     failure_factor : float
         The planner multiplies the cost of a planned event by this each time it fails:
         another event pre-empts it, or it stalls (>= 1; 1: no learning during the run).
+    compression_gain : float
+        The Discrete Event Controller's ``compression_gain``: where the demonstrations
+        pushed the spindle's cap in and the sensed compression δ is short of theirs, the
+        push is raised by this times the shortfall, N/m (0: off).
     reach_m : float
         The Discrete Event Controller's ``reach_m``: a planned event is commanded from its
         demonstrations only when one of them passes within this C-space distance of the
@@ -135,6 +139,7 @@ class ExecutionConfig:
     check_s: float = 0.01
     failure_factor: float = 4.0
     reach_m: float = 0.01
+    compression_gain: float = 0.0
     restart_s: float = 8.0
     max_restarts: int = 2
     localise: bool = True
@@ -160,6 +165,16 @@ class ExecutionConfig:
                 f"must be a positive number (.inf: off), got {self.reach_m!r}",
                 source,
                 field="reach_m",
+            )
+        if not (
+            isinstance(self.compression_gain, (int, float))
+            and math.isfinite(self.compression_gain)
+            and self.compression_gain >= 0
+        ):
+            raise InputError(
+                f"must be a number >= 0 (0: off), got {self.compression_gain!r}",
+                source,
+                field="compression_gain",
             )
         if not (isinstance(self.restart_s, (int, float)) and self.restart_s > 0):
             raise InputError(

@@ -92,6 +92,10 @@ class DiscreteEventController(LeafSystem):
     undemonstrated, retrace_speed, trail_step_m, trail_filter_s, home_hold_s
         How an event with no stored command is commanded, and the trail of sensed poses
         retraced on the way back to the formation the robot started in: the same.
+    compression_gain, compression_direction
+        How much harder to push where the part's compliant element is compressed less
+        than the demonstrator had it (N/m; 0: never), and the element's direction in the
+        part frame: the same.
 
     Attributes
     ----------
@@ -117,6 +121,8 @@ class DiscreteEventController(LeafSystem):
         trail_step_m: float = 0.002,
         trail_filter_s: float = 0.05,
         home_hold_s: float = 0.2,
+        compression_gain: float = 0.0,
+        compression_direction: tuple[float, float] = (1.0, 0.0),
     ) -> None:
         super().__init__()
         params = DecParams(
@@ -131,6 +137,8 @@ class DiscreteEventController(LeafSystem):
             trail_step_m=trail_step_m,
             trail_filter_s=trail_filter_s,
             home_hold_s=home_hold_s,
+            compression_gain=compression_gain,
+            compression_direction=compression_direction,
         )
         self._policy = DecPolicy(commands, catalogue, params, follower)
         self.compute_time_s = 0.0
