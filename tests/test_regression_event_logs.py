@@ -21,9 +21,9 @@ DATA = Path(__file__).resolve().parent / "data" / "event_logs"
 
 # seed, disposition, SHA-256 of the run's timeline.csv (one row every 10 ms)
 TRIALS = (
-    (1, "reliability", "fcc148cc76de1a7ecf2c4898439f0e9a19dc3951c3437ece800500db5ec1dce6"),
-    (2, "time", "a6bad6625971eef9eaead486504288df91bbdaf312e1ffef4a8fcf2839127a7d"),
-    (3, "even", "3f0cfca86c9af3854b6cd148c579e08f6f1a34446e065a5d06e2fcd08ac21458"),
+    (1, "reliability", "353750c744b2d04727e8ae0bf6fdc708ab9b83ab86cb1f7348f0cab29ee1ee3b"),
+    (2, "time", "511c954c6760413a1369ae13396fef28473c7fdad511a9544bb2aecdf1002efa"),
+    (3, "even", "12be1253dfa421f57c49f1f1387bbe404c3258c15f5fdbc68e171f5c48142d8d"),
 )
 TIME_LIMIT_S = 20.0  # each of the three seats within it
 

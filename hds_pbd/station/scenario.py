@@ -100,7 +100,10 @@ class ExecutionConfig:
     compression_gain : float
         The Discrete Event Controller's ``compression_gain``: where the demonstrations
         pushed the spindle's cap in and the sensed compression δ is short of theirs, the
-        push is raised by this times the shortfall, N/m (0: off).
+        push is raised by this times the shortfall, N/m (0: off). 600 N/m is four times
+        the cap's nominal spring rate (150 N/m): with a spring 20 % stiffer than
+        demonstrated, it brings the compression within 20 % of the shortfall it would
+        otherwise have.
     reach_m : float
         The Discrete Event Controller's ``reach_m``: a planned event is commanded from its
         demonstrations only when one of them passes within this C-space distance of the
@@ -139,7 +142,7 @@ class ExecutionConfig:
     check_s: float = 0.01
     failure_factor: float = 4.0
     reach_m: float = 0.01
-    compression_gain: float = 0.0
+    compression_gain: float = 600.0
     restart_s: float = 8.0
     max_restarts: int = 2
     localise: bool = True

@@ -17,6 +17,7 @@ default:
   cost_model: path-length
   failure_factor: 4.0
   reach_m: 0.01
+  compression_gain: 600.0
   restart_s: 8.0
   max_restarts: 2
   localise: true
@@ -29,11 +30,13 @@ quick:
   stuck_s: 8.0
 
 # The loop as seed 001 describes it: the planner replans from every recognised event, and
-# nothing else recovers a run (no restarts, no support localiser). The default's restarts
-# and localiser are this project's additions; this scenario measures what they change.
+# nothing else recovers a run (no restarts, no support localiser, no harder push where the
+# cap is compressed less than demonstrated). The default's restarts, localiser and
+# compression push are this project's additions; this scenario measures what they change.
 paper:
   restart_s: .inf
   localise: false
+  compression_gain: 0.0
 
 # The default loop on the imperfect robot: backlash, joint compliance and a compliant grasp
 # (plant scenario scorbot_imperfect; values and sources in docs/imperfect_robot.md).
