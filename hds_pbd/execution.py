@@ -10,8 +10,8 @@ The Process Monitor sees the sensed pose and support forces only; the planner re
 the recognised formation whenever an event off the plan occurs; the Discrete Event
 Controller issues the command synthesised from the demonstrations for the next planned
 event. A ground-truth labeller scores the run from outside the diagram (nothing in the loop
-reads it). The run's settings and perturbations are in :mod:`hds_pbd.station.scenario`
-(re-exported here).
+reads it). The run's settings are in :mod:`hds_pbd.station.scenario`, its perturbations in
+:mod:`hds_pbd.station.perturbations` (both re-exported here).
 
 :func:`execute` runs one trial and returns an :class:`ExecutionResult`: success (the goal
 formation recognised and held ``goal_hold_s``, and the true pose seated) or failure with
@@ -50,13 +50,7 @@ from hds_pbd.planner import NoPathError, Planner
 from hds_pbd.recording import FORCE_COLUMNS, POSE_COLUMNS
 from hds_pbd.safeio import atomic_write
 from hds_pbd.station.meshcat import meshcat_allowed, save_meshcat_recording, start_meshcat_recording
-from hds_pbd.station.scenario import (
-    EXECUTION_SCENARIOS,
-    ExecutionConfig,
-    Perturbation,
-    load_execution_config,
-    perturbation_file,
-)
+from hds_pbd.station.scenario import EXECUTION_SCENARIOS, ExecutionConfig, load_execution_config
 from hds_pbd.tolerances import COST_SLACK, TIME_SLACK_S
 
 if TYPE_CHECKING:
@@ -64,6 +58,7 @@ if TYPE_CHECKING:
 
     from hds_pbd.contact.formations import FormationCatalogue
     from hds_pbd.contact.monitor_api import ContactMonitor
+    from hds_pbd.station.perturbations import Perturbation
 
 __all__ = [
     "EXECUTION_SCENARIOS",
@@ -72,13 +67,13 @@ __all__ = [
     "Learned",
     "TrialSpec",
     "MakeExecutionDiagram",  # noqa: F822 (loaded on first use, by __getattr__)
-    "Perturbation",
+    "Perturbation",  # noqa: F822
     "PerturbationDistribution",  # noqa: F822 (loaded on first use, by __getattr__)
     "execute",
     "load_execution_config",
     "load_perturbation_distribution",  # noqa: F822
     "learn_from_recordings",
-    "perturbation_file",
+    "perturbation_file",  # noqa: F822
     "make_planner",
     "meshcat_allowed",
     "most_frequent_path",
@@ -92,8 +87,10 @@ __all__ = [
 
 
 _PERTURBATION_NAMES = (
+    "Perturbation",
     "PerturbationDistribution",
     "load_perturbation_distribution",
+    "perturbation_file",
     "sample_perturbation",
 )
 

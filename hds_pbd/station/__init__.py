@@ -14,11 +14,11 @@ execution
 meshcat
     Whether Meshcat's local server is allowed; a run recorded as a replay page.
 scenario
-    :class:`~hds_pbd.station.scenario.ExecutionConfig` and
-    :class:`~hds_pbd.station.scenario.Perturbation`, the run's settings (no Drake).
+    :class:`~hds_pbd.station.scenario.ExecutionConfig`, the run's settings (no Drake).
 perturbations
     :class:`~hds_pbd.station.perturbations.PerturbationDistribution`: Drake's schema
-    distributions of the task's uncertainties, and their seeded sampling.
+    distributions of the task's uncertainties, their seeded sampling into a
+    :class:`~hds_pbd.station.perturbations.Perturbation`, and the perturbed task.
 
 The names below are re-exported, each loaded on first use.
 """
@@ -35,8 +35,8 @@ _HOME = {
     "SensorFault": "execution",
     "EXECUTION_SCENARIOS": "scenario",
     "ExecutionConfig": "scenario",
-    "Perturbation": "scenario",
     "load_execution_config": "scenario",
+    "Perturbation": "perturbations",
     "PerturbationDistribution": "perturbations",
     "load_perturbation_distribution": "perturbations",
     "sample_perturbation": "perturbations",

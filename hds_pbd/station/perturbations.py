@@ -7,7 +7,8 @@ A distribution file (the bundled ``perturbations.yaml``) is one
 (x and y; along and across) a list of 2 numbers, a ``!DeterministicVector {value: [a,
 b]}`` or a ``!UniformVector {min: [lo, lo], max: [hi, hi]}``: a possibly stochastic
 scenario, as in Drake's ``examples/hardware_sim``. :func:`sample_perturbation` draws one
-:class:`~hds_pbd.station.scenario.Perturbation` from it for a seed.
+:class:`Perturbation` from it for a seed, and :func:`perturbed_dimensions` is the task's
+dimensions under a draw.
 
 Before this schema the file wrote ``{uniform: [lo, hi]}`` (drawn for x and y alike on the
 planar keys); that form is refused with the text to write instead.
@@ -15,7 +16,9 @@ planar keys); that form is refused with the text to write instead.
 
 import dataclasses as dc
 import typing
+from importlib import resources
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import yaml
@@ -31,17 +34,86 @@ from pydrake.common.schema import (
 
 from hds_pbd.errors import InputError
 from hds_pbd.limits import check_noise, check_range
+from hds_pbd.plant.dimensions import DIMENSIONS, TaskDimensions
 from hds_pbd.safeio import compose_yaml, read_text
-from hds_pbd.station.scenario import Perturbation, perturbation_file
 from hds_pbd.typed_yaml import load_typed
 
 __all__ = [
+    "Perturbation",
     "PerturbationDistribution",
     "PlanarDistribution",
     "ScalarDistribution",
     "load_perturbation_distribution",
+    "perturbation_file",
+    "perturbed_dimensions",
     "sample_perturbation",
 ]
+
+_PACKAGED_PERTURB = Path(str(resources.files("hds_pbd") / "data" / "perturbations.yaml"))
+
+
+@dc.dataclass(frozen=True)
+class Perturbation:
+    """One draw of the task's uncertainties.
+
+    Attributes
+    ----------
+    support_offset : tuple of float, shape (2,)
+        Where the supports are, relative to where the demonstrations and the sensor frame
+        put them (x, y), m.
+    spring_scale, friction_scale : float
+        Factors on the spindle's cap spring stiffness and on every friction coefficient, 1.
+    grasp_offset : tuple of float, shape (3,)
+        Where the gripper holds the spindle relative to the grasp the controller assumes:
+        along the spindle's axis (m), across it (m), turned (rad)
+        (:attr:`~hds_pbd.plant.config.GraspConfig.offset`).
+    pose_std : tuple of float, shape (4,) or None
+        Position sensor noise (x m, y m, θ rad, δ m); ``None`` keeps the plant scenario's.
+    force_std : float or None
+        Force sensor noise, N; ``None`` keeps the scenario's.
+    seed : int
+        Sensor noise seed.
+    sensor_fault_s : float or None
+        From this simulated time on, the position sensor reads NaN (a fault to survive).
+    """
+
+    support_offset: tuple[float, float] = (0.0, 0.0)
+    spring_scale: float = 1.0
+    friction_scale: float = 1.0
+    grasp_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    pose_std: tuple[float, float, float, float] | None = None
+    force_std: float | None = None
+    seed: int = 0
+    sensor_fault_s: float | None = None
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready fields."""
+        return dc.asdict(self)
+
+
+def perturbation_file(spec: str | Path) -> Path:
+    """The distribution file ``spec`` names: ``"default"`` is the bundled one."""
+    return _PACKAGED_PERTURB if str(spec) == "default" else Path(spec)
+
+
+def perturbed_dimensions(p: Perturbation) -> TaskDimensions:
+    """The task's dimensions under ``p``: spring and friction scaled, the supports moved
+    (as the robot base moved the other way, the sensor frame staying on the supports)."""
+    d = DIMENSIONS
+    spindle = dc.replace(
+        d.spindle,
+        spring_stiffness=d.spindle.spring_stiffness * p.spring_scale,
+        friction=d.spindle.friction * p.friction_scale,
+    )
+    supports = dc.replace(d.supports, friction=d.supports.friction * p.friction_scale)
+    bx, by = d.layout.robot_base_xy
+    # Moving the supports by +offset relative to robot and sensor frame is the same as
+    # moving the robot by -offset and seeing the pose from a frame biased by +offset.
+    layout = dc.replace(
+        d.layout, robot_base_xy=(bx - p.support_offset[0], by - p.support_offset[1])
+    )
+    return dc.replace(d, spindle=spindle, supports=supports, layout=layout)
+
 
 ScalarDistribution = typing.Union[float, Deterministic, Uniform]  # noqa: UP007 (a schema)
 """A random number: a plain number (fixed), ``!Deterministic`` or ``!Uniform``."""

@@ -1,11 +1,10 @@
-"""The scenario of a closed-loop run: the loop's settings and the task's perturbations.
+"""The scenario of a closed-loop run: the loop's settings.
 
 :class:`ExecutionConfig` is one entry of the bundled ``execution.yaml`` (periods, limits,
 options), read with Drake's ``yaml_load_typed`` (:func:`hds_pbd.typed_yaml.load_typed`,
-which imports Drake on its first call); :class:`Perturbation` is one draw of the task's
-uncertainties from a distribution file (the bundled ``perturbations.yaml``; the
-distribution, its loader and its sampling are in :mod:`hds_pbd.station.perturbations`,
-which imports Drake). Importing this module imports no Drake.
+which imports Drake on its first call). The task's perturbations (their distribution, one
+draw of them, the perturbed task) are in :mod:`hds_pbd.station.perturbations`. Importing
+this module imports no Drake.
 
 No ``from __future__ import annotations`` here: Drake's loader reads the dataclass fields'
 types, which must be types, not strings.
@@ -20,25 +19,19 @@ from typing import Any
 from hds_pbd.contact.monitor_api import DEFAULT_MONITOR, MONITOR_KINDS
 from hds_pbd.errors import InputError
 from hds_pbd.limits import DEFAULT_TIME_LIMIT_S
-from hds_pbd.plant.dimensions import DIMENSIONS, TaskDimensions
 from hds_pbd.safeio import load_yaml, read_text
 from hds_pbd.systems.periods import HDS_PERIOD_S
 
 __all__ = [
     "EXECUTION_SCENARIOS",
     "ExecutionConfig",
-    "Perturbation",
     "load_execution_config",
-    "perturbation_file",
-    "perturbed_dimensions",
 ]
 
 EXECUTION_SCENARIOS = Path(
     str(resources.files("hds_pbd") / "data" / "scenarios" / "execution.yaml")
 )
 """The bundled execution scenarios (``default`` and others), inside the installed package."""
-
-_PACKAGED_PERTURB = Path(str(resources.files("hds_pbd") / "data" / "perturbations.yaml"))
 
 
 @dc.dataclass
@@ -268,69 +261,3 @@ def load_execution_config(
     config = dc.replace(config, **overrides)
     config.validate(str(path))
     return config
-
-
-# --------------------------------------------------------------------------- perturbations
-
-
-@dc.dataclass(frozen=True)
-class Perturbation:
-    """One draw of the task's uncertainties.
-
-    Attributes
-    ----------
-    support_offset : tuple of float, shape (2,)
-        Where the supports are, relative to where the demonstrations and the sensor frame
-        put them (x, y), m.
-    spring_scale, friction_scale : float
-        Factors on the spindle's cap spring stiffness and on every friction coefficient, 1.
-    grasp_offset : tuple of float, shape (3,)
-        Where the gripper holds the spindle relative to the grasp the controller assumes:
-        along the spindle's axis (m), across it (m), turned (rad)
-        (:attr:`~hds_pbd.plant.config.GraspConfig.offset`).
-    pose_std : tuple of float, shape (4,) or None
-        Position sensor noise (x m, y m, θ rad, δ m); ``None`` keeps the plant scenario's.
-    force_std : float or None
-        Force sensor noise, N; ``None`` keeps the scenario's.
-    seed : int
-        Sensor noise seed.
-    sensor_fault_s : float or None
-        From this simulated time on, the position sensor reads NaN (a fault to survive).
-    """
-
-    support_offset: tuple[float, float] = (0.0, 0.0)
-    spring_scale: float = 1.0
-    friction_scale: float = 1.0
-    grasp_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    pose_std: tuple[float, float, float, float] | None = None
-    force_std: float | None = None
-    seed: int = 0
-    sensor_fault_s: float | None = None
-
-    def as_dict(self) -> dict[str, Any]:
-        """JSON-ready fields."""
-        return dc.asdict(self)
-
-
-def perturbation_file(spec: str | Path) -> Path:
-    """The distribution file ``spec`` names: ``"default"`` is the bundled one."""
-    return _PACKAGED_PERTURB if str(spec) == "default" else Path(spec)
-
-
-def perturbed_dimensions(p: Perturbation) -> TaskDimensions:
-    """The task's dimensions under ``p``: spring and friction scaled, the supports moved
-    (as the robot base moved the other way, the sensor frame staying on the supports)."""
-    d = DIMENSIONS
-    spindle = dc.replace(
-        d.spindle,
-        spring_stiffness=d.spindle.spring_stiffness * p.spring_scale,
-        friction=d.spindle.friction * p.friction_scale,
-    )
-    supports = dc.replace(d.supports, friction=d.supports.friction * p.friction_scale)
-    bx, by = d.layout.robot_base_xy
-    # Moving the supports by +offset relative to robot and sensor frame is the same as
-    # moving the robot by -offset and seeing the pose from a frame biased by +offset.
-    layout = dc.replace(
-        d.layout, robot_base_xy=(bx - p.support_offset[0], by - p.support_offset[1])
-    )
-    return dc.replace(d, spindle=spindle, supports=supports, layout=layout)
