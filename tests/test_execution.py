@@ -43,10 +43,11 @@ def test_config_from_the_bundled_scenarios_and_bad_fields(tmp_path):
     quick = load_execution_config("quick")
     assert quick.time_limit_s == 20.0 and quick.goal_hold_s == 0.5
     assert load_execution_config("quick", time_limit_s=3.0).time_limit_s == 3.0
-    # The paper's loop: the default but for its restarts and support localiser.
+    # The paper's loop: the default but for its restarts, support localiser and push.
     paper = load_execution_config("paper")
-    assert (paper.restart_s, paper.localise) == (math.inf, False)
-    assert dataclasses.replace(paper, restart_s=config.restart_s, localise=True) == config
+    assert (paper.restart_s, paper.localise, paper.compression_gain) == (math.inf, False, 0.0)
+    back = {"restart_s": config.restart_s, "localise": True, "compression_gain": 600.0}
+    assert dataclasses.replace(paper, **back) == config
     bad = tmp_path / "exec.yaml"
     bad.write_text("default:\n  monitor_period_s: -1\n")
     with pytest.raises(InputError, match="monitor_period_s") as e:
