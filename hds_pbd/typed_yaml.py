@@ -5,12 +5,14 @@
 with :func:`pydrake.common.yaml.yaml_load_typed` (unknown keys are an error, absent ones
 keep the defaults). Drake's own errors name neither the file nor, for some, the key; they
 are raised again as :class:`~hds_pbd.errors.InputError` naming the file, the line, the key
-and the value. Drake is imported on the first call only.
+(inside a nested dataclass, its dotted path: ``scenario.section.key``) and the value.
+Drake is imported on the first call only.
 """
 
 import copy
 import dataclasses as dc
 import re
+import typing
 from typing import Any
 
 import yaml
@@ -67,7 +69,8 @@ def load_typed(
     ------
     InputError
         Broken YAML, a document over the bounds, an unknown key or a value of the wrong
-        type: naming ``source``, the line, the key (``child_name.key``) and the value.
+        type: naming ``source``, the line, the key (``child_name.key``; in a nested
+        dataclass ``child_name.field.key``) and the value.
     """
     from pydrake.common.yaml import yaml_load_typed
 
@@ -87,35 +90,67 @@ def _located(
     child_name: str | None,
     defaults: Any,
 ) -> InputError:
-    """``error`` as an InputError naming the top-level key whose value Drake refused."""
-    from pydrake.common.yaml import yaml_load_typed
-
+    """``error`` as an InputError naming the key whose value Drake refused."""
     node = root
     if child_name is not None and isinstance(root, yaml.MappingNode):
         node = next((v for k, v in root.value if k.value == child_name), None)
     prefix = f"{child_name}." if child_name is not None else ""
-    known = [f.name for f in dc.fields(schema)]
-    if isinstance(node, yaml.MappingNode):
-        for key, value in node.value:
-            if key.value not in known and key.value != "<<":
-                return InputError(
-                    f"unknown field (known: {', '.join(sorted(known))})",
+    found = _locate(schema, node, defaults, prefix, source)
+    return found if found is not None else InputError(_plain(error), source)
+
+
+def _locate(schema: type, node: Any, defaults: Any, prefix: str, source: str) -> InputError | None:
+    """The first key of mapping ``node`` that Drake refuses, as an InputError (``None`` if
+    each key alone loads): an unknown key, else the key's value, looked for inside it
+    first where the field is a dataclass (a section: ``prefix.section.key``)."""
+    from pydrake.common.yaml import yaml_load_typed
+
+    if not isinstance(node, yaml.MappingNode):
+        return None
+    fields = {f.name: f.type for f in dc.fields(schema)}
+    for key, value in node.value:
+        if key.value not in fields and key.value != "<<":
+            return InputError(
+                f"unknown field (known: {', '.join(sorted(fields))})",
+                source,
+                line=key.start_mark.line + 1,
+                field=f"{prefix}{key.value}",
+            )
+        one = yaml.serialize(yaml.MappingNode(_MAP_TAG, [(key, value)]))
+        try:
+            yaml_load_typed(schema=schema, data=one, defaults=defaults)
+        except (RuntimeError, ValueError, TypeError, AssertionError, KeyError) as e:
+            section = _section(fields.get(key.value))
+            if section is not None and isinstance(value, yaml.MappingNode):
+                inner = getattr(defaults, key.value, None)
+                found = _locate(
+                    section,
+                    value,
+                    inner if isinstance(inner, section) else section(),
+                    f"{prefix}{key.value}.",
                     source,
-                    line=key.start_mark.line + 1,
-                    field=f"{prefix}{key.value}",
                 )
-            one = yaml.serialize(yaml.MappingNode(_MAP_TAG, [(key, value)]))
-            try:
-                yaml_load_typed(schema=schema, data=one, defaults=defaults)
-            except (RuntimeError, ValueError, TypeError, AssertionError, KeyError) as e:
-                return InputError(
-                    _plain(e),
-                    source,
-                    line=key.start_mark.line + 1,
-                    field=f"{prefix}{key.value}",
-                    value=_shown(value),
-                )
-    return InputError(_plain(error), source)
+                if found is not None:
+                    return found
+            scalar = section is not None and not isinstance(value, yaml.MappingNode)
+            return InputError(
+                "must be a mapping of fields" if scalar else _plain(e),
+                source,
+                line=key.start_mark.line + 1,
+                field=f"{prefix}{key.value}",
+                value=_shown(value),
+            )
+    return None
+
+
+def _section(field_type: Any) -> type | None:
+    """The dataclass a field holds (``T`` or ``T | None``), or ``None``."""
+    if dc.is_dataclass(field_type) and isinstance(field_type, type):
+        return field_type
+    args = [a for a in typing.get_args(field_type) if a is not type(None)]
+    if len(args) == 1 and dc.is_dataclass(args[0]) and isinstance(args[0], type):
+        return args[0]
+    return None
 
 
 def _shown(node: Any) -> Any:

@@ -61,10 +61,12 @@ def test_load_typed_reads_a_dataclass_and_locates_drakes_errors():
         inner: Inner = dc.field(default_factory=Inner)
 
     assert load_typed(Outer, "inner: {gain: 2}\n", "f.yaml") == Outer(inner=Inner(2.0))
-    with pytest.raises(InputError, match=r"f\.yaml:2: inner = '\{gain: x\}': must be a number"):
+    with pytest.raises(InputError, match=r"f\.yaml:2: inner\.gain = 'x': must be a number"):
         load_typed(Outer, "name: b\ninner: {gain: x}\n", "f.yaml")
-    with pytest.raises(InputError, match=r"f\.yaml:1: inner = .*: unknown key 'k'"):
-        load_typed(Outer, "inner: {k: 1}\n", "f.yaml")
+    with pytest.raises(InputError, match=r"f\.yaml:3: inner\.k: unknown field \(known: gain\)"):
+        load_typed(Outer, "inner:\n  gain: 2\n  k: 1\n", "f.yaml")
+    with pytest.raises(InputError, match=r"f\.yaml:1: inner = 3: must be a mapping of fields"):
+        load_typed(Outer, "inner: 3\n", "f.yaml")
     with pytest.raises(InputError, match=r"f\.yaml:2: broken YAML"):
         load_typed(Outer, "inner: [\n", "f.yaml")
 
