@@ -50,7 +50,7 @@ from hds_pbd.planner import NoPathError, Planner
 from hds_pbd.recording import FORCE_COLUMNS, POSE_COLUMNS
 from hds_pbd.safeio import atomic_write
 from hds_pbd.station.meshcat import meshcat_allowed, save_meshcat_recording, start_meshcat_recording
-from hds_pbd.station.scenario import EXECUTION_SCENARIOS, ExecutionConfig, load_execution_config
+from hds_pbd.station.scenario import EXECUTION_SCENARIOS, Scenario, load_scenario
 from hds_pbd.tolerances import COST_SLACK, TIME_SLACK_S
 
 if TYPE_CHECKING:
@@ -62,7 +62,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "EXECUTION_SCENARIOS",
-    "ExecutionConfig",
+    "Scenario",
     "ExecutionResult",
     "Learned",
     "TrialSpec",
@@ -70,7 +70,7 @@ __all__ = [
     "Perturbation",  # noqa: F822
     "PerturbationDistribution",  # noqa: F822 (loaded on first use, by __getattr__)
     "execute",
-    "load_execution_config",
+    "load_scenario",
     "load_perturbation_distribution",  # noqa: F822
     "learn_from_recordings",
     "perturbation_file",  # noqa: F822
@@ -193,7 +193,7 @@ class ExecutionResult:
 def execute(
     planner: Planner,
     commands: Mapping[tuple[str, str], Any],
-    config: ExecutionConfig | None = None,
+    config: Scenario | None = None,
     *,
     perturbation: Perturbation | None = None,
     catalogue: FormationCatalogue | None = None,
@@ -211,7 +211,7 @@ def execute(
     commands
         Per-event commands.
     config
-        Default :func:`load_execution_config` ().
+        Default :func:`load_scenario` ().
     perturbation
         The task's uncertainties (default none).
     monitor
@@ -227,7 +227,7 @@ def execute(
     from hds_pbd.contact.formations import load_spindle_catalogue
     from hds_pbd.station.execution import MakeExecutionDiagram
 
-    config = config or load_execution_config()
+    config = config or load_scenario()
     catalogue = catalogue or load_spindle_catalogue()
     labels = {f.id: f.label for f in catalogue.formations}
     wall0 = time.perf_counter()
@@ -332,7 +332,7 @@ class _RunWatch:
         diagram: Any,
         handles: Any,
         planner: Planner,
-        config: ExecutionConfig,
+        config: Scenario,
         labels: Mapping[str, str],
         progress: Callable[[float, str], None] | None,
     ) -> None:
@@ -459,7 +459,7 @@ class TrialSpec:
     scenario : str
         The execution scenario of the bundled ``execution.yaml``.
     config : tuple of (str, value) pairs
-        Overrides of :class:`ExecutionConfig` fields.
+        Overrides of :class:`Scenario` fields.
     demo_monitor : str or None
         The monitor that reads the demonstrations (default the config's, which runs in
         the loop).
@@ -522,7 +522,7 @@ def run_trial(spec: TrialSpec | Mapping[str, Any]) -> dict[str, Any]:
     """
     if not isinstance(spec, TrialSpec):
         spec = TrialSpec.from_dict(spec)
-    config = load_execution_config(spec.scenario, **dict(spec.config))
+    config = load_scenario(spec.scenario, **dict(spec.config))
     demo_monitor = spec.demo_monitor or config.monitor
     if demo_monitor not in MONITOR_KINDS:
         raise InputError(

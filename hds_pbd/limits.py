@@ -77,7 +77,7 @@ RANGES: dict[str, Range] = {
 
 DEFAULT_TIME_LIMIT_S = 60.0
 """Simulated seconds before a closed-loop run fails with ``time limit``: the default of the
-execution scenarios (:class:`hds_pbd.execution.ExecutionConfig`), hence of ``execute`` and
+execution scenarios (:class:`hds_pbd.execution.Scenario`), hence of ``execute`` and
 ``experiment`` alike."""
 
 MAX_TRIALS = 10_000

@@ -55,7 +55,7 @@ from pydrake.trajectories import PiecewisePolynomial  # noqa: E402
 from hds_pbd.execution import (  # noqa: E402
     MakeExecutionDiagram,
     learn_from_recordings,
-    load_execution_config,
+    load_scenario,
     make_planner,
 )
 from hds_pbd.plant import DIMENSIONS, MakeSpindlePlantDiagram, load_plant_scenario  # noqa: E402
@@ -73,9 +73,7 @@ def run_execution(
     localise: bool = True,
     scenario: str = "default",
 ) -> dict:
-    config = load_execution_config(
-        scenario, controller_period_s=controller_period, localise=localise
-    )
+    config = load_scenario(scenario, controller_period_s=controller_period, localise=localise)
     planner = make_planner(learned, disposition)
     diagram, h = MakeExecutionDiagram(config, planner, learned.commands, contact_gaps=learned.gaps)
     if render:
@@ -127,7 +125,7 @@ def record_execution(learned, disposition: str, duration: float, controller_peri
         ``kd``: the arm actuators' PD damping, N·m·s/rad (zeros: pure torque actuators).
         One ``AdvanceTo``: chunk ends off the event grid would add zero-length steps.
     """
-    config = load_execution_config(controller_period_s=controller_period)
+    config = load_scenario(controller_period_s=controller_period)
     diagram, h = MakeExecutionDiagram(
         config, make_planner(learned, disposition), learned.commands, contact_gaps=learned.gaps
     )
@@ -227,7 +225,7 @@ def main() -> None:
     parser.add_argument(
         "--controller-period",
         type=float,
-        default=load_execution_config().controller_period_s,
+        default=load_scenario().controller_period_s,
         help="hybrid controller period, s (default the execution scenario's)",
     )
     parser.add_argument(

@@ -13,12 +13,12 @@ from hds_pbd.contact.formations import load_spindle_catalogue
 from hds_pbd.contact.monitor_api import DEFAULT_MONITOR, MONITOR_KINDS
 from hds_pbd.errors import InputError
 from hds_pbd.execution import (
-    ExecutionConfig,
     Perturbation,
+    Scenario,
     execute,
     learn_from_recordings,
-    load_execution_config,
     load_perturbation_distribution,
+    load_scenario,
     make_planner,
     most_frequent_path,
     run_trial,
@@ -38,33 +38,33 @@ def learned():
 
 
 def test_config_from_the_bundled_scenarios_and_bad_fields(tmp_path):
-    config = load_execution_config()
-    assert config == ExecutionConfig()  # the file states the defaults
-    quick = load_execution_config("quick")
+    config = load_scenario()
+    assert config == Scenario()  # the file states the defaults
+    quick = load_scenario("quick")
     assert quick.time_limit_s == 20.0 and quick.goal_hold_s == 0.5
-    assert load_execution_config("quick", time_limit_s=3.0).time_limit_s == 3.0
+    assert load_scenario("quick", time_limit_s=3.0).time_limit_s == 3.0
     # The paper's loop: the default but for its restarts, support localiser and push.
-    paper = load_execution_config("paper")
+    paper = load_scenario("paper")
     assert (paper.restart_s, paper.localise, paper.compression_gain) == (math.inf, False, 0.0)
     back = {"restart_s": config.restart_s, "localise": True, "compression_gain": 600.0}
     assert dataclasses.replace(paper, **back) == config
     bad = tmp_path / "exec.yaml"
     bad.write_text("default:\n  monitor_period_s: -1\n")
     with pytest.raises(InputError, match="monitor_period_s") as e:
-        load_execution_config(path=bad)
+        load_scenario(path=bad)
     assert str(bad) in str(e.value)
     bad.write_text("default:\n  speed: 2\n")
     with pytest.raises(InputError, match="default.speed"):
-        load_execution_config(path=bad)
+        load_scenario(path=bad)
     with pytest.raises(InputError, match="no scenario 'nope'"):
-        load_execution_config("nope")
+        load_scenario("nope")
     for field, value in (("undemonstrated", "nearest"), ("monitor", "psychic")):
         with pytest.raises(InputError, match=f"{field}: must be .* got '{value}'"):
-            load_execution_config(**{field: value})
-    assert load_execution_config(monitor="learned", undemonstrated="local").monitor == "learned"
+            load_scenario(**{field: value})
+    assert load_scenario(monitor="learned", undemonstrated="local").monitor == "learned"
     bad.write_text("default: [1,\n")
     with pytest.raises(InputError, match="YAML"):
-        load_execution_config(path=bad)
+        load_scenario(path=bad)
 
 
 def test_perturbations_are_seeded_and_within_their_bounds(tmp_path):
@@ -136,7 +136,7 @@ def test_learned_commands_and_planners(learned):
 
 def test_nominal_run_seats_the_spindle_along_its_plan(learned, tmp_path):
     planner = make_planner(learned, "time")
-    config = load_execution_config("quick")
+    config = load_scenario("quick")
     # Sensor noise seed 1, no perturbation: the time path (the direct head) goes as planned.
     result = execute(planner, learned.commands, config, perturbation=Perturbation(seed=1))
     assert result.success, result.summary()
@@ -162,7 +162,7 @@ def test_nominal_run_seats_the_spindle_along_its_plan(learned, tmp_path):
 
 def test_a_sensor_fault_ends_the_run_with_its_reason(learned):
     planner = make_planner(learned, "time")
-    config = load_execution_config("quick", time_limit_s=1.0)
+    config = load_scenario("quick", time_limit_s=1.0)
     result = execute(
         planner, learned.commands, config, perturbation=Perturbation(sensor_fault_s=0.3)
     )
@@ -187,7 +187,7 @@ def test_the_simulators_monitor_ends_a_run_with_its_reason(
 
     monkeypatch.setattr(Simulator, "AdvanceTo", recorded)
     planner = make_planner(learned, "time")
-    config = load_execution_config("quick", time_limit_s=0.3)
+    config = load_scenario("quick", time_limit_s=0.3)
     result = execute(
         planner, learned.commands, config, perturbation=Perturbation(sensor_fault_s=fault_s)
     )
@@ -209,7 +209,7 @@ def test_a_grasp_offset_reaches_the_simulated_arm(learned):
     # Held 3 mm along its axis and turned 2° from the grasp the controller assumes: with
     # exact sensors the spindle is sensed that far from the start pose at once.
     planner = make_planner(learned, "time")
-    config = load_execution_config("quick", time_limit_s=0.1, check_s=0.01)
+    config = load_scenario("quick", time_limit_s=0.1, check_s=0.01)
     offset = (0.003, 0.0, math.radians(2.0))
     result = execute(
         planner,
@@ -242,7 +242,7 @@ def test_a_monitor_that_loses_the_state_ends_the_run_with_no_plan(learned):
     from hds_pbd.contact.monitors import make_monitor
 
     planner = make_planner(learned, "time")
-    config = load_execution_config("quick", time_limit_s=1.0)
+    config = load_scenario("quick", time_limit_s=1.0)
     lost = _LostMonitor(make_monitor("geometric"))
     result = execute(planner, learned.commands, config, monitor=lost)
     assert not result.success and result.reason.startswith("no plan from")
@@ -272,7 +272,7 @@ def test_run_trial_reads_the_demonstrations_with_its_demo_monitor():
     the loop: a trial plans the path that its demo_monitor's reading of the bundled
     recordings teaches (by default the loop's monitor's, learned)."""
     spec = {"path_name": "time", "trial": 0, "seed": 1, "config": {"time_limit_s": 0.2}}
-    config = load_execution_config()
+    config = load_scenario()
     planned, labels = {}, {}
     for monitor in MONITOR_KINDS:
         learned = execution_module._cached_learned(None, None, monitor, config.speed_scale)
@@ -341,7 +341,7 @@ def test_a_fault_inside_the_simulation_ends_the_run_with_its_reason(learned):
     from hds_pbd.contact.monitors import make_monitor
 
     planner = make_planner(learned, "time")
-    config = load_execution_config("quick", time_limit_s=1.0)
+    config = load_scenario("quick", time_limit_s=1.0)
     failing = _FailingMonitor(make_monitor("geometric"))
     result = execute(planner, learned.commands, config, monitor=failing)
     assert not result.success
@@ -415,7 +415,7 @@ def test_the_support_localiser_finds_the_supports_offset_in_a_run(learned):
     # that is what the localiser expects of them.
     assert learned.gaps[(ID["a-4+d-5"], "a-4")] == pytest.approx(-0.0006, abs=0.0002)
     offset = (0.0015, -0.0010)
-    config = load_execution_config("quick", localise=True, time_limit_s=9.0)
+    config = load_scenario("quick", localise=True, time_limit_s=9.0)
     planner = make_planner(learned, "time")  # the direct head: into the rebate soonest
     result = execute(
         planner,
@@ -437,7 +437,7 @@ def test_execution_diagram_with_and_without_the_localiser(learned):
 
     planner = make_planner(learned, "time")
     for localise in (False, True):
-        config = load_execution_config("quick", localise=localise)
+        config = load_scenario("quick", localise=localise)
         diagram, h = MakeExecutionDiagram(config, planner, learned.commands)
         names = {diagram.GetSystems()[i].get_name() for i in range(len(diagram.GetSystems()))}
         assert ("localiser" in names) is localise
@@ -445,26 +445,26 @@ def test_execution_diagram_with_and_without_the_localiser(learned):
         # The ground-truth labeller scores from outside: no Python system costs a step.
         assert "truth" not in names and hasattr(h.truth, "formation")
     with pytest.raises(InputError, match="localise: must be true or false"):
-        load_execution_config(localise="yes")
-    assert load_execution_config().reach_m == 0.01
-    assert math.isinf(load_execution_config(reach_m=math.inf).reach_m)  # off
+        load_scenario(localise="yes")
+    assert load_scenario().reach_m == 0.01
+    assert math.isinf(load_scenario(reach_m=math.inf).reach_m)  # off
     with pytest.raises(InputError, match="reach_m: must be a positive number"):
-        load_execution_config(reach_m=0.0)
+        load_scenario(reach_m=0.0)
 
 
 def test_restart_config_reaches_the_planner_and_is_checked(learned):
     from hds_pbd.execution import MakeExecutionDiagram
 
-    config = load_execution_config()
+    config = load_scenario()
     assert (config.restart_s, config.max_restarts) == (8.0, 2)
-    assert math.isinf(load_execution_config(restart_s=math.inf).restart_s)  # never
+    assert math.isinf(load_scenario(restart_s=math.inf).restart_s)  # never
     for bad in (0.0, -1.0, "soon"):
         with pytest.raises(InputError, match="restart_s: must be a positive number"):
-            load_execution_config(restart_s=bad)
+            load_scenario(restart_s=bad)
     for bad in (-1, 1.5, True):
         with pytest.raises(InputError, match="max_restarts: must be a whole number"):
-            load_execution_config(max_restarts=bad)
-    quick = load_execution_config("quick", restart_s=3.0, max_restarts=1)
+            load_scenario(max_restarts=bad)
+    quick = load_scenario("quick", restart_s=3.0, max_restarts=1)
     _, h = MakeExecutionDiagram(quick, make_planner(learned, "time"), learned.commands)
     assert h.planner.restart_after_s == 3.0 and h.planner.max_restarts == 1
 
@@ -489,7 +489,7 @@ def test_the_loop_reads_each_sensor_once_a_period(learned, monkeypatch):
             return original(self, context, output)
 
         monkeypatch.setattr(cls, name, counted)
-    config = load_execution_config("quick")
+    config = load_scenario("quick")
     diagram, h = MakeExecutionDiagram(config, make_planner(learned, "time"), learned.commands)
     sim = Simulator(diagram)
     sim.Initialize()

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from hds_pbd.errors import InputError
-from hds_pbd.station.scenario import EXECUTION_SCENARIOS, ExecutionConfig, load_execution_config
+from hds_pbd.station.scenario import EXECUTION_SCENARIOS, Scenario, load_scenario
 from hds_pbd.typed_yaml import load_typed
 
 
@@ -16,8 +16,8 @@ def test_every_bundled_execution_scenario_loads_with_the_defaults_for_what_it_le
 
     names = yaml.safe_load(EXECUTION_SCENARIOS.read_text())
     for name, entry in names.items():
-        config = load_execution_config(name)
-        assert dc.replace(ExecutionConfig(), **entry) == config, name
+        config = load_scenario(name)
+        assert dc.replace(Scenario(), **entry) == config, name
 
 
 @pytest.mark.parametrize(
@@ -34,20 +34,20 @@ def test_a_bad_execution_scenario_names_file_line_key_and_value(tmp_path, text, 
     path = tmp_path / "execution.yaml"
     path.write_text("quick:\n  time_limit_s: 5.0\n" + text)
     with pytest.raises(InputError, match=expected) as e:
-        load_execution_config("quick", path)
+        load_scenario("quick", path)
     assert str(e.value).startswith(str(path))
 
 
 def test_an_empty_scenario_is_the_defaults_and_overrides_are_checked(tmp_path):
     path = tmp_path / "execution.yaml"
     path.write_text("plain:\nother: {stuck_s: 3.0}\n")
-    assert load_execution_config("plain", path) == ExecutionConfig()
-    assert load_execution_config("other", path, goal_hold_s=0.5).goal_hold_s == 0.5
+    assert load_scenario("plain", path) == Scenario()
+    assert load_scenario("other", path, goal_hold_s=0.5).goal_hold_s == 0.5
     with pytest.raises(InputError, match=r"other\.speed: unknown field"):
-        load_execution_config("other", path, speed=1.0)
+        load_scenario("other", path, speed=1.0)
     path.write_text("plain: 3\n")
     with pytest.raises(InputError, match="plain: must be a mapping of fields"):
-        load_execution_config("plain", path)
+        load_scenario("plain", path)
 
 
 def test_load_typed_reads_a_dataclass_and_locates_drakes_errors():

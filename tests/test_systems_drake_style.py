@@ -225,7 +225,7 @@ def test_task_command_schedule():
 def test_periods_come_from_one_place():
     import inspect
 
-    from hds_pbd.execution import ExecutionConfig, load_execution_config
+    from hds_pbd.execution import Scenario, load_scenario
 
     for system in (ProcessMonitor, EventPathPlanner, ContactEventLogger, SupportLocaliser):
         default = inspect.signature(system.__init__).parameters["period_s"].default
@@ -234,7 +234,7 @@ def test_periods_come_from_one_place():
     assert dec.default == HDS_PERIOD_S
     hybrid = inspect.signature(HybridForceVelocityController.__init__).parameters["period"]
     assert hybrid.default == CONTROLLER_PERIOD_S
-    for config in (ExecutionConfig(), load_execution_config("default")):
+    for config in (Scenario(), load_scenario("default")):
         periods = (config.monitor_period_s, config.planner_period_s, config.dec_period_s)
         assert periods == (HDS_PERIOD_S,) * 3 and config.controller_period_s == HDS_PERIOD_S
 

@@ -95,8 +95,8 @@ def run_execute_command(args: argparse.Namespace) -> str:
     from hds_pbd.execution import (
         execute,
         learn_from_recordings,
-        load_execution_config,
         load_perturbation_distribution,
+        load_scenario,
         make_planner,
         sample_perturbation,
         save_meshcat_recording,
@@ -120,7 +120,7 @@ def run_execute_command(args: argparse.Namespace) -> str:
         overrides["time_limit_s"] = check_range(args.time_limit, "time_limit", field="--time-limit")
     if args.explore:
         overrides["exploration"] = True
-    config = load_execution_config(args.scenario, **overrides)
+    config = load_scenario(args.scenario, **overrides)
     for path in args.demos or []:
         if not Path(path).is_file():
             raise InputError("no such file", source=path, field="--demos")

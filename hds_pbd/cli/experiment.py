@@ -241,10 +241,10 @@ def _dispositions(text: str) -> list[str]:
 
 def _check_scenario(name: str) -> None:
     """Refuse an execution scenario the bundled ``hds_pbd/data/scenarios/execution.yaml`` lacks."""
-    from hds_pbd.execution import load_execution_config
+    from hds_pbd.execution import load_scenario
 
     try:
-        load_execution_config(name)
+        load_scenario(name)
     except InputError as e:
         if e.field is not None:  # the scenario exists and has a bad field: say which
             raise
@@ -370,14 +370,14 @@ def _diagram_svg(
         from hds_pbd.execution import (
             MakeExecutionDiagram,
             learn_from_recordings,
-            load_execution_config,
+            load_scenario,
             make_planner,
         )
         from hds_pbd.render import RenderDiagram
 
         learned = learn_from_recordings()
         diagram, _ = MakeExecutionDiagram(
-            load_execution_config(), make_planner(learned, "even"), learned.commands
+            load_scenario(), make_planner(learned, "even"), learned.commands
         )
         drawn = RenderDiagram(diagram, svg, max_depth=1)
     except Exception as e:  # noqa: BLE001 (the diagram is a picture, not a result)
@@ -442,9 +442,9 @@ def run_experiment_command(args: argparse.Namespace) -> str | tuple[str, int]:
     scenario = getattr(args, "scenario", None) or "default"
     _check_scenario(scenario)
     if time_limit is None:
-        from hds_pbd.execution import load_execution_config
+        from hds_pbd.execution import load_scenario
 
-        time_limit = load_execution_config(scenario).time_limit_s
+        time_limit = load_scenario(scenario).time_limit_s
     names = _dispositions(args.dispositions)
     perturb = args.perturb
     if perturb != "default":

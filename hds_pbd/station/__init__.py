@@ -14,7 +14,7 @@ execution
 meshcat
     Whether Meshcat's local server is allowed; a run recorded as a replay page.
 scenario
-    :class:`~hds_pbd.station.scenario.ExecutionConfig`, the run's settings (no Drake).
+    :class:`~hds_pbd.station.scenario.Scenario`, the run's settings (no Drake).
 perturbations
     :class:`~hds_pbd.station.perturbations.PerturbationDistribution`: Drake's schema
     distributions of the task's uncertainties, their seeded sampling into a
@@ -34,8 +34,8 @@ _HOME = {
     "MakeExecutionDiagram": "execution",
     "SensorFault": "execution",
     "EXECUTION_SCENARIOS": "scenario",
-    "ExecutionConfig": "scenario",
-    "load_execution_config": "scenario",
+    "Scenario": "scenario",
+    "load_scenario": "scenario",
     "Perturbation": "perturbations",
     "PerturbationDistribution": "perturbations",
     "load_perturbation_distribution": "perturbations",

@@ -30,7 +30,7 @@ from hds_pbd.plant.config import load_plant_scenario
 from hds_pbd.plant.dimensions import DIMENSIONS
 from hds_pbd.station.hybrid_control import MakeHybridControlDiagram
 from hds_pbd.station.perturbations import Perturbation, perturbed_dimensions
-from hds_pbd.station.scenario import ExecutionConfig
+from hds_pbd.station.scenario import Scenario
 from hds_pbd.systems.discrete_event_controller import DiscreteEventController
 from hds_pbd.systems.event_log import ContactEventLogger
 from hds_pbd.systems.event_path_planner import EventPathPlanner
@@ -85,7 +85,7 @@ class SensorFault(LeafSystem):
 
 
 def MakeExecutionDiagram(
-    config: ExecutionConfig,
+    config: Scenario,
     planner: Planner,
     commands: Mapping[tuple[str, str], Any],
     *,

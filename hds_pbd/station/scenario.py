@@ -1,6 +1,6 @@
 """The scenario of a closed-loop run: the loop's settings.
 
-:class:`ExecutionConfig` is one entry of the bundled ``execution.yaml`` (periods, limits,
+:class:`Scenario` is one entry of the bundled ``execution.yaml`` (periods, limits,
 options), read with Drake's ``yaml_load_typed`` (:func:`hds_pbd.typed_yaml.load_typed`,
 which imports Drake on its first call). The task's perturbations (their distribution, one
 draw of them, the perturbed task) are in :mod:`hds_pbd.station.perturbations`. Importing
@@ -24,8 +24,8 @@ from hds_pbd.systems.periods import HDS_PERIOD_S
 
 __all__ = [
     "EXECUTION_SCENARIOS",
-    "ExecutionConfig",
-    "load_execution_config",
+    "Scenario",
+    "load_scenario",
 ]
 
 EXECUTION_SCENARIOS = Path(
@@ -35,10 +35,10 @@ EXECUTION_SCENARIOS = Path(
 
 
 @dc.dataclass
-class ExecutionConfig:
+class Scenario:
     """How a run is set up (one entry of the bundled ``execution.yaml``).
 
-    The schema of :func:`load_execution_config` (``yaml_load_typed``): a scenario sets any
+    The schema of :func:`load_scenario` (``yaml_load_typed``): a scenario sets any
     of these fields, the others keep the defaults below; an unknown key is an error.
 
     Attributes
@@ -140,7 +140,7 @@ class ExecutionConfig:
     max_restarts: int = 2
     localise: bool = True
 
-    def validate(self, source: str = "ExecutionConfig") -> None:
+    def validate(self, source: str = "Scenario") -> None:
         """Raise :class:`~hds_pbd.errors.InputError` naming the field at fault."""
         for f in dc.fields(self):
             value = getattr(self, f.name)
@@ -205,18 +205,18 @@ _CHOICES: dict[str, tuple[str, ...]] = {
     "monitor": MONITOR_KINDS,
     "cost_model": ("path-length", "measured-time"),  # CostModel's values
 }
-"""The :class:`ExecutionConfig` fields that name one of a few choices, and the choices."""
+"""The :class:`Scenario` fields that name one of a few choices, and the choices."""
 
 
-def load_execution_config(
+def load_scenario(
     name: str = "default", path: str | Path | None = None, **overrides: Any
-) -> ExecutionConfig:
+) -> Scenario:
     """Read execution scenario ``name`` from a YAML file (default the bundled one).
 
-    The scenario (a top-level key of the file) is read into :class:`ExecutionConfig` with
+    The scenario (a top-level key of the file) is read into :class:`Scenario` with
     Drake's ``yaml_load_typed``: the keys it leaves out keep the defaults, an unknown key
     or a value of the wrong type is an error; ``overrides`` (field names) are applied on
-    top, and the whole is checked by :meth:`ExecutionConfig.validate`.
+    top, and the whole is checked by :meth:`Scenario.validate`.
 
     Parameters
     ----------
@@ -229,7 +229,7 @@ def load_execution_config(
 
     Returns
     -------
-    ExecutionConfig
+    Scenario
 
     Raises
     ------
@@ -245,12 +245,12 @@ def load_execution_config(
         known = ", ".join(sorted(data)) if isinstance(data, dict) else "none"
         raise InputError(f"no scenario {name!r} (known: {known})", str(path))
     if data[name] is None:  # a scenario of defaults only
-        config = ExecutionConfig()
+        config = Scenario()
     elif not isinstance(data[name], dict):
         raise InputError("must be a mapping of fields", str(path), field=name)
     else:
-        config = load_typed(ExecutionConfig, text, str(path), child_name=name)
-    names = {f.name for f in dc.fields(ExecutionConfig)}
+        config = load_typed(Scenario, text, str(path), child_name=name)
+    names = {f.name for f in dc.fields(Scenario)}
     for key in overrides:
         if key not in names:
             raise InputError(

@@ -1,5 +1,5 @@
-# Execution scenarios (hds_pbd.execution.ExecutionConfig); load with
-# hds_pbd.execution.load_execution_config(name). Periods in s, forces in N. The blocks'
+# Execution scenarios (hds_pbd.execution.Scenario); load with
+# hds_pbd.execution.load_scenario(name). Periods in s, forces in N. The blocks'
 # periods (monitor_period_s, planner_period_s, dec_period_s, controller_period_s) default to
 # hds_pbd.systems.periods.HDS_PERIOD_S; set them here only to run a block at another rate.
 
