@@ -50,7 +50,7 @@ from hds_pbd.planner import NoPathError, Planner
 from hds_pbd.recording import FORCE_COLUMNS, POSE_COLUMNS
 from hds_pbd.safeio import atomic_write
 from hds_pbd.station.meshcat import meshcat_allowed, save_meshcat_recording, start_meshcat_recording
-from hds_pbd.station.scenario import EXECUTION_SCENARIOS, Scenario, load_scenario
+from hds_pbd.station.scenario import EXECUTION_SCENARIOS, RunConfig, Scenario, load_scenario
 from hds_pbd.tolerances import COST_SLACK, TIME_SLACK_S
 
 if TYPE_CHECKING:
@@ -193,7 +193,7 @@ class ExecutionResult:
 def execute(
     planner: Planner,
     commands: Mapping[tuple[str, str], Any],
-    config: Scenario | None = None,
+    scenario: Scenario | None = None,
     *,
     perturbation: Perturbation | None = None,
     catalogue: FormationCatalogue | None = None,
@@ -210,12 +210,12 @@ def execute(
         The disposition's :class:`~hds_pbd.planner.Planner`.
     commands
         Per-event commands.
-    config
-        Default :func:`load_scenario` ().
+    scenario
+        The run's settings (default :func:`load_scenario` ()).
     perturbation
         The task's uncertainties (default none).
     monitor
-        The Process Monitor's algorithm (default from ``config``).
+        The Process Monitor's algorithm (default from ``scenario``).
     progress
         Called with (simulated time s, formation label) about once a simulated second.
     contact_gaps
@@ -227,12 +227,12 @@ def execute(
     from hds_pbd.contact.formations import load_spindle_catalogue
     from hds_pbd.station.execution import MakeExecutionDiagram
 
-    config = config or load_scenario()
+    scenario = scenario or load_scenario()
     catalogue = catalogue or load_spindle_catalogue()
     labels = {f.id: f.label for f in catalogue.formations}
     wall0 = time.perf_counter()
     diagram, h = MakeExecutionDiagram(
-        config,
+        scenario,
         planner,
         commands,
         perturbation=perturbation,
@@ -243,7 +243,7 @@ def execute(
     )
     sim = Simulator(diagram)
     root = sim.get_context()
-    watch = _RunWatch(diagram, h, planner, config, labels, progress)
+    watch = _RunWatch(diagram, h, planner, scenario.run, labels, progress)
     sim.set_monitor(watch)
     pc = h.planner.GetMyContextFromRoot(root)
     mc = h.monitor.GetMyContextFromRoot(root)
@@ -258,13 +258,13 @@ def execute(
         t = 0.0
         while initial_plan:
             # Each check time in turn; the monitor ends the run (ReachedTermination).
-            t = min(t + config.check_s, config.time_limit_s)
+            t = min(t + scenario.run.check_s, scenario.run.time_limit_s)
             watch.check_at = t
             status = sim.AdvanceTo(t)
             if status.reason() == SimulatorStatus.ReturnReason.kReachedTerminationCondition:
                 reason = status.message()
                 break
-            if t >= config.time_limit_s:
+            if t >= scenario.run.time_limit_s:
                 raise RuntimeError(f"the run's monitor did not act at t = {t} s")
     except Exception as exc:  # a fault of the simulation ends the run, never the caller
         reason = f"simulation fault: {type(exc).__name__}: {str(exc).splitlines()[0][:200]}"
@@ -332,11 +332,11 @@ class _RunWatch:
         diagram: Any,
         handles: Any,
         planner: Planner,
-        config: Scenario,
+        run: RunConfig,
         labels: Mapping[str, str],
         progress: Callable[[float, str], None] | None,
     ) -> None:
-        self.diagram, self.h, self.planner, self.config = diagram, handles, planner, config
+        self.diagram, self.h, self.planner, self.run = diagram, handles, planner, run
         self.labels, self.progress = labels, progress
         self.check_at: float | None = None
         self.rows: list[tuple] = []
@@ -375,7 +375,7 @@ class _RunWatch:
 
     def check(self, root: Any, t: float) -> str | None:
         """Record the row at time ``t``; the reason the run ends there, if it does."""
-        h, config, labels = self.h, self.config, self.labels
+        h, run, labels = self.h, self.run, self.labels
         rc = h.robot.GetMyContextFromRoot(root)
         mc = h.monitor.GetMyContextFromRoot(root)
         pc = h.planner.GetMyContextFromRoot(root)
@@ -395,7 +395,7 @@ class _RunWatch:
         if not (np.all(np.isfinite(pose)) and np.all(np.isfinite(fl)) and np.all(np.isfinite(fr))):
             return "sensor fault"
         self.max_force = max(self.max_force, float(np.hypot(*fl)), float(np.hypot(*fr)))
-        if self.max_force > config.max_force_n:
+        if self.max_force > run.max_force_n:
             return "excessive force"
         goal = self.planner.goal
         if form != self._last_form:
@@ -405,11 +405,11 @@ class _RunWatch:
             if form == goal:
                 self.t_goal = t
         if form == goal:
-            if t - self.t_goal >= config.goal_hold_s - TIME_SLACK_S:
+            if t - self.t_goal >= run.goal_hold_s - TIME_SLACK_S:
                 return "seated" if truth == goal else "false goal"
         elif not h.planner.GetOutputPort("event_path").Eval(pc):
             return f"no plan from {labels.get(form, form)}"
-        elif t - self._last_change > config.stuck_s:
+        elif t - self._last_change > run.stuck_s:
             return f"stuck in {labels.get(form, form)}"
         count = int(h.planner.GetOutputPort("restarts").Eval(pc)[0])
         if count != self._restarts:
@@ -422,13 +422,13 @@ class _RunWatch:
         cost = self._cost_to_go(form)
         seen = ", ".join(labels.get(f, f) for f in self._visited)
         if self._homing:
-            if t - self._last_progress > config.stuck_s:
+            if t - self._last_progress > run.stuck_s:
                 return f"no way back to {labels.get(self.home, self.home)} ({seen})"
         elif cost < self._best_cost - COST_SLACK:
             self._best_cost, self._last_progress, self._visited = cost, t, [form]
-        elif t - self._last_progress > config.stuck_s:
+        elif t - self._last_progress > run.stuck_s:
             return f"no progress ({seen})"
-        if t >= config.time_limit_s:
+        if t >= run.time_limit_s:
             return "time limit"
         if self.progress is not None and t >= self._next_progress:
             self.progress(t, labels.get(form, form))
@@ -459,9 +459,10 @@ class TrialSpec:
     scenario : str
         The execution scenario of the bundled ``execution.yaml``.
     config : tuple of (str, value) pairs
-        Overrides of :class:`Scenario` fields.
+        Overrides of :class:`Scenario` fields, by field name alone (each is in one
+        section: ``("time_limit_s", 20.0)`` sets ``run.time_limit_s``).
     demo_monitor : str or None
-        The monitor that reads the demonstrations (default the config's, which runs in
+        The monitor that reads the demonstrations (default the scenario's, which runs in
         the loop).
     demos : str or None
         A demonstrations CSV to plan from instead of the state paths the monitor reads
@@ -522,15 +523,16 @@ def run_trial(spec: TrialSpec | Mapping[str, Any]) -> dict[str, Any]:
     """
     if not isinstance(spec, TrialSpec):
         spec = TrialSpec.from_dict(spec)
-    config = load_scenario(spec.scenario, **dict(spec.config))
-    demo_monitor = spec.demo_monitor or config.monitor
+    scenario = load_scenario(spec.scenario, **dict(spec.config))
+    demo_monitor = spec.demo_monitor or scenario.process_monitor.monitor
     if demo_monitor not in MONITOR_KINDS:
         raise InputError(
             f"unknown monitor (choose {', '.join(MONITOR_KINDS)})",
             field="demo_monitor",
             value=demo_monitor,
         )
-    learned = _cached_learned(spec.recordings, spec.task, demo_monitor, config.speed_scale)
+    speed_scale = scenario.controller.speed_scale
+    learned = _cached_learned(spec.recordings, spec.task, demo_monitor, speed_scale)
     if spec.demos:
         learned = dc.replace(
             learned, demonstrations=_cached_demonstrations(str(spec.demos), learned.task)
@@ -538,8 +540,8 @@ def run_trial(spec: TrialSpec | Mapping[str, Any]) -> dict[str, Any]:
     planner = make_planner(
         learned,
         str(spec.disposition or (spec.path_name if spec.path is None else "even")),
-        exploration=config.exploration,
-        cost_model=config.cost_model,
+        exploration=scenario.planner.exploration,
+        cost_model=scenario.planner.cost_model,
         path=spec.path,
     )
     from hds_pbd.station.perturbations import load_perturbation_distribution, sample_perturbation
@@ -552,7 +554,7 @@ def run_trial(spec: TrialSpec | Mapping[str, Any]) -> dict[str, Any]:
     result = execute(
         planner,
         learned.commands,
-        config,
+        scenario,
         perturbation=perturbation,
         meshcat=meshcat,
         contact_gaps=learned.gaps,

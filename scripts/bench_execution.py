@@ -73,9 +73,9 @@ def run_execution(
     localise: bool = True,
     scenario: str = "default",
 ) -> dict:
-    config = load_scenario(scenario, controller_period_s=controller_period, localise=localise)
+    chosen = load_scenario(scenario, controller_period_s=controller_period, localise=localise)
     planner = make_planner(learned, disposition)
-    diagram, h = MakeExecutionDiagram(config, planner, learned.commands, contact_gaps=learned.gaps)
+    diagram, h = MakeExecutionDiagram(chosen, planner, learned.commands, contact_gaps=learned.gaps)
     if render:
         from hds_pbd.render import RenderDiagram
 
@@ -125,9 +125,9 @@ def record_execution(learned, disposition: str, duration: float, controller_peri
         ``kd``: the arm actuators' PD damping, N·m·s/rad (zeros: pure torque actuators).
         One ``AdvanceTo``: chunk ends off the event grid would add zero-length steps.
     """
-    config = load_scenario(controller_period_s=controller_period)
+    scenario = load_scenario(controller_period_s=controller_period)
     diagram, h = MakeExecutionDiagram(
-        config, make_planner(learned, disposition), learned.commands, contact_gaps=learned.gaps
+        scenario, make_planner(learned, disposition), learned.commands, contact_gaps=learned.gaps
     )
     sim = Simulator(diagram)
     mbp = h.robot.GetSubsystemByName("plant")
@@ -225,7 +225,7 @@ def main() -> None:
     parser.add_argument(
         "--controller-period",
         type=float,
-        default=load_scenario().controller_period_s,
+        default=load_scenario().periods.controller_period_s,
         help="hybrid controller period, s (default the execution scenario's)",
     )
     parser.add_argument(

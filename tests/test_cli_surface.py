@@ -55,8 +55,8 @@ def test_a_default_is_shown_once(capsys):
 
 def test_execute_and_experiment_share_one_time_limit(tmp_path, capsys):
     assert DEFAULT_TIME_LIMIT_S == 60.0
-    assert load_scenario("default").time_limit_s == DEFAULT_TIME_LIMIT_S
-    assert load_scenario("paper").time_limit_s == DEFAULT_TIME_LIMIT_S
+    assert load_scenario("default").run.time_limit_s == DEFAULT_TIME_LIMIT_S
+    assert load_scenario("paper").run.time_limit_s == DEFAULT_TIME_LIMIT_S
     demos, task = write_example(tmp_path)
     argv = ["experiment", "--out", str(tmp_path / "exp"), "--demos", demos, "--task", task,
             "--dispositions", "time", "--trials", "1", "--workers", "0", "--no-progress",

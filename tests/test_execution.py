@@ -37,20 +37,21 @@ def learned():
     return learn_from_recordings()
 
 
-def test_config_from_the_bundled_scenarios_and_bad_fields(tmp_path):
-    config = load_scenario()
-    assert config == Scenario()  # the file states the defaults
+def test_scenario_from_the_bundled_file_and_bad_fields(tmp_path):
+    scenario = load_scenario()
+    assert scenario == Scenario()  # the file states the defaults
     quick = load_scenario("quick")
-    assert quick.time_limit_s == 20.0 and quick.goal_hold_s == 0.5
-    assert load_scenario("quick", time_limit_s=3.0).time_limit_s == 3.0
+    assert quick.run.time_limit_s == 20.0 and quick.run.goal_hold_s == 0.5
+    assert load_scenario("quick", time_limit_s=3.0).run.time_limit_s == 3.0
     # The paper's loop: the default but for its restarts, support localiser and push.
     paper = load_scenario("paper")
-    assert (paper.restart_s, paper.localise, paper.compression_gain) == (math.inf, False, 0.0)
-    back = {"restart_s": config.restart_s, "localise": True, "compression_gain": 600.0}
-    assert dataclasses.replace(paper, **back) == config
+    assert paper.planner.restart_s == math.inf and paper.controller.compression_gain == 0.0
+    assert not paper.process_monitor.localise
+    back = load_scenario("paper", restart_s=8.0, localise=True, compression_gain=600.0)
+    assert back == scenario
     bad = tmp_path / "exec.yaml"
-    bad.write_text("default:\n  monitor_period_s: -1\n")
-    with pytest.raises(InputError, match="monitor_period_s") as e:
+    bad.write_text("default:\n  periods:\n    monitor_period_s: -1\n")
+    with pytest.raises(InputError, match="periods.monitor_period_s") as e:
         load_scenario(path=bad)
     assert str(bad) in str(e.value)
     bad.write_text("default:\n  speed: 2\n")
@@ -61,7 +62,9 @@ def test_config_from_the_bundled_scenarios_and_bad_fields(tmp_path):
     for field, value in (("undemonstrated", "nearest"), ("monitor", "psychic")):
         with pytest.raises(InputError, match=f"{field}: must be .* got '{value}'"):
             load_scenario(**{field: value})
-    assert load_scenario(monitor="learned", undemonstrated="local").monitor == "learned"
+    chosen = load_scenario(monitor="learned", undemonstrated="local")
+    assert chosen.process_monitor.monitor == "learned"
+    assert chosen.controller.undemonstrated == "local"
     bad.write_text("default: [1,\n")
     with pytest.raises(InputError, match="YAML"):
         load_scenario(path=bad)
@@ -136,9 +139,9 @@ def test_learned_commands_and_planners(learned):
 
 def test_nominal_run_seats_the_spindle_along_its_plan(learned, tmp_path):
     planner = make_planner(learned, "time")
-    config = load_scenario("quick")
+    scenario = load_scenario("quick")
     # Sensor noise seed 1, no perturbation: the time path (the direct head) goes as planned.
-    result = execute(planner, learned.commands, config, perturbation=Perturbation(seed=1))
+    result = execute(planner, learned.commands, scenario, perturbation=Perturbation(seed=1))
     assert result.success, result.summary()
     assert result.reason == "seated"
     assert result.path.split("-")[0] == ID["no contact"]
@@ -150,8 +153,8 @@ def test_nominal_run_seats_the_spindle_along_its_plan(learned, tmp_path):
     realised = iter(result.realised_path.split("-"))
     assert all(state in realised for state in result.path.split("-"))
     assert result.replans >= 1 and result.events > len(result.path.split("-")) - 1
-    assert 5.0 < result.execution_time < config.time_limit_s
-    assert result.max_force < config.max_force_n
+    assert 5.0 < result.execution_time < scenario.run.time_limit_s
+    assert result.max_force < scenario.run.max_force_n
     assert all(result.compute[k] > 0 for k in ("monitor", "planner", "dec", "controller"))
     assert result.compute_time < result.wall_time
     json.dumps(result.summary())  # JSON-ready
@@ -162,9 +165,9 @@ def test_nominal_run_seats_the_spindle_along_its_plan(learned, tmp_path):
 
 def test_a_sensor_fault_ends_the_run_with_its_reason(learned):
     planner = make_planner(learned, "time")
-    config = load_scenario("quick", time_limit_s=1.0)
+    scenario = load_scenario("quick", time_limit_s=1.0)
     result = execute(
-        planner, learned.commands, config, perturbation=Perturbation(sensor_fault_s=0.3)
+        planner, learned.commands, scenario, perturbation=Perturbation(sensor_fault_s=0.3)
     )
     assert not result.success and result.reason == "sensor fault"
     assert result.execution_time == pytest.approx(0.3, abs=0.02)
@@ -187,9 +190,9 @@ def test_the_simulators_monitor_ends_a_run_with_its_reason(
 
     monkeypatch.setattr(Simulator, "AdvanceTo", recorded)
     planner = make_planner(learned, "time")
-    config = load_scenario("quick", time_limit_s=0.3)
+    scenario = load_scenario("quick", time_limit_s=0.3)
     result = execute(
-        planner, learned.commands, config, perturbation=Perturbation(sensor_fault_s=fault_s)
+        planner, learned.commands, scenario, perturbation=Perturbation(sensor_fault_s=fault_s)
     )
     assert result.reason == reason and not result.success
     # Every check time but the last reached its boundary; the last ended the run there,
@@ -209,12 +212,12 @@ def test_a_grasp_offset_reaches_the_simulated_arm(learned):
     # Held 3 mm along its axis and turned 2° from the grasp the controller assumes: with
     # exact sensors the spindle is sensed that far from the start pose at once.
     planner = make_planner(learned, "time")
-    config = load_scenario("quick", time_limit_s=0.1, check_s=0.01)
+    scenario = load_scenario("quick", time_limit_s=0.1, check_s=0.01)
     offset = (0.003, 0.0, math.radians(2.0))
     result = execute(
         planner,
         learned.commands,
-        config,
+        scenario,
         perturbation=Perturbation(grasp_offset=offset, pose_std=(0.0,) * 4, force_std=0.0),
     )
     first = result.timeline.iloc[0]
@@ -242,9 +245,9 @@ def test_a_monitor_that_loses_the_state_ends_the_run_with_no_plan(learned):
     from hds_pbd.contact.monitors import make_monitor
 
     planner = make_planner(learned, "time")
-    config = load_scenario("quick", time_limit_s=1.0)
+    scenario = load_scenario("quick", time_limit_s=1.0)
     lost = _LostMonitor(make_monitor("geometric"))
-    result = execute(planner, learned.commands, config, monitor=lost)
+    result = execute(planner, learned.commands, scenario, monitor=lost)
     assert not result.success and result.reason.startswith("no plan from")
     assert result.execution_time < 0.5
 
@@ -268,16 +271,20 @@ def test_run_trial_row_and_logs(tmp_path):
 
 
 def test_run_trial_reads_the_demonstrations_with_its_demo_monitor():
-    """``demo_monitor`` reads the demonstrations (so the plan), ``config.monitor`` runs in
-    the loop: a trial plans the path that its demo_monitor's reading of the bundled
+    """``demo_monitor`` reads the demonstrations (so the plan), the scenario's monitor runs
+    in the loop: a trial plans the path that its demo_monitor's reading of the bundled
     recordings teaches (by default the loop's monitor's, learned)."""
     spec = {"path_name": "time", "trial": 0, "seed": 1, "config": {"time_limit_s": 0.2}}
-    config = load_scenario()
+    scenario = load_scenario()
     planned, labels = {}, {}
     for monitor in MONITOR_KINDS:
-        learned = execution_module._cached_learned(None, None, monitor, config.speed_scale)
+        speed_scale = scenario.controller.speed_scale
+        learned = execution_module._cached_learned(None, None, monitor, speed_scale)
         planner = make_planner(
-            learned, "time", exploration=config.exploration, cost_model=config.cost_model
+            learned,
+            "time",
+            exploration=scenario.planner.exploration,
+            cost_model=scenario.planner.cost_model,
         )
         planned[monitor] = "-".join(planner.plan(learned.task.start).path)
         labels[monitor] = learned.labels
@@ -341,9 +348,9 @@ def test_a_fault_inside_the_simulation_ends_the_run_with_its_reason(learned):
     from hds_pbd.contact.monitors import make_monitor
 
     planner = make_planner(learned, "time")
-    config = load_scenario("quick", time_limit_s=1.0)
+    scenario = load_scenario("quick", time_limit_s=1.0)
     failing = _FailingMonitor(make_monitor("geometric"))
-    result = execute(planner, learned.commands, config, monitor=failing)
+    result = execute(planner, learned.commands, scenario, monitor=failing)
     assert not result.success
     assert result.reason.startswith("simulation fault: RuntimeError")
     assert "monitor fault for the test" in result.reason
@@ -415,12 +422,12 @@ def test_the_support_localiser_finds_the_supports_offset_in_a_run(learned):
     # that is what the localiser expects of them.
     assert learned.gaps[(ID["a-4+d-5"], "a-4")] == pytest.approx(-0.0006, abs=0.0002)
     offset = (0.0015, -0.0010)
-    config = load_scenario("quick", localise=True, time_limit_s=9.0)
+    scenario = load_scenario("quick", localise=True, time_limit_s=9.0)
     planner = make_planner(learned, "time")  # the direct head: into the rebate soonest
     result = execute(
         planner,
         learned.commands,
-        config,
+        scenario,
         perturbation=Perturbation(support_offset=offset, seed=1),
         contact_gaps=learned.gaps,
     )
@@ -437,17 +444,17 @@ def test_execution_diagram_with_and_without_the_localiser(learned):
 
     planner = make_planner(learned, "time")
     for localise in (False, True):
-        config = load_scenario("quick", localise=localise)
-        diagram, h = MakeExecutionDiagram(config, planner, learned.commands)
+        scenario = load_scenario("quick", localise=localise)
+        diagram, h = MakeExecutionDiagram(scenario, planner, learned.commands)
         names = {diagram.GetSystems()[i].get_name() for i in range(len(diagram.GetSystems()))}
         assert ("localiser" in names) is localise
         assert (h.localiser is not None) is localise
         # The ground-truth labeller scores from outside: no Python system costs a step.
         assert "truth" not in names and hasattr(h.truth, "formation")
-    with pytest.raises(InputError, match="localise: must be true or false"):
+    with pytest.raises(InputError, match="process_monitor.localise: must be true or false"):
         load_scenario(localise="yes")
-    assert load_scenario().reach_m == 0.01
-    assert math.isinf(load_scenario(reach_m=math.inf).reach_m)  # off
+    assert load_scenario().controller.reach_m == 0.01
+    assert math.isinf(load_scenario(reach_m=math.inf).controller.reach_m)  # off
     with pytest.raises(InputError, match="reach_m: must be a positive number"):
         load_scenario(reach_m=0.0)
 
@@ -455,9 +462,9 @@ def test_execution_diagram_with_and_without_the_localiser(learned):
 def test_restart_config_reaches_the_planner_and_is_checked(learned):
     from hds_pbd.execution import MakeExecutionDiagram
 
-    config = load_scenario()
-    assert (config.restart_s, config.max_restarts) == (8.0, 2)
-    assert math.isinf(load_scenario(restart_s=math.inf).restart_s)  # never
+    planner = load_scenario().planner
+    assert (planner.restart_s, planner.max_restarts) == (8.0, 2)
+    assert math.isinf(load_scenario(restart_s=math.inf).planner.restart_s)  # never
     for bad in (0.0, -1.0, "soon"):
         with pytest.raises(InputError, match="restart_s: must be a positive number"):
             load_scenario(restart_s=bad)
@@ -489,14 +496,14 @@ def test_the_loop_reads_each_sensor_once_a_period(learned, monkeypatch):
             return original(self, context, output)
 
         monkeypatch.setattr(cls, name, counted)
-    config = load_scenario("quick")
-    diagram, h = MakeExecutionDiagram(config, make_planner(learned, "time"), learned.commands)
+    scenario = load_scenario("quick")
+    diagram, h = MakeExecutionDiagram(scenario, make_planner(learned, "time"), learned.commands)
     sim = Simulator(diagram)
     sim.Initialize()
     calls["pose"].clear()
     calls["forces"].clear()
     sim.AdvanceTo(0.1)
-    periods = [round(k * config.monitor_period_s, 6) for k in range(20)]  # 0.1: next call
+    periods = [round(k * scenario.periods.monitor_period_s, 6) for k in range(20)]  # 0.1: next
     assert calls["pose"] == periods
     assert calls["forces"] == periods
 

@@ -2,6 +2,7 @@
 the file, the line, the key and the value."""
 
 import dataclasses as dc
+import math
 
 import numpy as np
 import pytest
@@ -10,29 +11,143 @@ from hds_pbd.errors import InputError
 from hds_pbd.station.scenario import EXECUTION_SCENARIOS, Scenario, load_scenario
 from hds_pbd.typed_yaml import load_typed
 
+# Every field of the run's settings with its default, as they were before the tree, and
+# what each bundled scenario set (hds_pbd/data/scenarios/execution.yaml before it nested).
+FLAT_DEFAULTS = {
+    "plant": "scorbot_weld",
+    "monitor": "learned",
+    "monitor_period_s": 0.005,
+    "planner_period_s": 0.005,
+    "dec_period_s": 0.005,
+    "controller_period_s": 0.005,
+    "speed_scale": 0.5,
+    "time_limit_s": 60.0,
+    "goal_hold_s": 1.0,
+    "stuck_s": 12.0,
+    "stall_s": 2.0,
+    "confirm_s": 0.2,
+    "undemonstrated": "witness",
+    "max_force_n": 40.0,
+    "exploration": False,
+    "cost_model": "path-length",
+    "check_s": 0.01,
+    "failure_factor": 4.0,
+    "reach_m": 0.01,
+    "compression_gain": 600.0,
+    "restart_s": 8.0,
+    "max_restarts": 2,
+    "localise": True,
+}
+BUNDLED = {
+    "default": {"plant": "scorbot_weld", "monitor": "learned", "compression_gain": 600.0},
+    "quick": {"plant": "scorbot_weld", "time_limit_s": 20.0, "goal_hold_s": 0.5, "stuck_s": 8.0},
+    "paper": {"restart_s": math.inf, "localise": False, "compression_gain": 0.0},
+    "imperfect": {"plant": "scorbot_imperfect"},
+}
+SECTIONS = {
+    "periods": ("monitor_period_s", "planner_period_s", "dec_period_s", "controller_period_s"),
+    "process_monitor": ("monitor", "localise"),
+    "planner": (
+        "cost_model",
+        "exploration",
+        "failure_factor",
+        "confirm_s",
+        "restart_s",
+        "max_restarts",
+    ),
+    "controller": ("speed_scale", "stall_s", "undemonstrated", "reach_m", "compression_gain"),
+    "run": ("time_limit_s", "goal_hold_s", "stuck_s", "max_force_n", "check_s"),
+}
 
-def test_every_bundled_execution_scenario_loads_with_the_defaults_for_what_it_leaves_out():
+
+def _flat(scenario: Scenario) -> dict:
+    """Field name -> value over the whole tree (the perturbations left out)."""
+    out = {}
+    for f in dc.fields(scenario):
+        value = getattr(scenario, f.name)
+        if dc.is_dataclass(value) and f.name in SECTIONS:
+            out.update({g.name: getattr(value, g.name) for g in dc.fields(value)})
+        elif f.name != "perturbations":
+            out[f.name] = value
+    return out
+
+
+def test_every_bundled_scenario_loads_with_the_values_it_had():
     import yaml
 
-    names = yaml.safe_load(EXECUTION_SCENARIOS.read_text())
-    for name, entry in names.items():
-        config = load_scenario(name)
-        assert dc.replace(Scenario(), **entry) == config, name
+    assert set(yaml.safe_load(EXECUTION_SCENARIOS.read_text())) == set(BUNDLED)
+    assert _flat(Scenario()) == FLAT_DEFAULTS
+    for name, entry in BUNDLED.items():
+        assert _flat(load_scenario(name)) == {**FLAT_DEFAULTS, **entry}, name
+
+
+def test_each_field_is_in_one_section_under_its_old_name():
+    assert {
+        name: tuple(f.name for f in dc.fields(getattr(Scenario(), name))) for name in SECTIONS
+    } == SECTIONS
+    names = [n for fields in SECTIONS.values() for n in fields] + ["plant"]
+    assert sorted(names) == sorted(FLAT_DEFAULTS)  # each once: a flat name finds its place
+    assert not set(names) & set(SECTIONS)
+
+
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [
+        ("time_limit_s", 3.0),
+        ("monitor_period_s", 0.01),
+        ("localise", False),
+        ("max_restarts", 0),
+        ("stall_s", 1.5),
+        ("plant", "scorbot_imperfect"),
+    ],
+)
+def test_a_flat_override_reaches_its_section(field, value):
+    scenario = load_scenario("quick", **{field: value})
+    assert _flat(scenario) == {**_flat(load_scenario("quick")), field: value}
+    section = next((s for s, fields in SECTIONS.items() if field in fields), None)
+    held = getattr(scenario, section) if section else scenario
+    assert getattr(held, field) == value
 
 
 @pytest.mark.parametrize(
     ("text", "expected"),
     [
-        ("  stuck_s: abc\n", r":3: quick\.stuck_s = 'abc': must be a number"),
-        ("  max_restarts: 2.5\n", r":3: quick\.max_restarts = 2\.5: must be a whole number"),
-        ("  localise: 1\n", r":3: quick\.localise = 1: must be true or false"),
-        ("  monitor: [1, 2]\n", r":3: quick\.monitor = '\[1, 2\]': must be text, not a list"),
-        ("  speed: 2\n", r":3: quick\.speed: unknown field \(known: check_s, "),
+        ("    stuck_s: abc\n", r":4: quick\.run\.stuck_s = 'abc': must be a number"),
+        (
+            "  planner:\n    max_restarts: 2.5\n",
+            r":5: quick\.planner\.max_restarts = 2\.5: must be a whole number",
+        ),
+        (
+            "  process_monitor: {localise: 1}\n",
+            r":4: quick\.process_monitor\.localise = 1: must be true or false",
+        ),
+        (
+            "  process_monitor:\n    monitor: [1, 2]\n",
+            r":5: quick\.process_monitor\.monitor = '\[1, 2\]': must be text, not a list",
+        ),
+        ("    speed: 2\n", r":4: quick\.run\.speed: unknown field \(known: check_s, goal_hold_s, "),
+        ("  speed: 2\n", r":4: quick\.speed: unknown field \(known: controller, periods, "),
+        ("  planner: 3\n", r":4: quick\.planner = 3: must be a mapping of fields"),
+        # A field out of its section: the message says where it belongs.
+        (
+            "  stuck_s: 3.0\n",
+            r":4: quick\.stuck_s: misplaced: it belongs in section run \(quick\.run\.stuck_s\)",
+        ),
+        (
+            "    stall_s: 3.0\n",
+            r":4: quick\.run\.stall_s: misplaced: it belongs in section controller "
+            r"\(quick\.controller\.stall_s\)",
+        ),
+        (
+            "    plant: scorbot_weld\n",
+            r":4: quick\.run\.plant: misplaced: it belongs in the scenario's top level "
+            r"\(quick\.plant\)",
+        ),
     ],
 )
 def test_a_bad_execution_scenario_names_file_line_key_and_value(tmp_path, text, expected):
     path = tmp_path / "execution.yaml"
-    path.write_text("quick:\n  time_limit_s: 5.0\n" + text)
+    path.write_text("quick:\n  run:\n    time_limit_s: 5.0\n" + text)
     with pytest.raises(InputError, match=expected) as e:
         load_scenario("quick", path)
     assert str(e.value).startswith(str(path))
@@ -40,11 +155,14 @@ def test_a_bad_execution_scenario_names_file_line_key_and_value(tmp_path, text, 
 
 def test_an_empty_scenario_is_the_defaults_and_overrides_are_checked(tmp_path):
     path = tmp_path / "execution.yaml"
-    path.write_text("plain:\nother: {stuck_s: 3.0}\n")
+    path.write_text("plain:\nother: {run: {stuck_s: 3.0}}\n")
     assert load_scenario("plain", path) == Scenario()
-    assert load_scenario("other", path, goal_hold_s=0.5).goal_hold_s == 0.5
-    with pytest.raises(InputError, match=r"other\.speed: unknown field"):
+    run = load_scenario("other", path, goal_hold_s=0.5).run
+    assert (run.stuck_s, run.goal_hold_s) == (3.0, 0.5)
+    with pytest.raises(InputError, match=r"other\.speed: unknown field \(known: check_s, "):
         load_scenario("other", path, speed=1.0)
+    with pytest.raises(InputError, match=r"other\.run: unknown field"):
+        load_scenario("other", path, run=None)  # a section is set field by field
     path.write_text("plain: 3\n")
     with pytest.raises(InputError, match="plain: must be a mapping of fields"):
         load_scenario("plain", path)

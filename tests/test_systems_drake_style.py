@@ -234,9 +234,10 @@ def test_periods_come_from_one_place():
     assert dec.default == HDS_PERIOD_S
     hybrid = inspect.signature(HybridForceVelocityController.__init__).parameters["period"]
     assert hybrid.default == CONTROLLER_PERIOD_S
-    for config in (Scenario(), load_scenario("default")):
-        periods = (config.monitor_period_s, config.planner_period_s, config.dec_period_s)
-        assert periods == (HDS_PERIOD_S,) * 3 and config.controller_period_s == HDS_PERIOD_S
+    for scenario in (Scenario(), load_scenario("default")):
+        p = scenario.periods
+        periods = (p.monitor_period_s, p.planner_period_s, p.dec_period_s)
+        assert periods == (HDS_PERIOD_S,) * 3 and p.controller_period_s == HDS_PERIOD_S
 
 
 @pytest.fixture(scope="module")

@@ -120,7 +120,7 @@ def run_execute_command(args: argparse.Namespace) -> str:
         overrides["time_limit_s"] = check_range(args.time_limit, "time_limit", field="--time-limit")
     if args.explore:
         overrides["exploration"] = True
-    config = load_scenario(args.scenario, **overrides)
+    scenario = load_scenario(args.scenario, **overrides)
     for path in args.demos or []:
         if not Path(path).is_file():
             raise InputError("no such file", source=path, field="--demos")
@@ -133,13 +133,16 @@ def run_execute_command(args: argparse.Namespace) -> str:
         if unknown:
             raise InputError("not a state of the task", field="--path", value=unknown[0])
     learned = learn_from_recordings(
-        args.demos, task=args.task, monitor=config.monitor, speed_scale=config.speed_scale
+        args.demos,
+        task=args.task,
+        monitor=scenario.process_monitor.monitor,
+        speed_scale=scenario.controller.speed_scale,
     )
     planner = make_planner(
         learned,
         args.disposition,
-        exploration=config.exploration,
-        cost_model=config.cost_model,
+        exploration=scenario.planner.exploration,
+        cost_model=scenario.planner.cost_model,
         path=args.path,
     )
     perturbation = sample_perturbation(dist, seed)
@@ -151,7 +154,7 @@ def run_execute_command(args: argparse.Namespace) -> str:
     result = execute(
         planner,
         learned.commands,
-        config,
+        scenario,
         perturbation=perturbation,
         meshcat=meshcat,
         progress=None if args.quiet else progress,

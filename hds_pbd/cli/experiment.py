@@ -444,7 +444,7 @@ def run_experiment_command(args: argparse.Namespace) -> str | tuple[str, int]:
     if time_limit is None:
         from hds_pbd.execution import load_scenario
 
-        time_limit = load_scenario(scenario).time_limit_s
+        time_limit = load_scenario(scenario).run.time_limit_s
     names = _dispositions(args.dispositions)
     perturb = args.perturb
     if perturb != "default":

@@ -56,7 +56,7 @@ class ExecutionHandles:
     pose_source: Any = None
     """The system whose output 0 (or ``sensors.spindle_pose``) is the sensed pose."""
     localiser: Any = None
-    """The :class:`~hds_pbd.systems.SupportLocaliser`, when the config asks for one."""
+    """The :class:`~hds_pbd.systems.SupportLocaliser`, when the scenario asks for one."""
 
 
 class SensorFault(LeafSystem):
@@ -85,7 +85,7 @@ class SensorFault(LeafSystem):
 
 
 def MakeExecutionDiagram(
-    config: Scenario,
+    scenario: Scenario,
     planner: Planner,
     commands: Mapping[tuple[str, str], Any],
     *,
@@ -99,8 +99,8 @@ def MakeExecutionDiagram(
 
     Parameters
     ----------
-    config
-        Periods, the monitor, the plant scenario.
+    scenario
+        The run's settings: the plant scenario, the blocks' periods and parameters.
     planner
         An :class:`~hds_pbd.planner.Planner` (the disposition's costs).
     commands
@@ -112,12 +112,12 @@ def MakeExecutionDiagram(
     meshcat
         Adds the scene's visualization.
     monitor
-        The Process Monitor's algorithm (default ``make_monitor(config.monitor, noise)``
-        with the sensors' noise).
+        The Process Monitor's algorithm (default
+        ``make_monitor(scenario.process_monitor.monitor, noise)`` with the sensors' noise).
     contact_gaps
-        With ``config.localise``: the gaps the demonstrations showed at each formation's
-        loaded contacts (:attr:`hds_pbd.execution.Learned.gaps`); default none (every
-        contact expected at the localiser's default gap).
+        With ``scenario.process_monitor.localise``: the gaps the demonstrations showed at
+        each formation's loaded contacts (:attr:`hds_pbd.execution.Learned.gaps`); default
+        none (every contact expected at the localiser's default gap).
 
     Returns
     -------
@@ -128,35 +128,38 @@ def MakeExecutionDiagram(
     """
     p = perturbation or Perturbation()
     catalogue = catalogue or load_spindle_catalogue()
-    scenario = load_plant_scenario(config.plant)
+    plant_scenario = load_plant_scenario(scenario.plant)
+    nominal = plant_scenario.sensors
     sensors = dc.replace(
-        scenario.sensors,
-        pose_std=list(p.pose_std) if p.pose_std is not None else scenario.sensors.pose_std,
-        force_std=p.force_std if p.force_std is not None else scenario.sensors.force_std,
+        nominal,
+        pose_std=list(p.pose_std) if p.pose_std is not None else nominal.pose_std,
+        force_std=p.force_std if p.force_std is not None else nominal.force_std,
         seed=p.seed,
     )
     if "noise_block" in {f.name for f in dc.fields(sensors)}:
         sensors = dc.replace(sensors, noise_block=1000)
-    scenario = dc.replace(
-        scenario,
+    plant_scenario = dc.replace(
+        plant_scenario,
         sensors=sensors,
         initial_pose=list(DIMENSIONS.start_pose),
-        grasp=dc.replace(scenario.grasp, offset=[float(v) for v in p.grasp_offset]),
+        grasp=dc.replace(plant_scenario.grasp, offset=[float(v) for v in p.grasp_offset]),
     )
+    periods = scenario.periods
     builder = DiagramBuilder()
     robot_diagram = MakeHybridControlDiagram(
-        scenario,
+        plant_scenario,
         None,
-        period=config.controller_period_s,
+        period=periods.controller_period_s,
         plant_dims=perturbed_dimensions(p),
         pose_bias=(*p.support_offset, 0.0, 0.0) if any(p.support_offset) else None,
         meshcat=meshcat,
     )
     robot = builder.AddNamedSystem("robot", robot_diagram)
     noise = {"pose_std": list(sensors.pose_std), "force_std": float(sensors.force_std)}
-    algorithm = monitor if monitor is not None else make_monitor(config.monitor, noise)
+    kind = scenario.process_monitor.monitor
+    algorithm = monitor if monitor is not None else make_monitor(kind, noise)
     monitor = builder.AddNamedSystem(
-        "monitor", ProcessMonitor(algorithm, period_s=config.monitor_period_s)
+        "monitor", ProcessMonitor(algorithm, period_s=periods.monitor_period_s)
     )
     pose = robot.GetOutputPort("sensors.spindle_pose")
     pose_source = robot
@@ -169,14 +172,14 @@ def MakeExecutionDiagram(
     right = robot.GetOutputPort("sensors.right_force")
     sensed_pose = pose
     localiser = None
-    if config.localise:
+    if scenario.process_monitor.localise:
         localiser = builder.AddNamedSystem(
             "localiser",
             SupportLocaliser(
                 SupportOffsetEstimator(
                     catalogue, pose_std=sensors.pose_std, expected_gaps=contact_gaps
                 ),
-                period_s=config.monitor_period_s,
+                period_s=periods.monitor_period_s,
             ),
         )
         builder.Connect(pose, localiser.GetInputPort("spindle_pose"))
@@ -191,11 +194,11 @@ def MakeExecutionDiagram(
         "planner",
         EventPathPlanner(
             planner,
-            period_s=config.planner_period_s,
-            failure_factor=config.failure_factor,
-            confirm_s=config.confirm_s,
-            restart_after_s=config.restart_s,
-            max_restarts=config.max_restarts,
+            period_s=periods.planner_period_s,
+            failure_factor=scenario.planner.failure_factor,
+            confirm_s=scenario.planner.confirm_s,
+            restart_after_s=scenario.planner.restart_s,
+            max_restarts=scenario.planner.max_restarts,
         ),
     )
     builder.Connect(monitor.GetOutputPort("formation"), epp.GetInputPort("formation"))
@@ -204,11 +207,11 @@ def MakeExecutionDiagram(
         DiscreteEventController(
             commands,
             catalogue,
-            period_s=config.dec_period_s,
-            stall_after_s=config.stall_s,
-            undemonstrated=config.undemonstrated,
-            reach_m=config.reach_m,
-            compression_gain=config.compression_gain,
+            period_s=periods.dec_period_s,
+            stall_after_s=scenario.controller.stall_s,
+            undemonstrated=scenario.controller.undemonstrated,
+            reach_m=scenario.controller.reach_m,
+            compression_gain=scenario.controller.compression_gain,
             compression_direction=_compression_direction(),
         ),
     )
@@ -223,7 +226,7 @@ def MakeExecutionDiagram(
     truth = GroundTruthFormation(robot_diagram.GetSubsystemByName("plant"))
     labels = {f.id: f.label for f in catalogue.formations}
     logger = builder.AddNamedSystem(
-        "event_log", ContactEventLogger(period_s=config.monitor_period_s, labels=labels)
+        "event_log", ContactEventLogger(period_s=periods.monitor_period_s, labels=labels)
     )
     builder.Connect(monitor.GetOutputPort("formation"), logger.GetInputPort("formation"))
     builder.Connect(sensed_pose, logger.GetInputPort("spindle_pose"))

@@ -1,42 +1,53 @@
 # Execution scenarios (hds_pbd.execution.Scenario); load with
-# hds_pbd.execution.load_scenario(name). Periods in s, forces in N. The blocks'
-# periods (monitor_period_s, planner_period_s, dec_period_s, controller_period_s) default to
-# hds_pbd.systems.periods.HDS_PERIOD_S; set them here only to run a block at another rate.
+# hds_pbd.execution.load_scenario(name). Each is one tree: the plant scenario (a name in
+# plant.yaml beside this file) and the sections periods, process_monitor, planner,
+# controller and run; a key left out keeps Scenario's default. Periods in s, forces in N.
+# The blocks' periods (periods: monitor_period_s, planner_period_s, dec_period_s,
+# controller_period_s) default to hds_pbd.systems.periods.HDS_PERIOD_S; set them here only
+# to run a block at another rate.
 
 default:
   plant: scorbot_weld
-  monitor: learned
-  speed_scale: 0.5
-  goal_hold_s: 1.0
-  stuck_s: 12.0
-  stall_s: 2.0
-  confirm_s: 0.2
-  undemonstrated: witness
-  max_force_n: 40.0
-  exploration: false
-  cost_model: path-length
-  failure_factor: 4.0
-  reach_m: 0.01
-  compression_gain: 600.0
-  restart_s: 8.0
-  max_restarts: 2
-  localise: true
+  process_monitor:
+    monitor: learned
+    localise: true
+  planner:
+    exploration: false
+    cost_model: path-length
+    failure_factor: 4.0
+    confirm_s: 0.2
+    restart_s: 8.0
+    max_restarts: 2
+  controller:
+    speed_scale: 0.5
+    stall_s: 2.0
+    undemonstrated: witness
+    reach_m: 0.01
+    compression_gain: 600.0
+  run:
+    goal_hold_s: 1.0
+    stuck_s: 12.0
+    max_force_n: 40.0
 
 # A short run for tests and smoke checks.
 quick:
   plant: scorbot_weld
-  time_limit_s: 20.0
-  goal_hold_s: 0.5
-  stuck_s: 8.0
+  run:
+    time_limit_s: 20.0
+    goal_hold_s: 0.5
+    stuck_s: 8.0
 
 # The loop as seed 001 describes it: the planner replans from every recognised event, and
 # nothing else recovers a run (no restarts, no support localiser, no harder push where the
 # cap is compressed less than demonstrated). The default's restarts, localiser and
 # compression push are this project's additions; this scenario measures what they change.
 paper:
-  restart_s: .inf
-  localise: false
-  compression_gain: 0.0
+  planner:
+    restart_s: .inf
+  process_monitor:
+    localise: false
+  controller:
+    compression_gain: 0.0
 
 # The default loop on the imperfect robot: backlash, joint compliance and a compliant grasp
 # (plant scenario scorbot_imperfect; values and sources in docs/imperfect_robot.md).
