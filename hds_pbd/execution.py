@@ -50,7 +50,6 @@ from hds_pbd.planner import NoPathError, Planner
 from hds_pbd.recording import FORCE_COLUMNS, POSE_COLUMNS
 from hds_pbd.safeio import atomic_write
 from hds_pbd.station.meshcat import meshcat_allowed, save_meshcat_recording, start_meshcat_recording
-from hds_pbd.station.scenario import EXECUTION_SCENARIOS, RunConfig, Scenario, load_scenario
 from hds_pbd.tolerances import COST_SLACK, TIME_SLACK_S
 
 if TYPE_CHECKING:
@@ -59,10 +58,11 @@ if TYPE_CHECKING:
     from hds_pbd.contact.formations import FormationCatalogue
     from hds_pbd.contact.monitor_api import ContactMonitor
     from hds_pbd.station.perturbations import Perturbation
+    from hds_pbd.station.scenario import RunConfig, Scenario
 
 __all__ = [
-    "EXECUTION_SCENARIOS",
-    "Scenario",
+    "EXECUTION_SCENARIOS",  # noqa: F822 (loaded on first use, by __getattr__)
+    "Scenario",  # noqa: F822
     "ExecutionResult",
     "Learned",
     "TrialSpec",
@@ -70,7 +70,7 @@ __all__ = [
     "Perturbation",  # noqa: F822
     "PerturbationDistribution",  # noqa: F822 (loaded on first use, by __getattr__)
     "execute",
-    "load_scenario",
+    "load_scenario",  # noqa: F822
     "load_perturbation_distribution",  # noqa: F822
     "learn_from_recordings",
     "perturbation_file",  # noqa: F822
@@ -96,8 +96,9 @@ _PERTURBATION_NAMES = (
 
 
 def __getattr__(name: str) -> Any:
-    # The station's Drake names, loaded on first use so that importing this module (the
-    # command line does at start-up) imports no pydrake.
+    # The station's Drake names (and the scenario's, whose perturbations are Drake's
+    # distributions), loaded on first use so that importing this module (the command line
+    # does at start-up) imports no pydrake.
     if name in ("ExecutionHandles", "MakeExecutionDiagram", "SensorFault"):
         from hds_pbd.station import execution
 
@@ -106,6 +107,10 @@ def __getattr__(name: str) -> Any:
         from hds_pbd.station import perturbations
 
         return getattr(perturbations, name)
+    if name in ("EXECUTION_SCENARIOS", "Scenario", "load_scenario"):
+        from hds_pbd.station import scenario
+
+        return getattr(scenario, name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
@@ -226,6 +231,7 @@ def execute(
 
     from hds_pbd.contact.formations import load_spindle_catalogue
     from hds_pbd.station.execution import MakeExecutionDiagram
+    from hds_pbd.station.scenario import load_scenario
 
     scenario = scenario or load_scenario()
     catalogue = catalogue or load_spindle_catalogue()
@@ -451,7 +457,9 @@ class TrialSpec:
     path : str or None
         Follow only this state path (``"2-62-20-1"``), e.g. copying a demonstration.
     perturb : str or None
-        A perturbation distribution file, or ``"default"``; ``None``: no perturbation.
+        A perturbation distribution file, or ``"default"`` (the bundled one), which
+        replaces the scenario's perturbations; ``None``: the scenario's (the bundled
+        scenarios have none: no perturbation).
     recordings : tuple of str or None
         Demonstration recordings (default: the bundled six).
     task : str or None
@@ -521,6 +529,9 @@ def run_trial(spec: TrialSpec | Mapping[str, Any]) -> dict[str, Any]:
         A :class:`TrialSpec`, or the picklable dict an experiment's runner passes
         (:meth:`TrialSpec.from_dict`).
     """
+    from hds_pbd.station.perturbations import load_perturbation_distribution, sample_perturbation
+    from hds_pbd.station.scenario import load_scenario
+
     if not isinstance(spec, TrialSpec):
         spec = TrialSpec.from_dict(spec)
     scenario = load_scenario(spec.scenario, **dict(spec.config))
@@ -544,9 +555,11 @@ def run_trial(spec: TrialSpec | Mapping[str, Any]) -> dict[str, Any]:
         cost_model=scenario.planner.cost_model,
         path=spec.path,
     )
-    from hds_pbd.station.perturbations import load_perturbation_distribution, sample_perturbation
-
-    dist = load_perturbation_distribution(spec.perturb) if spec.perturb else None
+    # A perturbation file replaces the scenario's perturbations; without one, the scenario's.
+    if spec.perturb:
+        dist = load_perturbation_distribution(spec.perturb)
+    else:
+        dist = scenario.perturbations
     perturbation = sample_perturbation(dist, spec.seed)
     # A replay needs Meshcat's local server: under DRAKE_ALLOW_NETWORK=none there is none.
     replay = spec.replay and bool(spec.log_dir) and meshcat_allowed()

@@ -296,6 +296,29 @@ def test_run_trial_reads_the_demonstrations_with_its_demo_monitor():
         run_trial({**spec, "demo_monitor": "magic"})
 
 
+def test_run_trial_draws_the_scenarios_perturbations_unless_given_a_file(tmp_path, monkeypatch):
+    """A perturbation file (``perturb``, the CLI's ``--perturb``) replaces the scenario's
+    own perturbations; without one the trial draws from the scenario's, and a scenario
+    without any runs unperturbed."""
+    import hds_pbd.station.scenario as scenario_module
+
+    scenarios = tmp_path / "execution.yaml"
+    scenarios.write_text(
+        scenario_module.EXECUTION_SCENARIOS.read_text()
+        + "\nstressed:\n  perturbations:\n"
+        + "    spring_scale: !Deterministic {value: 1.3}\n"
+        + "    support_offset_m: [0.001, -0.001]\n"
+    )
+    monkeypatch.setattr(scenario_module, "EXECUTION_SCENARIOS", scenarios)
+    spec = {"path_name": "time", "trial": 0, "seed": 1, "config": {"time_limit_s": 0.05}}
+    own = run_trial({**spec, "scenario": "stressed"})["perturbation"]
+    assert own == Perturbation(support_offset=(0.001, -0.001), spring_scale=1.3, seed=1).as_dict()
+    given = run_trial({**spec, "scenario": "stressed", "perturb": "default"})["perturbation"]
+    default = sample_perturbation(load_perturbation_distribution("default"), 1)
+    assert given == default.as_dict()
+    assert run_trial(spec)["perturbation"] == Perturbation(seed=1).as_dict()
+
+
 def test_run_trial_plans_from_the_demonstrations_file_it_is_given(tmp_path):
     """``demos`` replaces the paths the recordings teach (an experiment's --demos), so the
     trial plans what the experiment's table says it planned."""

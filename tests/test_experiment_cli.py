@@ -264,6 +264,38 @@ def test_the_execution_scenario_reaches_every_trial_and_is_checked(example, tmp_
     assert _parse(_argv(example, out)).scenario == "default"
 
 
+def test_a_scenarios_own_perturbations_are_drawn_unless_perturb_is_given(
+    example, tmp_path, monkeypatch
+):
+    import hds_pbd.station.scenario as scenario_module
+    from hds_pbd.cli.experiment import experiment_specs
+
+    scenarios = tmp_path / "execution.yaml"
+    scenarios.write_text(
+        scenario_module.EXECUTION_SCENARIOS.read_text()
+        + "\nstressed:\n  perturbations:\n    spring_scale: !Uniform {min: 0.6, max: 1.4}\n"
+    )
+    monkeypatch.setattr(scenario_module, "EXECUTION_SCENARIOS", scenarios)
+    settings = {}
+    for name, more in (
+        ("own", ["--scenario", "stressed"]),
+        ("file", ["--scenario", "stressed", "--perturb", "default"]),
+        ("bundled", ["--scenario", "paper"]),
+    ):
+        out = tmp_path / name
+        run_experiment_command(_parse([*_argv(example, out), "--workers", "0", *more]))
+        settings[name] = json.loads((out / "experiment.json").read_text())
+    # The scenario's own: no file; the trials draw from the scenario (perturb None).
+    assert settings["own"]["perturb"] is None
+    assert "perturbations of scenario `stressed`" in (tmp_path / "own" / "report.md").read_text()
+    specs = experiment_specs({"time": "A-B-G"}, trials=1, seed=0, settings=settings["own"])
+    assert specs[0]["perturb"] is None and specs[0]["scenario"] == "stressed"
+    # --perturb replaces them; a scenario without any draws from the bundled file, as before.
+    assert settings["file"]["perturb"] == settings["bundled"]["perturb"] == "default"
+    digests = {name: s["perturb_sha256"] for name, s in settings.items()}
+    assert digests["file"] == digests["bundled"] != digests["own"]
+
+
 def test_a_perturbation_file_whose_contents_changed_is_refused_on_resume(example, tmp_path):
     out = tmp_path / "exp"
     dist = tmp_path / "p.yaml"

@@ -284,3 +284,85 @@ def test_the_bundled_distributions_are_uniform_where_they_were():
     assert (dist.spring_scale.min, dist.spring_scale.max) == (0.8, 1.2)
     assert isinstance(dist.support_offset_m, UniformVector[2])
     np.testing.assert_array_equal(dist.support_offset_m.max, [0.002, 0.002])
+
+
+# ------------------------------------------------------------ a scenario's own perturbations
+
+STRESSED = (
+    "stressed:\n"
+    "  run: {time_limit_s: 90.0}\n"
+    "  perturbations:\n"
+    "    support_offset_m: !UniformVector {min: [-0.003, -0.003], max: [0.003, 0.003]}\n"
+    "    spring_scale: !Uniform {min: 0.6, max: 1.4}\n"
+    "    friction_scale: !Deterministic {value: 0.9}\n"
+    "    force_std: 0.2\n"
+)
+
+
+def test_a_scenario_reads_and_samples_its_own_perturbations(tmp_path):
+    from pydrake.common.schema import Uniform, UniformVector
+
+    from hds_pbd.station.perturbations import PerturbationDistribution, sample_perturbation
+
+    path = tmp_path / "execution.yaml"
+    path.write_text(STRESSED)
+    scenario = load_scenario("stressed", path)
+    assert scenario.run.time_limit_s == 90.0
+    dist = scenario.perturbations
+    assert isinstance(dist, PerturbationDistribution)
+    assert isinstance(dist.spring_scale, Uniform)
+    assert (dist.spring_scale.min, dist.spring_scale.max) == (0.6, 1.4)
+    assert isinstance(dist.support_offset_m, UniformVector[2])
+    assert (dist.grasp_offset_m, dist.pose_std, dist.force_std) == (None, None, 0.2)
+    draws = [sample_perturbation(dist, seed) for seed in range(50)]
+    assert sample_perturbation(dist, 7) == draws[7]
+    springs = np.array([d.spring_scale for d in draws])
+    assert springs.min() >= 0.6 and springs.max() <= 1.4 and springs.std() > 0.1
+    offsets = np.array([d.support_offset for d in draws])
+    assert np.all(np.abs(offsets) <= 0.003) and offsets.std(axis=0).min() > 0.001
+    assert {d.friction_scale for d in draws} == {0.9}
+    assert all(d.grasp_offset == (0.0, 0.0, 0.0) and d.force_std == 0.2 for d in draws)
+    # The bundled scenarios have none; an override sets or clears them.
+    assert all(load_scenario(name).perturbations is None for name in BUNDLED)
+    assert load_scenario("stressed", path, perturbations=None).perturbations is None
+    assert load_scenario("quick", perturbations=dist).perturbations is dist
+
+
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [
+        ("    wind: 3\n", r":4: stressed\.perturbations\.wind: unknown field \(known: force_std, "),
+        (
+            "    spring_scale: !Uniform {min: 0.8, mx: 1.2}\n",
+            r":4: stressed\.perturbations\.spring_scale = .*: unknown key 'mx'",
+        ),
+        (
+            "    spring_scale: !Uniform {min: 1.2, max: 0.8}\n",
+            r"execution\.yaml: perturbations\.spring_scale: needs min <= max",
+        ),
+        (
+            "    spring_scale: {uniform: [0.8, 1.2]}\n",
+            r":4: stressed\.perturbations\.spring_scale: the \{uniform: \[lo, hi\]\} form is no "
+            r"longer read; write `spring_scale: !Uniform \{min: 0\.8, max: 1\.2\}`",
+        ),
+        (
+            "    stall_s: 3.0\n",
+            r":4: stressed\.perturbations\.stall_s: misplaced: it belongs in section controller",
+        ),
+        (
+            "  spring_scale: 1.1\n",
+            r":5: stressed\.spring_scale: misplaced: it belongs in section perturbations "
+            r"\(stressed\.perturbations\.spring_scale\)",
+        ),
+    ],
+)
+def test_a_bad_inline_distribution_names_file_line_and_key(tmp_path, text, expected):
+    path = tmp_path / "execution.yaml"
+    body = "stressed:\n  run: {time_limit_s: 90.0}\n  perturbations:\n"
+    if text.startswith("    "):
+        path.write_text(body + text)
+    else:  # a key of the scenario itself
+        path.write_text(body + "    force_std: 0.2\n" + text)
+    with pytest.raises(InputError, match=expected) as e:
+        load_scenario("stressed", path)
+    assert str(e.value).startswith(str(path))

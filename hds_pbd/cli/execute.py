@@ -54,8 +54,9 @@ def add_execute_parser(subparsers: Any) -> argparse.ArgumentParser:
     parser.add_argument(
         "--perturb",
         metavar="FILE|default",
-        help="perturbation distribution YAML, or 'default' for the bundled one (default: none, "
-        "no perturbation)",
+        help="perturbation distribution YAML, or 'default' for the bundled one; replaces the "
+        "scenario's own perturbations (default: the scenario's; the bundled scenarios have "
+        "none: no perturbation)",
     )
     parser.add_argument(
         "--scenario",
@@ -121,6 +122,9 @@ def run_execute_command(args: argparse.Namespace) -> str:
     if args.explore:
         overrides["exploration"] = True
     scenario = load_scenario(args.scenario, **overrides)
+    # --perturb replaces the scenario's perturbations; without it, the scenario's (if any).
+    if dist is None:
+        dist = scenario.perturbations
     for path in args.demos or []:
         if not Path(path).is_file():
             raise InputError("no such file", source=path, field="--demos")

@@ -157,9 +157,10 @@ def add_experiment_parser(subparsers: Any) -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--perturb",
-        default="default",
         metavar="FILE|default",
-        help="the perturbations drawn per trial, as the execution reads them (default: default)",
+        help="the perturbations drawn per trial, as the execution reads them; replaces the "
+        "scenario's own (default: the scenario's if it has any, else default, the bundled "
+        "file)",
     )
     p.add_argument(
         "--time-limit",
@@ -239,22 +240,32 @@ def _dispositions(text: str) -> list[str]:
     return names
 
 
-def _check_scenario(name: str) -> None:
-    """Refuse an execution scenario the bundled ``hds_pbd/data/scenarios/execution.yaml`` lacks."""
+def _check_scenario(name: str) -> Any:
+    """The execution scenario ``name`` of the bundled ``hds_pbd/data/scenarios/execution.yaml``
+    (a :class:`~hds_pbd.station.scenario.Scenario`); refused if the file lacks it."""
     from hds_pbd.execution import load_scenario
 
     try:
-        load_scenario(name)
+        return load_scenario(name)
     except InputError as e:
         if e.field is not None:  # the scenario exists and has a bad field: say which
             raise
         raise InputError(e.message, e.source, field="--scenario", value=name) from None
 
 
-def _perturbation_digest(perturb: str) -> str:
-    """SHA-256 of the perturbation distribution file (``"default"``: the bundled one)."""
+def _perturbation_digest(perturb: str | None, scenario: str) -> str:
+    """SHA-256 of the perturbation distribution file (``"default"``: the bundled one), or
+    for ``None`` of the scenario's own distribution (as Drake's ``yaml_dump_typed``
+    writes it)."""
     import hashlib
 
+    if perturb is None:
+        from pydrake.common.yaml import yaml_dump_typed
+
+        from hds_pbd.execution import load_scenario
+
+        text = yaml_dump_typed(load_scenario(scenario).perturbations)
+        return hashlib.sha256(text.encode("utf-8")).hexdigest()
     from hds_pbd.execution import perturbation_file
 
     return hashlib.sha256(perturbation_file(perturb).read_bytes()).hexdigest()
@@ -440,14 +451,14 @@ def run_experiment_command(args: argparse.Namespace) -> str | tuple[str, int]:
     if args.dask is not None:
         _check_dask_address(args.dask)
     scenario = getattr(args, "scenario", None) or "default"
-    _check_scenario(scenario)
+    chosen = _check_scenario(scenario)
     if time_limit is None:
-        from hds_pbd.execution import load_scenario
-
-        time_limit = load_scenario(scenario).run.time_limit_s
+        time_limit = chosen.run.time_limit_s
     names = _dispositions(args.dispositions)
-    perturb = args.perturb
-    if perturb != "default":
+    perturb = getattr(args, "perturb", None)
+    if perturb is None:  # the scenario's perturbations (None), else the bundled file's
+        perturb = None if chosen.perturbations is not None else "default"
+    elif perturb != "default":
         if not Path(perturb).is_file():
             raise InputError("no such perturbation file", field="--perturb", value=perturb)
         perturb = str(Path(perturb).resolve())
@@ -512,7 +523,7 @@ def _run_locked(
     time_limit: float,
     scenario: str,
     names: list[str],
-    perturb: str,
+    perturb: str | None,
     trial_fn: Callable[[dict], dict],
 ) -> str | tuple[str, int]:
     from hds_pbd.contact.formations import spindle_task_path
@@ -551,9 +562,9 @@ def _run_locked(
     settings = {
         "seed": seed,
         "scenario": scenario,
-        "perturb": perturb,
+        "perturb": perturb,  # None: the scenario's own perturbations
         # The file's contents too: the bundled default may change between versions.
-        "perturb_sha256": _perturbation_digest(perturb),
+        "perturb_sha256": _perturbation_digest(perturb, scenario),
         "time_limit": time_limit,
         "demos": _stored(demos_path, out),
         "monitor": monitor,
@@ -612,9 +623,10 @@ def _run_locked(
         if workers == 0
         else f"{workers} local worker process{'es' if workers != 1 else ''}"
     )
+    drawn = f"`{perturb}`" if perturb is not None else f"of scenario `{scenario}`"
     notes = [
         f"{plural(trials, 'trial')} per path on {where}; trial function `{args.trial_fn}`; "
-        f"perturbations `{perturb}` with base seed {seed} (trial k has the same seed on every "
+        f"perturbations {drawn} with base seed {seed} (trial k has the same seed on every "
         f"path); execution scenario `{scenario}`; time limit {time_limit:g} s; cost model "
         f"{settings['cost_model']}, exploration {'on' if explore else 'off'}; "
         f"Process Monitor `{settings['monitor']}` in the loop, "

@@ -14,7 +14,9 @@ execution
 meshcat
     Whether Meshcat's local server is allowed; a run recorded as a replay page.
 scenario
-    :class:`~hds_pbd.station.scenario.Scenario`, the run's settings (no Drake).
+    :class:`~hds_pbd.station.scenario.Scenario`, the run's settings: one typed tree of the
+    plant scenario's name, the blocks' periods and parameters, the run's limits, and the
+    task's perturbations (imports ``pydrake.common`` for their schema).
 perturbations
     :class:`~hds_pbd.station.perturbations.PerturbationDistribution`: Drake's schema
     distributions of the task's uncertainties, their seeded sampling into a

@@ -1,7 +1,8 @@
 """Perturbation distributions: Drake's ``pydrake.common.schema`` distributions, read with
 ``yaml_load_typed`` and sampled with a seeded ``RandomGenerator``.
 
-A distribution file (the bundled ``perturbations.yaml``) is one
+A distribution file (the bundled ``perturbations.yaml``), or the ``perturbations:`` of an
+execution scenario (:class:`~hds_pbd.station.scenario.Scenario`), is one
 :class:`PerturbationDistribution`; each of its random keys is a number (fixed), a
 ``!Deterministic {value: v}``, a ``!Uniform {min: lo, max: hi}``, or for the planar ones
 (x and y; along and across) a list of 2 numbers, a ``!DeterministicVector {value: [a,
@@ -46,6 +47,7 @@ __all__ = [
     "load_perturbation_distribution",
     "perturbation_file",
     "perturbed_dimensions",
+    "refuse_old_form",
     "sample_perturbation",
 ]
 
@@ -244,14 +246,15 @@ def load_perturbation_distribution(spec: str | Path) -> PerturbationDistribution
     if not isinstance(root, yaml.MappingNode):
         raise InputError("must be a mapping of perturbation names", source)
     for key, value in root.value:
-        _refuse_old_form(key, value, source)
+        refuse_old_form(key, value, source)
     distribution = load_typed(PerturbationDistribution, text, source)
     distribution.validate(source)
     return distribution
 
 
-def _refuse_old_form(key: yaml.Node, value: yaml.Node, source: str) -> None:
-    """Refuse ``key: {uniform: [lo, hi]}``, saying what to write instead."""
+def refuse_old_form(key: yaml.Node, value: yaml.Node, source: str, prefix: str = "") -> None:
+    """Refuse ``key: {uniform: [lo, hi]}``, saying what to write instead (the key named
+    ``prefix + key``: a scenario's ``default.perturbations.``)."""
     if not (
         isinstance(value, yaml.MappingNode)
         and value.tag == "tag:yaml.org,2002:map"
@@ -269,7 +272,7 @@ def _refuse_old_form(key: yaml.Node, value: yaml.Node, source: str) -> None:
         f"the {{uniform: [lo, hi]}} form is no longer read; write `{now}`",
         source,
         line=key.start_mark.line + 1,
-        field=key.value,
+        field=f"{prefix}{key.value}",
     )
 
 

@@ -6,8 +6,17 @@ first call), as Drake's ``examples/hardware_sim`` reads its scenario: the plant 
 name, then one section per concern, each a dataclass: ``periods`` (the HDS blocks' update
 periods), ``process_monitor``, ``planner`` (the Event Path Planner), ``controller`` (the
 Discrete Event Controller and its commands) and ``run`` (the limits and outcome checks of a
-run). The task's perturbations (their distribution, one draw of them, the perturbed task)
-are in :mod:`hds_pbd.station.perturbations`. Importing this module imports no Drake.
+run), and the task's perturbations: a
+:class:`~hds_pbd.station.perturbations.PerturbationDistribution` written inline, or none.
+Importing this module imports ``pydrake.common`` (the distributions' schema), so the
+command line's start-up leaves it to the commands that run (:mod:`hds_pbd.execution`
+loads it on first use).
+
+A run draws its perturbations from a perturbation file when it is given one (``execute``
+and ``experiment``'s ``--perturb``, :attr:`hds_pbd.execution.TrialSpec.perturb`), which
+replaces the scenario's; without one, from the scenario's. Where neither gives any,
+``execute`` runs unperturbed and ``experiment`` draws from the bundled
+``perturbations.yaml``. None of the bundled scenarios has perturbations of its own.
 
 Every field's name is unique in the tree, so that :func:`load_scenario` takes overrides by
 field name alone (``time_limit_s=3.0`` reaches ``run``), as the experiment's trials give
@@ -28,7 +37,8 @@ import yaml
 from hds_pbd.contact.monitor_api import DEFAULT_MONITOR, MONITOR_KINDS
 from hds_pbd.errors import InputError
 from hds_pbd.limits import DEFAULT_TIME_LIMIT_S
-from hds_pbd.safeio import compose_yaml, load_yaml, read_text
+from hds_pbd.safeio import compose_yaml, read_text
+from hds_pbd.station.perturbations import PerturbationDistribution, refuse_old_form
 from hds_pbd.systems.periods import HDS_PERIOD_S
 
 __all__ = [
@@ -197,6 +207,14 @@ class Scenario:
     fields and any field of the sections, the others keep the defaults; an unknown key, or
     one in the wrong section, is an error.
 
+    For example, a scenario of longer runs on harsher perturbations of its own::
+
+        stressed:
+          run: {time_limit_s: 90.0}
+          perturbations:
+            support_offset_m: !UniformVector {min: [-0.003, -0.003], max: [0.003, 0.003]}
+            spring_scale: !Uniform {min: 0.6, max: 1.4}
+
     Attributes
     ----------
     plant : str
@@ -211,6 +229,10 @@ class Scenario:
         The Discrete Event Controller and its commands.
     run : RunConfig
         A run's limits and outcome checks.
+    perturbations : PerturbationDistribution or None
+        The task's uncertainties, drawn anew for each run's seed (the keys and tags of a
+        perturbation file: ``!Uniform``, ``!UniformVector``, ``!Deterministic``); ``None``:
+        none. A perturbation file given to the run replaces them.
     """
 
     plant: str = "scorbot_weld"
@@ -219,6 +241,7 @@ class Scenario:
     planner: PlannerConfig = dc.field(default_factory=PlannerConfig)
     controller: ControllerConfig = dc.field(default_factory=ControllerConfig)
     run: RunConfig = dc.field(default_factory=RunConfig)
+    perturbations: PerturbationDistribution | None = None
 
     def validate(self, source: str = "Scenario") -> None:
         """Raise :class:`~hds_pbd.errors.InputError` naming the field at fault
@@ -275,6 +298,12 @@ class Scenario:
             if value not in choices:
                 allowed = ", ".join(repr(c) for c in choices[:-1]) + f" or {choices[-1]!r}"
                 raise InputError(f"must be {allowed}, got {value!r}", source, field=_path(name))
+        if self.perturbations is not None:
+            try:
+                self.perturbations.validate(source)
+            except InputError as e:
+                where = f"perturbations.{e.field}" if e.field else "perturbations"
+                raise dc.replace(e, field=where) from None
 
 
 _SECTIONS: dict[str, type] = {
@@ -337,16 +366,20 @@ def load_scenario(
 
     path = Path(path) if path is not None else EXECUTION_SCENARIOS
     text = read_text(path)
-    data = load_yaml(text, str(path)) or {}
-    if not isinstance(data, dict) or name not in data:
-        known = ", ".join(sorted(data)) if isinstance(data, dict) else "none"
+    # The node tree, not the data: an inline distribution's tags (!Uniform) are Drake's.
+    root = compose_yaml(text, str(path))
+    mapping = root.value if isinstance(root, yaml.MappingNode) else []
+    entries = {k.value: v for k, v in mapping if isinstance(k, yaml.ScalarNode)}
+    if name not in entries:
+        known = ", ".join(sorted(entries)) if entries else "none"
         raise InputError(f"no scenario {name!r} (known: {known})", str(path))
-    if data[name] is None:  # a scenario of defaults only
+    node = entries[name]
+    if node.tag == "tag:yaml.org,2002:null":  # a scenario of defaults only
         scenario = Scenario()
-    elif not isinstance(data[name], dict):
+    elif not isinstance(node, yaml.MappingNode):
         raise InputError("must be a mapping of fields", str(path), field=name)
     else:
-        _check_placement(compose_yaml(text, str(path)), name, str(path))
+        _check_placement(node, name, str(path))
         scenario = load_typed(Scenario, text, str(path), child_name=name)
     for key, value in overrides.items():
         if key not in _SECTION_OF:
@@ -364,18 +397,22 @@ def load_scenario(
     return scenario
 
 
-def _check_placement(root: Any, name: str, source: str) -> None:
+def _check_placement(node: yaml.MappingNode, name: str, source: str) -> None:
     """Refuse a key of scenario ``name`` that is a field of another place in the tree
-    (``stuck_s`` at the top, ``stall_s`` under ``run``), saying where it belongs."""
-    node = next((v for k, v in root.value if k.value == name), None)
-    places = {**_SECTION_OF, **dict.fromkeys(_SECTIONS, "")}
+    (``stuck_s`` at the top, ``stall_s`` under ``run``), saying where it belongs, and an
+    inline distribution in the old ``{uniform: [lo, hi]}`` form."""
+    places = {
+        **_SECTION_OF,
+        **dict.fromkeys(_SECTIONS, ""),
+        **{f.name: "perturbations" for f in dc.fields(PerturbationDistribution)},
+    }
     stack = [("", node)]
     while stack:
         here, mapping = stack.pop()
         if not isinstance(mapping, yaml.MappingNode):
             continue
         for key, value in mapping.value:
-            home = places.get(key.value)
+            home = places.get(key.value) if isinstance(key, yaml.ScalarNode) else None
             if home is None:
                 continue  # unknown, or "<<": the typed loader's to refuse
             if home != here:
@@ -388,4 +425,8 @@ def _check_placement(root: Any, name: str, source: str) -> None:
                     field=f"{name}.{here}.{key.value}" if here else f"{name}.{key.value}",
                 )
             if not here and key.value in _SECTIONS:
+                stack.append((key.value, value))
+            elif not here and key.value == "perturbations" and isinstance(value, yaml.MappingNode):
+                for k, v in value.value:
+                    refuse_old_form(k, v, source, prefix=f"{name}.perturbations.")
                 stack.append((key.value, value))

@@ -4,7 +4,11 @@
 # controller and run; a key left out keeps Scenario's default. Periods in s, forces in N.
 # The blocks' periods (periods: monitor_period_s, planner_period_s, dec_period_s,
 # controller_period_s) default to hds_pbd.systems.periods.HDS_PERIOD_S; set them here only
-# to run a block at another rate.
+# to run a block at another rate. A scenario may also give its own perturbations (a
+# distribution written as in ../perturbations.yaml, e.g.
+#   perturbations:
+#     spring_scale: !Uniform {min: 0.6, max: 1.4}
+# ), which a run given a perturbation file (--perturb) draws from instead; none here does.
 
 default:
   plant: scorbot_weld
