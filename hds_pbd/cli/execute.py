@@ -54,8 +54,9 @@ def add_execute_parser(subparsers: Any) -> argparse.ArgumentParser:
     parser.add_argument(
         "--perturb",
         metavar="FILE|default",
-        help="perturbation distribution YAML, or 'default' for the bundled one (default: none, "
-        "no perturbation)",
+        help="perturbation distribution YAML, or 'default' for the bundled one; replaces the "
+        "scenario's own perturbations (default: the scenario's; the bundled scenarios have "
+        "none: no perturbation)",
     )
     parser.add_argument(
         "--scenario",
@@ -95,8 +96,8 @@ def run_execute_command(args: argparse.Namespace) -> str:
     from hds_pbd.execution import (
         execute,
         learn_from_recordings,
-        load_execution_config,
         load_perturbation_distribution,
+        load_scenario,
         make_planner,
         sample_perturbation,
         save_meshcat_recording,
@@ -120,7 +121,10 @@ def run_execute_command(args: argparse.Namespace) -> str:
         overrides["time_limit_s"] = check_range(args.time_limit, "time_limit", field="--time-limit")
     if args.explore:
         overrides["exploration"] = True
-    config = load_execution_config(args.scenario, **overrides)
+    scenario = load_scenario(args.scenario, **overrides)
+    # --perturb replaces the scenario's perturbations; without it, the scenario's (if any).
+    if dist is None:
+        dist = scenario.perturbations
     for path in args.demos or []:
         if not Path(path).is_file():
             raise InputError("no such file", source=path, field="--demos")
@@ -133,13 +137,16 @@ def run_execute_command(args: argparse.Namespace) -> str:
         if unknown:
             raise InputError("not a state of the task", field="--path", value=unknown[0])
     learned = learn_from_recordings(
-        args.demos, task=args.task, monitor=config.monitor, speed_scale=config.speed_scale
+        args.demos,
+        task=args.task,
+        monitor=scenario.process_monitor.monitor,
+        speed_scale=scenario.controller.speed_scale,
     )
     planner = make_planner(
         learned,
         args.disposition,
-        exploration=config.exploration,
-        cost_model=config.cost_model,
+        exploration=scenario.planner.exploration,
+        cost_model=scenario.planner.cost_model,
         path=args.path,
     )
     perturbation = sample_perturbation(dist, seed)
@@ -151,7 +158,7 @@ def run_execute_command(args: argparse.Namespace) -> str:
     result = execute(
         planner,
         learned.commands,
-        config,
+        scenario,
         perturbation=perturbation,
         meshcat=meshcat,
         progress=None if args.quiet else progress,

@@ -14,11 +14,13 @@ execution
 meshcat
     Whether Meshcat's local server is allowed; a run recorded as a replay page.
 scenario
-    :class:`~hds_pbd.station.scenario.ExecutionConfig` and
-    :class:`~hds_pbd.station.scenario.Perturbation`, the run's settings (no Drake).
+    :class:`~hds_pbd.station.scenario.Scenario`, the run's settings: one typed tree of the
+    plant scenario's name, the blocks' periods and parameters, the run's limits, and the
+    task's perturbations (imports ``pydrake.common`` for their schema).
 perturbations
     :class:`~hds_pbd.station.perturbations.PerturbationDistribution`: Drake's schema
-    distributions of the task's uncertainties, and their seeded sampling.
+    distributions of the task's uncertainties, their seeded sampling into a
+    :class:`~hds_pbd.station.perturbations.Perturbation`, and the perturbed task.
 
 The names below are re-exported, each loaded on first use.
 """
@@ -34,9 +36,9 @@ _HOME = {
     "MakeExecutionDiagram": "execution",
     "SensorFault": "execution",
     "EXECUTION_SCENARIOS": "scenario",
-    "ExecutionConfig": "scenario",
-    "Perturbation": "scenario",
-    "load_execution_config": "scenario",
+    "Scenario": "scenario",
+    "load_scenario": "scenario",
+    "Perturbation": "perturbations",
     "PerturbationDistribution": "perturbations",
     "load_perturbation_distribution": "perturbations",
     "sample_perturbation": "perturbations",
