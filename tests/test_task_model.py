@@ -79,6 +79,9 @@ def test_minimal_model_and_its_defaults():
     assert task.grasp.point == (0.0, 0.0) and task.grasp.yaw == 0.0
     assert task.goal.compression_tolerance is None
     assert task.sensors.pose_std == (0.0,) * 4 and task.sensors.period == 0.001
+    inf = math.inf
+    assert (task.region.x, task.region.y) == ((-inf, inf), (-inf, inf))
+    assert task.region.yaw == (-math.pi, math.pi)
 
 
 def test_spindle_file_names_and_numbers():
@@ -260,6 +263,35 @@ def test_non_convex_fixture_needs_pieces_that_tile_it():
     outside = PIECES.replace("[0.04, 0.02], [0.04, 0.03]", "[0.05, 0.02], [0.05, 0.03]")
     e = error(L_TEXT.replace("workspace:", outside + "workspace:"))
     assert e.field == "fixtures[0].pieces.foot[1]" and "outside" in e.message
+
+
+def test_region():
+    task = parse(MINIMAL + "region: {x: [-0.02, 0.02], y: [null, 0.01], yaw: [-1.0, 1.0]}\n")
+    r = task.region
+    assert r.x == (-0.02, 0.02) and r.y == (-math.inf, 0.01) and r.yaw == (-1.0, 1.0)
+    assert r.contains((0.0, 0.0, 0.5)) and not r.contains((0.0, 0.0, 1.5))
+    assert not r.contains((0.03, 0.0, 0.0)) and r.contains((0.0, -5.0, 0.0))
+    spindle = load_task_model(bundled_task_model_path("spindle")).region
+    assert spindle.x == (-0.12, 0.12) and spindle.y == (-math.inf, 0.08)
+    assert spindle.yaw == (-math.pi / 2, math.pi / 2)
+
+
+@pytest.mark.parametrize(
+    ("region", "field", "message"),
+    [
+        ("{x: [0.02, -0.02]}", "region.x", "low must be less than high"),
+        ("{x: [0.02]}", "region.x", "list [low, high] of two numbers or null"),
+        ("{y: [null, yes]}", "region.y[1]", "must be a number"),
+        ("{yaw: [null, 1.0]}", "region.yaw[0]", "must be a number"),
+        ("{yaw: [-4.0, 4.0]}", "region.yaw", "at most 2π wide"),
+        ("{z: [0, 1]}", "region.z", "unknown key (expected one of: x, y, yaw)"),
+        ("{x: [0.01, 0.02]}", "goal.pose", "outside the region (x [0.01, 0.02], y [null, null]"),
+    ],
+)
+def test_region_errors(region, field, message):
+    e = error(MINIMAL + f"region: {region}\n")
+    assert e.field == field and message in e.message, str(e)
+    assert e.line == (21 if field == "goal.pose" else 23), str(e)
 
 
 def test_file_errors():

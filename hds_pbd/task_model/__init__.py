@@ -24,6 +24,7 @@ from hds_pbd.task_model.loader import (
     NAME_PATTERN,
     bundled_task_model_path,
     load_task_model,
+    model_error,
     parse_task_model,
 )
 from hds_pbd.task_model.model import (
@@ -36,6 +37,7 @@ from hds_pbd.task_model.model import (
     Material,
     Part,
     Piece,
+    Region,
     Sensors,
     Vertex,
     Workspace,
@@ -54,11 +56,13 @@ __all__ = [
     "Material",
     "Part",
     "Piece",
+    "Region",
     "Sensors",
     "Vertex",
     "Workspace",
     "bundled_task_model_path",
     "load_task_model",
+    "model_error",
     "parse_task_model",
     "polygon_area",
 ]

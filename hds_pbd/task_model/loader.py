@@ -21,13 +21,14 @@ from hds_pbd.task_model.model import (
     Material,
     Part,
     Piece,
+    Region,
     Sensors,
     Vertex,
     Workspace,
 )
 from hds_pbd.task_model.polygons import inside_or_on, not_simple, polygon_area, turns
 
-__all__ = ["bundled_task_model_path", "load_task_model", "parse_task_model"]
+__all__ = ["bundled_task_model_path", "load_task_model", "model_error", "parse_task_model"]
 
 FORMAT_VERSION = 1
 """The task model format this module reads."""
@@ -377,8 +378,37 @@ def _pose(r: _Reader, data: Any, path: str, stroke: float) -> tuple[float, float
     return (x, y, theta, delta)
 
 
+def _bounds(r: _Reader, data: Any, path: str, *, open_ended: bool) -> tuple[float, float]:
+    """``[low, high]`` with low < high; ``null`` for an unbounded side where allowed."""
+    if not isinstance(data, list) or len(data) != 2:
+        what = "numbers or null" if open_ended else "numbers"
+        raise r.error(f"must be a list [low, high] of two {what}", path, data)
+    values = []
+    for i, (v, unbounded) in enumerate(zip(data, (-math.inf, math.inf), strict=True)):
+        if v is None and open_ended:
+            values.append(unbounded)
+        else:
+            values.append(r.number(v, f"{path}[{i}]"))
+    if not values[0] < values[1]:
+        raise r.error("low must be less than high", path, data)
+    return values[0], values[1]
+
+
+def _region(r: _Reader, data: Any) -> Region:
+    d = r.mapping({} if data is None else data, "region", (), ("x", "y", "yaw"))
+    unbounded = [None, None]
+    yaw = _bounds(r, d.get("yaw", [-math.pi, math.pi]), "region.yaw", open_ended=False)
+    if yaw[1] - yaw[0] > 2 * math.pi:
+        raise r.error("the yaw range must be at most 2π wide", "region.yaw", d["yaw"])
+    return Region(
+        x=_bounds(r, d.get("x", unbounded), "region.x", open_ended=True),
+        y=_bounds(r, d.get("y", unbounded), "region.y", open_ended=True),
+        yaw=yaw,
+    )
+
+
 TOP_KEYS = ("version", "name", "part", "fixtures", "workspace", "grasp", "start", "goal")
-OPTIONAL_TOP_KEYS = ("description", "sensors")
+OPTIONAL_TOP_KEYS = ("description", "sensors", "region")
 
 
 def parse_task_model(text: str, source: str = "<task model>") -> AssemblyTask:
@@ -430,6 +460,14 @@ def parse_task_model(text: str, source: str = "<task model>") -> AssemblyTask:
             else None
         ),
     )
+    region = _region(r, d.get("region"))
+    if not region.contains(goal.pose):
+        raise r.error(
+            f"outside the region (x {_span(region.x)}, y {_span(region.y)}, yaw "
+            f"{_span(region.yaw)})",
+            "goal.pose",
+            gd["pose"],
+        )
     s = r.mapping(d.get("sensors", {}), "sensors", (), ("pose_std", "force_std", "period"))
     sensors = Sensors(
         pose_std=r.vector(s.get("pose_std", [0.0] * 4), "sensors.pose_std", 4, minimum=0),
@@ -446,8 +484,13 @@ def parse_task_model(text: str, source: str = "<task model>") -> AssemblyTask:
         start=start,
         goal=goal,
         sensors=sensors,
+        region=region,
         source=source,
     )
+
+
+def _span(bounds: tuple[float, float]) -> str:
+    return "[" + ", ".join("null" if math.isinf(b) else f"{b:g}" for b in bounds) + "]"
 
 
 def _check_names(r: _Reader, part: Part, fixtures: tuple[Fixture, ...]) -> None:
@@ -491,6 +534,32 @@ def load_task_model(path: str | Path) -> AssemblyTask:
     """
     source = str(path)
     return parse_task_model(read_text(source, "task model"), source)
+
+
+def model_error(task: AssemblyTask, key: str, message: str, value: Any = None) -> InputError:
+    """An :class:`InputError` at ``key`` of the file ``task`` was read from.
+
+    For what is found wrong with a loaded model later (a goal pose that is no contact
+    formation): the error names the file, the key's line (read from the file again, where
+    it can be) and the value, as the loader's own errors do.
+
+    Parameters
+    ----------
+    task
+        The loaded model.
+    key
+        Dotted path of the key (``"goal.pose"``, ``"fixtures[0].vertices"``).
+    message
+        What is wrong.
+    value
+        The offending value, where there is one.
+    """
+    lines: dict[str, int] = {}
+    try:
+        lines = _lines(compose_yaml(read_text(task.source, "task model"), task.source))
+    except (InputError, OSError):
+        pass  # a model parsed from text, or a file gone since: no line then
+    return _Reader(task.source, lines).error(message, key, value)
 
 
 def bundled_task_model_path(name: str = "spindle") -> Path:

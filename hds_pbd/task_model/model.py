@@ -19,6 +19,7 @@ __all__ = [
     "Material",
     "Part",
     "Piece",
+    "Region",
     "Sensors",
     "Vertex",
     "Workspace",
@@ -274,6 +275,37 @@ class Goal:
 
 
 @dataclass(frozen=True)
+class Region:
+    """Where the part may be in a contact formation: the task region.
+
+    The formation enumeration keeps only poses whose part frame origin lies in ``x`` ×
+    ``y`` and whose yaw lies in ``yaw``; the sampling draws the yaw from ``yaw``.
+
+    Attributes
+    ----------
+    x, y
+        Bounds of the part frame's origin in the task frame, m, ``(low, high)``; an
+        unbounded side is ``-inf`` or ``inf``.
+    yaw
+        Bounds of the part's yaw, rad, ``(low, high)``, finite, at most 2π apart (poses are
+        not wrapped: the range is one interval around the task's working orientation).
+    """
+
+    x: tuple[float, float]
+    y: tuple[float, float]
+    yaw: tuple[float, float]
+
+    def contains(self, pose: tuple[float, ...]) -> bool:
+        """Whether ``pose`` (x m, y m, θ rad, ...) lies in the region (bounds included)."""
+        x, y, theta = (float(v) for v in pose[:3])
+        return (
+            self.x[0] <= x <= self.x[1]
+            and self.y[0] <= y <= self.y[1]
+            and self.yaw[0] <= theta <= self.yaw[1]
+        )
+
+
+@dataclass(frozen=True)
 class Sensors:
     """Zero-mean Gaussian sensor noise: pose (x m, y m, θ rad, δ m), each fixture's force
     (N), sampled every ``period`` (s)."""
@@ -303,6 +335,8 @@ class AssemblyTask:
         The goal.
     sensors
         Sensor noise.
+    region
+        Where the part may be in a contact formation.
     source
         The file it was read from.
     """
@@ -316,6 +350,7 @@ class AssemblyTask:
     start: tuple[float, float, float, float]
     goal: Goal
     sensors: Sensors
+    region: Region
     source: str
 
     @property

@@ -92,6 +92,14 @@ goal:
   pose: [0.0, 0.010, 1.5707963267948966, 0.0]      # tip on the hole's bottom
   tolerance: {position: 0.0005, angle: 0.01}
 
+# Where the peg may be in a contact formation: its centre in front of the block or in the
+# hole (not round the block's sides or back), tip first: at most 90° from pointing into the
+# hole (θ = π/2).
+region:
+  x: [-0.060, 0.060]
+  y: [null, 0.040]
+  yaw: [0.0, 3.141592653589793]
+
 sensors:
   pose_std: [0.0005, 0.0005, 0.002, 0.0]
   force_std: 0.05

@@ -161,6 +161,15 @@ goal:
   # code recognises the goal as the seated formation, not by a tolerance).
   tolerance: {position: 0.002, angle: 0.01, compression: 0.001}
 
+# Where the spindle may be in a contact formation (the enumeration's task region, as
+# formations.py held it): its middle between the supports' inner faces (±gap/2,
+# dimensions.py SupportDimensions.gap), not behind their back edge (depth), at most 90°
+# from level (head on the left).
+region:
+  x: [-0.12, 0.12]
+  y: [null, 0.08]
+  yaw: [-1.5707963267948966, 1.5707963267948966]
+
 # Sensor noise, zero-mean Gaussian (plant.yaml `sensors`): pose (x m, y m, θ rad, δ m),
 # each support's force (N), sampled every period (s).
 sensors:
