@@ -1,6 +1,8 @@
 """The 2-D task geometry and the contact formations: hand-built poses with known formations."""
 
+import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -154,6 +156,42 @@ def test_enumeration_is_deterministic_and_valid(small):
         assert active(q, 1e-5) == sorted(f.primitives)
         assert G.penetration(q) <= 1e-5
     assert math.isfinite(small.tol)
+
+
+REFERENCE = Path(__file__).resolve().parent / "data" / "spindle_formations_4_seeds_seed_1.json"
+
+
+def test_enumeration_is_bit_identical_to_the_reference(small):
+    """The spindle's enumeration from its task model (region, yaw range, goal tolerance)
+    gives, bit for bit, what the code gave when all three were the spindle's own constants
+    (the reference was written by that code: ``enumerate_formations(n_seeds=4, seed=1)``).
+    The same holds at 200 seeds (seed 0), 800 (seed 3) and 1500 (seed 5):
+    docs/results/task_build.md."""
+    assert catalogue_to_json(small) == json.loads(REFERENCE.read_text())
+
+
+def test_the_goal_rule_gives_the_shipped_seated_state():
+    """Every member of the shipped seated state touches both rebate floors (the faces the
+    goal pose touches) at a pose within the goal's tolerance; no other shipped formation
+    touches both floors, so the rule can add none."""
+    from hds_pbd.contact.formations import Projector, _features
+
+    cat = load_spindle_catalogue()
+    seated = cat.by_id(SEATED_ID)
+    faces = _features(G, active(G.goal_pose, 1e-5))
+    assert faces == {"4", "12"}
+    proj = Projector(G, cat.tol)
+    w = np.array(seated.witness)
+    nudges = [w + d for d in ([0, 0, 0.005, 0], [0, 0, -0.005, 0], [0, 0, 0.014, 0])]
+    for member in seated.members:
+        assert faces <= _features(G, member), member
+        rows = [G.index[label] for label in member]
+        poses = [proj.project(q, rows) for q in nudges]
+        mine = [q for q in poses if q is not None and active(q, cat.tol) == list(member)]
+        assert mine and all(bool(G.at_goal(q)) for q in mine), member
+    for f in cat.formations:
+        if f.id != SEATED_ID:
+            assert not faces <= _features(G, f.primitives), f.label
 
 
 def test_keep_ids_merges_and_keeps_known_ids(small):

@@ -1,18 +1,28 @@
-"""Contact formations of the spindle task: enumeration, dof, neighbours, the task model.
+"""Contact formations of a planar task: enumeration, dof, neighbours, the task model.
 
 A contact formation is the set of active contact primitives (see
 :mod:`hds_pbd.contact.geometry`). The reachable formations are found by sampling the
 configuration space near contact: seeds are projected (Gauss-Newton on the primitives'
 signed distances) onto single contacts; each formation found is grown by adding one nearby
 primitive at a time and projecting again, from several witness poses spread over the
-formation. A projection counts only where the spindle does not penetrate a support and
-every contact point lies on its edge. Degenerate vertex-vertex contacts (a vertex on two
-edges at once, or a vertex on an edge's end point) are left out. δ stays 0 unless the head
-is in contact (only a contact on the head compresses the spring).
+formation. A projection counts only where the part does not penetrate a fixture, every
+contact point lies on its edge and the pose lies in the task model's region (the part's
+origin and yaw; the seeds draw their yaw from its range). Degenerate vertex-vertex
+contacts (a vertex on two edges at once, or a vertex on an edge's end point) are left out.
+δ stays 0 unless the compliant element is in contact (for the spindle: only a contact on
+the head compresses the spring).
 
-Formation ids: ``1`` seated (both ends in their rebates; every such formation is one goal
-state), ``2`` no contact, then ``3, 4, ...`` in the order of (number of primitives, label);
-:func:`keep_ids` merges a new enumeration into an earlier catalogue, keeping its ids.
+The goal. The formation at the task model's goal pose is the goal state, and so is every
+formation that touches each fixture edge and corner the goal pose's formation touches and
+has a witness within the goal's tolerance of the goal pose (:meth:`TaskGeometry.at_goal`):
+the part rests on the same faces as at the goal pose, near enough to it. (A pose within
+the tolerance alone is not enough: a formation that holds one is not the goal when it
+does not rest on the goal's faces, such as the spindle's head on its floor with the tail
+free in the right rebate.) They are merged into one state, labelled ``seated``.
+
+Formation ids: ``1`` the goal (``seated``), ``2`` no contact, then ``3, 4, ...`` in the
+order of (number of primitives, label); :func:`keep_ids` merges a new enumeration into an
+earlier catalogue, keeping its ids.
 """
 
 from __future__ import annotations
@@ -26,6 +36,7 @@ import numpy as np
 
 from hds_pbd.contact.geometry import TaskGeometry, constraint_dof
 from hds_pbd.task import State, TaskModel
+from hds_pbd.task_model import model_error
 
 SEATED_ID = "1"
 NO_CONTACT_ID = "2"
@@ -40,14 +51,15 @@ class Formation:
     id
         Stable id (see the module docstring).
     primitives
-        Its primitives' labels, sorted; ``()`` for no contact. For the seated state, the
-        primitives of its most constrained member formation.
+        Its primitives' labels, sorted; ``()`` for no contact. For the goal state
+        (``seated``), those of the goal pose's formation.
     label
         ``"a-7+c-3"``, ``"no contact"`` or ``"seated"``.
     dof
         Task dof (4) minus the rank of the constraint Jacobian of its primitives.
     witness
-        A pose in the formation (x m, y m, θ rad, δ m).
+        A pose in the formation (x m, y m, θ rad, δ m); for the goal state, one within the
+        goal's tolerance.
     members
         For the seated state, the primitive sets merged into it; else ``(primitives,)``.
     """
@@ -97,15 +109,18 @@ class FormationCatalogue:
         return self._by_set.get(frozenset(primitives))
 
     def to_task(self) -> TaskModel:
-        """The task model: every formation with its dof, start 2, goal 1, the events."""
+        """The task model: every formation with its dof, start 2, goal 1, the events.
+
+        Its task dof is the no-contact formation's dof (4 with a compliant element, else 3).
+        """
         states = {f.id: State(id=f.id, dof=f.dof, label=f.label) for f in self.formations}
         return TaskModel(
-            task_dof=4,
+            task_dof=self.by_id(NO_CONTACT_ID).dof,
             start=NO_CONTACT_ID,
             goal=SEATED_ID,
             states=states,
             transitions=self.events,
-            source="spindle contact formations",
+            source="contact formations",
         )
 
 
@@ -137,12 +152,14 @@ class Projector:
     Shared by the formation enumeration and the learned monitor's synthetic training set.
     ``project(q0, rows)`` takes Gauss-Newton steps from ``q0`` to a pose (x, y, θ, δ) at
     which every primitive of ``rows`` is in contact, and returns it, or ``None`` when no
-    such pose is found (no convergence, off an edge, a degenerate contact).
+    such pose is found (no convergence, a step out of the region's yaw range, off an
+    edge, a degenerate contact).
     """
 
     def __init__(self, geometry: TaskGeometry, tol: float) -> None:
         self.g = geometry
         self.tol = tol
+        self.yaw_range = geometry.region.yaw
 
     def project(self, q0: np.ndarray, rows: list[int], iters: int = 25) -> np.ndarray | None:
         g = self.g
@@ -151,6 +168,7 @@ class Projector:
         if not free_delta:
             q[3] = 0.0
         idx = np.array(rows)
+        yaw_lo, yaw_hi = self.yaw_range
         for _ in range(iters):
             d, _ = g.distances(q)
             err = d[idx]
@@ -162,7 +180,7 @@ class Projector:
             step, *_ = np.linalg.lstsq(jac, -err, rcond=None)
             q = q + step
             q[3] = min(max(q[3], 0.0), g.cap_travel) if free_delta else 0.0
-            if abs(q[2]) > math.pi / 2 or not np.all(np.isfinite(q)):
+            if not yaw_lo <= q[2] <= yaw_hi or not np.all(np.isfinite(q)):
                 return None
         d, s = g.distances(q)
         if np.max(np.abs(d[idx])) > PROJECTION_ACCEPT_M:
@@ -194,7 +212,7 @@ def enumerate_formations(
     Parameters
     ----------
     geometry
-        The task geometry (default: from the plant's dimensions).
+        The task geometry (default: the bundled spindle task's).
     n_seeds
         Random poses made per primitive (orientation and contact point drawn at random).
     witnesses
@@ -207,20 +225,25 @@ def enumerate_formations(
     seed
         Random seed (the enumeration is deterministic for a given seed).
     progress
-        Called with a short status line now and then.
+        Called with a short status line now and then: the formations found after each
+        quarter of the primitives is seeded and after every 25 formations grown.
+
+    Raises
+    ------
+    InputError
+        When the task model's goal pose is no valid contact formation (no contact, a
+        penetration, a degenerate contact, outside the region), naming the model file,
+        the line of ``goal.pose`` and its value.
     """
     g = geometry or TaskGeometry()
+    _check_goal(g, tol)
     rng = np.random.default_rng(seed)
     proj = Projector(g, tol)
     found: dict[frozenset, list[np.ndarray]] = {}
     adjacency: set[tuple[frozenset, frozenset]] = set()
 
-    su = g.dims.supports
-
-    def in_region(q: np.ndarray) -> np.ndarray:
-        # The task region: the spindle's middle between the supports' inner faces and not
-        # behind them, |theta| <= 90 degrees.
-        return (np.abs(q[..., 0]) <= 0.5 * su.gap) & (q[..., 1] <= su.depth)
+    in_region = g.in_region
+    report_every = max(1, math.ceil(len(g.primitives) / 4))
 
     def record(q: np.ndarray) -> frozenset | None:
         if not in_region(q):
@@ -243,13 +266,11 @@ def enumerate_formations(
             key = record(p)
             if key is not None and len(key) == 1:
                 adjacency.add((frozenset(), key))
-        if progress and (r + 1) % 28 == 0:
+        if progress and ((r + 1) % report_every == 0 or r + 1 == len(g.primitives)):
             progress(f"seeded {r + 1}/{len(g.primitives)} primitives: {len(found)} formations")
 
-    # The goal: seated, both head and tail faces on their rebate floors.
-    goal = record(np.array(g.goal_pose, dtype=float))
-    if goal is None or not goal:
-        raise AssertionError("the goal pose is not a valid contact formation")
+    # The goal pose's formation (checked above to be a valid one).
+    record(np.array(g.goal_pose, dtype=float))
 
     frontier = [key for key in found if key]
     done: set[frozenset] = set()
@@ -285,12 +306,36 @@ def enumerate_formations(
                     frontier.append(new)
         if progress and len(done) % 25 == 0:
             progress(f"grown {len(done)} formations, {len(found)} found")
+    if progress:
+        progress(f"grown {len(done)} formations, {len(found)} found: done")
     return _catalogue(g, found, adjacency, tol)
 
 
+def _check_goal(g: TaskGeometry, tol: float) -> None:
+    """Raise :class:`InputError` at ``goal.pose`` unless it is a valid contact formation."""
+    q = np.array(g.goal_pose, dtype=float)
+
+    def fail(why: str) -> None:
+        raise model_error(g.task, "goal.pose", f"not a contact formation: {why}", list(g.goal_pose))
+
+    depth = float(g.penetration(q))
+    if depth > tol:
+        fail(f"the part penetrates a fixture by {depth * 1e3:.3g} mm")
+    rows = [int(i) for i in np.flatnonzero(g.active(q, tol=tol))]
+    if not rows:
+        fail(f"no contact within {tol * 1e3:g} mm")
+    _, s = g.distances(q)
+    if _degenerate(g, rows, s):
+        fail("a vertex on a corner or on two edges at once (a vertex-vertex contact)")
+    if not bool(g.in_region(q)):
+        fail("outside the region")
+
+
 def _place(g: TaskGeometry, prim, n: int, rng: np.random.Generator) -> np.ndarray:
-    """``n`` poses with primitive ``prim`` exactly in contact, shape (n, 4)."""
-    theta = rng.uniform(-math.pi / 2, math.pi / 2, n)
+    """``n`` poses with primitive ``prim`` exactly in contact, shape (n, 4): the yaw drawn
+    from the region's range, the contact point along the edge, δ over the stroke when the
+    primitive moves with the compliant element."""
+    theta = rng.uniform(g.region.yaw[0], g.region.yaw[1], n)
     s = rng.uniform(0.02, 0.98, n)
     delta = rng.uniform(0.0, g.cap_travel, n) if prim.involves_head else np.zeros(n)
     q = np.stack([np.zeros(n), np.zeros(n), theta, delta], -1)
@@ -306,18 +351,29 @@ def _place(g: TaskGeometry, prim, n: int, rng: np.random.Generator) -> np.ndarra
     return q
 
 
-def _is_seated(g: TaskGeometry, key: frozenset, witnesses: list[np.ndarray]) -> bool:
-    """Both ends in their rebates, the head on the left floor and the tail on the right."""
-    floors = {e.label for e in g.edges if e.name == "rebate floor"}
-    head_on_floor = tail_on_floor = False
+def _features(g: TaskGeometry, key: Iterable[str]) -> frozenset[str]:
+    """The fixture edges and corners that the primitives ``key`` touch."""
+    out = set()
     for label in key:
         p = g.primitives[g.index[label]]
-        if p.kind == "VE" and g.edges[p.edge].label in floors:
-            if p.involves_head and p.side == "left":
-                head_on_floor = True
-            elif not p.involves_head and p.side == "right":
-                tail_on_floor = True
-    return head_on_floor and tail_on_floor and any(bool(g.seated(q)) for q in witnesses)
+        out.add(g.edges[p.edge].label if p.kind == "VE" else g.vertices[p.vertex].letter)
+    return frozenset(out)
+
+
+def _goal_keys(
+    g: TaskGeometry, found: dict[frozenset, list[np.ndarray]], tol: float
+) -> tuple[frozenset, list[frozenset]]:
+    """The goal pose's formation, and every formation of the goal state (see the module
+    docstring) in ``found``'s order."""
+    rows = Projector(g, tol).active_rows(np.array(g.goal_pose, dtype=float))
+    at_goal = frozenset(g.primitives[r].label for r in rows)
+    faces = _features(g, at_goal)
+    keys = [
+        k
+        for k, w in found.items()
+        if k == at_goal or (k and faces <= _features(g, k) and any(bool(g.at_goal(q)) for q in w))
+    ]
+    return at_goal, keys
 
 
 def _label(primitives: Iterable[str]) -> str:
@@ -330,7 +386,7 @@ def _catalogue(
     adjacency: set[tuple[frozenset, frozenset]],
     tol: float,
 ) -> FormationCatalogue:
-    seated_keys = [k for k, w in found.items() if _is_seated(g, k, w)]
+    goal_key, seated_keys = _goal_keys(g, found, tol)
     others = sorted(
         (k for k in found if k and k not in seated_keys), key=lambda k: (len(k), _label(k))
     )
@@ -341,8 +397,8 @@ def _catalogue(
         ids[k] = str(n)
     formations: list[Formation] = []
     if seated_keys:
-        best = max(seated_keys, key=lambda k: (len(k), _label(k)))
-        q = next(q for q in found[best] if g.seated(q))
+        best = goal_key
+        q = next((q for q in found[best] if g.at_goal(q)), np.array(g.goal_pose, dtype=float))
         formations.append(
             Formation(
                 id=SEATED_ID,
@@ -359,7 +415,7 @@ def _catalogue(
             id=NO_CONTACT_ID,
             primitives=(),
             label="no contact",
-            dof=4,
+            dof=g.task_dof,
             witness=tuple(float(v) for v in start_q),
             members=((),),
         )

@@ -177,9 +177,17 @@ class TaskGeometry:
         The task model (default: the bundled spindle task,
         :func:`spindle_task_model`).
     dims
-        The plant's dimensions, read only by what is still the spindle's own:
-        :meth:`seated`, :meth:`signed_distance_to_goal` and the formation enumeration's
-        region (default: :data:`hds_pbd.plant.dimensions.DIMENSIONS`).
+        The plant's dimensions (default: :data:`hds_pbd.plant.dimensions.DIMENSIONS`), for
+        what is still the spindle's own outside this class (the learned monitor's training
+        set reads its start pose).
+
+    Attributes
+    ----------
+    region
+        Where the part may be in a contact formation (the task model's ``region``).
+    task_dof
+        The part's degrees of freedom in the task plane: 4 (x, y, θ, δ) with a compliant
+        element, 3 without (δ stays 0).
     """
 
     def __init__(self, task: AssemblyTask | None = None, dims: TaskDimensions = DIMENSIONS) -> None:
@@ -199,6 +207,8 @@ class TaskGeometry:
         self.friction = task.friction
         self.goal_pose = task.goal.pose
         self.start_pose = task.start
+        self.region = task.region
+        self.task_dof = 4 if part.compliance else 3
         n_v = len(part.vertices)
         self._local_vertices = np.array([v.xy for v in part.vertices], dtype=float)
         self._head_mask = np.array([i in moving for i in range(n_v)], dtype=float)
@@ -595,29 +605,60 @@ class TaskGeometry:
             n = normals[p.edge]  # the spindle edge pushes the support vertex outward
         return n, np.array([-n[1], n[0]])
 
-    def seated(self, q: np.ndarray, margin: float = 1e-3) -> np.ndarray:
-        """Whether both spindle ends are inside their rebates, shape (...,)."""
-        su = self.dims.supports
-        v = self.spindle_vertices(q)
-        inner = 0.5 * su.gap
-        y_lo, y_hi = su.lip, su.lip + su.rebate_width
-        head = v[..., [0, 3], :]
-        tail = v[..., [1, 2], :]
-        in_y = ((v[..., 1] >= y_lo - 1e-9) & (v[..., 1] <= y_hi + 1e-9)).all(-1)
-        head_in = (head[..., 0] <= -inner - margin).all(-1)
-        tail_in = (tail[..., 0] >= inner + margin).all(-1)
-        return in_y & head_in & tail_in
+    def at_goal(self, q: np.ndarray, slack: float = 1e-9) -> np.ndarray:
+        """Whether poses ``q`` are within the goal's tolerance of the goal pose.
+
+        Within the tolerance: the part frame's origin no farther than
+        ``goal.tolerance.position`` from the goal's (Euclidean, in the task plane), the yaw
+        within ``goal.tolerance.angle`` and δ within ``goal.tolerance.compression`` (δ is 0
+        for a rigid part), each bound widened by ``slack`` for rounding.
+
+        Parameters
+        ----------
+        q
+            Poses (x m, y m, θ rad, δ m), shape (..., 4).
+        slack
+            Added to every bound, in its unit (m or rad).
+
+        Returns
+        -------
+        numpy.ndarray
+            Boolean, shape (...,).
+        """
+        q = np.asarray(q, dtype=float)
+        goal = self.task.goal
+        gx, gy, gth, gde = goal.pose
+        near = np.hypot(q[..., 0] - gx, q[..., 1] - gy) <= goal.position_tolerance + slack
+        turned = np.abs(q[..., 2] - gth) <= goal.angle_tolerance + slack
+        compression = goal.compression_tolerance or 0.0
+        pressed = np.abs(q[..., 3] - gde) <= compression + slack
+        return near & turned & pressed
+
+    def seated(self, q: np.ndarray) -> np.ndarray:
+        """:meth:`at_goal` (the spindle's name for it: both ends seated in their rebates)."""
+        return self.at_goal(q)
+
+    def in_region(self, q: np.ndarray) -> np.ndarray:
+        """Whether poses ``q`` (shape (..., 4)) lie in the task region, shape (...,).
+
+        The part frame's origin within ``region.x`` × ``region.y`` and the yaw within
+        ``region.yaw``, bounds included.
+        """
+        q = np.asarray(q, dtype=float)
+        (x0, x1), (y0, y1), (t0, t1) = self.region.x, self.region.y, self.region.yaw
+        x, y, th = q[..., 0], q[..., 1], q[..., 2]
+        return (x >= x0) & (x <= x1) & (y >= y0) & (y <= y1) & (th >= t0) & (th <= t1)
 
     def signed_distance_to_goal(self) -> float:
-        """δ when seated, m (the rebate floors 2 × depth apart plus the gap)."""
-        return float(self.dims.seated_compression)
+        """δ at the goal pose, m."""
+        return float(self.goal_pose[3])
 
 
 def constraint_dof(
     geometry: TaskGeometry,
     q: np.ndarray,
     labels: list[str] | tuple[str, ...],
-    task_dof: int = 4,
+    task_dof: int | None = None,
     tol: float = 1e-6,
 ) -> int:
     """dof of a contact formation: task dof minus the rank of its constraint Jacobian.
@@ -628,7 +669,11 @@ def constraint_dof(
         A pose in the formation, shape (4,).
     labels
         The formation's primitives.
+    task_dof
+        The task's dof (default: the geometry's, :attr:`TaskGeometry.task_dof`).
     """
+    if task_dof is None:
+        task_dof = geometry.task_dof
     if not labels:
         return task_dof
     rows = np.array([geometry.index[label] for label in labels])

@@ -90,7 +90,11 @@ start:
   pose: [0.003, -0.045, 1.5707963267948966, 0.0]   # tip 15 mm in front, 3 mm off centre
 goal:
   pose: [0.0, 0.010, 1.5707963267948966, 0.0]      # tip on the hole's bottom
-  tolerance: {position: 0.0005, angle: 0.01}
+  # The hole's play: with the tip on the bottom the peg's centre stays within the 0.5 mm
+  # clearance of the centre line, and it turns at most 0.0265 rad (one tip corner on the
+  # bottom, the other on a wall, a side on the opposite chamfer's inner corner). So every
+  # pose resting on the bottom is within it.
+  tolerance: {position: 0.0005, angle: 0.03}
 
 # Where the peg may be in a contact formation: its centre in front of the block or in the
 # hole (not round the block's sides or back), tip first: at most 90° from pointing into the

@@ -157,9 +157,11 @@ goal:
   # TaskDimensions.goal_pose: both ends on the rebate floors, x = 0.135 - 0.1375, y = the
   # rebate's centre line (lip + rebate_width / 2), δ = 0.275 - (0.240 + 2 × 0.015).
   pose: [-0.0025, 0.027, 0.0, 0.005]
-  # Within the rebates' play: (0.034 - 2 × 0.015) / 2 = 2 mm across; new in this file (the
-  # code recognises the goal as the seated formation, not by a tolerance).
-  tolerance: {position: 0.002, angle: 0.01, compression: 0.001}
+  # Within the rebates' play: (0.034 - 2 × 0.015) / 2 = 2 mm across; the most the spindle
+  # can turn in them, corner to corner (a on the front wall, c on the back: 0.0149 rad); the
+  # compression that turn adds to the 5 mm (2 × 0.015 × sin 0.0149 = 0.45 mm). So every pose
+  # seated in both rebates is within it.
+  tolerance: {position: 0.002, angle: 0.015, compression: 0.001}
 
 # Where the spindle may be in a contact formation (the enumeration's task region, as
 # formations.py held it): its middle between the supports' inner faces (±gap/2,
