@@ -21,6 +21,7 @@ from hds_pbd.errors import InputError
 
 __all__ = [
     "DEFAULT_TIME_LIMIT_S",
+    "MAX_SEEDS_PER_PRIMITIVE",
     "MAX_TRIALS",
     "MAX_WORKERS",
     "RANGES",
@@ -85,6 +86,9 @@ MAX_TRIALS = 10_000
 
 MAX_WORKERS = 256
 """Local worker processes of one ``experiment`` run."""
+
+MAX_SEEDS_PER_PRIMITIVE = 100_000
+"""Seed poses per contact primitive of one ``task build`` (``--seeds``)."""
 
 
 def default_workers() -> int:

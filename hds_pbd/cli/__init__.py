@@ -6,7 +6,7 @@ main
     ``main`` and the parser (every error one line on stderr, exit status 2 or 3).
 options
     The shared readers of numbers and seeds.
-plan, learn, monitor, demonstrate, execute, experiment
+plan, learn, monitor, demonstrate, execute, experiment, task
     One subcommand each: ``add_<name>_parser`` and the function that runs it.
 """
 

@@ -22,6 +22,7 @@ from hds_pbd.cli.experiment import add_experiment_parser
 from hds_pbd.cli.learn import add_learn_parser
 from hds_pbd.cli.monitor import add_monitor_parser
 from hds_pbd.cli.plan import add_plan_parser
+from hds_pbd.cli.task import add_task_parser
 from hds_pbd.errors import InputError
 
 EXIT_INPUT = 2
@@ -66,6 +67,7 @@ def _build_parser() -> argparse.ArgumentParser:
     add_demonstrate_parser(sub)
     add_execute_parser(sub)
     add_experiment_parser(sub)
+    add_task_parser(sub)
     return parser
 
 
