@@ -161,6 +161,10 @@ class ExecutionResult:
         ``None`` without a localiser.
     restarts : int
         How often the robot went back to its start to try again (``restart_s``).
+    monitor_agreement : float
+        Fraction of the timeline's checks at which the recognised formation was the true
+        one (:func:`monitor_agreement`; NaN without checks): how well the Process Monitor
+        read the run's own sensors. Scoring only: no block of the loop reads it.
     """
 
     success: bool
@@ -179,6 +183,7 @@ class ExecutionResult:
     compute: dict
     support_offset: list | None = None
     restarts: int = 0
+    monitor_agreement: float = math.nan
 
     def summary(self) -> dict[str, Any]:
         """JSON-ready fields (the log as rows of time, from, to, label; no timeline)."""
@@ -318,7 +323,28 @@ def execute(
         compute=compute,
         support_offset=support_offset,
         restarts=restarts,
+        monitor_agreement=monitor_agreement(timeline),
     )
+
+
+def monitor_agreement(timeline: Any) -> float:
+    """Fraction of a run's checks at which the recognised formation was the true one.
+
+    Parameters
+    ----------
+    timeline
+        A run's timeline (:attr:`ExecutionResult.timeline`): a table with the columns
+        ``formation`` and ``truth``, one row per check.
+
+    Returns
+    -------
+    float
+        In [0, 1]; NaN for a timeline without rows.
+    """
+    if len(timeline) == 0:
+        return math.nan
+    agree = np.asarray(timeline["formation"], dtype=str) == np.asarray(timeline["truth"], dtype=str)
+    return float(np.mean(agree))
 
 
 class _RunWatch:

@@ -583,3 +583,15 @@ def test_trial_spec_from_an_experiments_dict():
     assert TrialSpec.from_dict({"disposition": "time"}).path_name == "time"
     assert TrialSpec.from_dict({}) == TrialSpec()
     assert TrialSpec.from_dict({"recordings": []}).recordings is None
+
+
+def test_monitor_agreement_counts_the_checks_at_which_the_monitor_read_the_truth():
+    import pandas as pd
+
+    from hds_pbd.execution import monitor_agreement
+
+    timeline = pd.DataFrame(
+        {"formation": ["2", "2", "12", "12", "1"], "truth": ["2", "12", "12", "153", "1"]}
+    )
+    assert monitor_agreement(timeline) == pytest.approx(3 / 5)
+    assert math.isnan(monitor_agreement(timeline.iloc[:0]))

@@ -57,9 +57,9 @@ def _rows():
             # infrastructure failure's restart is not counted; unreadable JSON is none.
             "extra": [
                 '{"restarts": 1}',
-                '{"restarts": 0}',
-                '{"restarts": 2}',
-                '{"restarts": 1}',
+                '{"restarts": 0, "monitor_agreement": 0.9}',
+                '{"restarts": 2, "monitor_agreement": 0.8}',
+                '{"restarts": 1, "monitor_agreement": 0.4}',
                 "",
                 "not json",
                 '{"max_force": 3.0}',
@@ -82,6 +82,10 @@ def test_summary_counts_means_and_spreads():
     assert t["events_mean"] == pytest.approx(25 / 3)
     assert t["compute_time_mean"] == pytest.approx(1.2)
     assert t["restarted"] == 2 and s.loc["even"]["restarted"] == 0
+    # (0.9 + 0.8) / 2: the counted trials that have the figure (not the infrastructure
+    # failure's 0.4); none of the even rows has it.
+    assert t["monitor_agreement_mean"] == pytest.approx(0.85)
+    assert math.isnan(s.loc["even"]["monitor_agreement_mean"])
     assert t["compute_time_std"] == pytest.approx(0.2)
     e = s.loc["even"]
     assert (e["n"], e["successes"]) == (3, 1)

@@ -35,6 +35,7 @@ SUMMARY_COLUMNS = (
     "replans_mean",
     "replans_std",
     "restarted",
+    "monitor_agreement_mean",
     "compute_time_mean",
     "compute_time_std",
     "wall_time_mean",
@@ -46,19 +47,28 @@ SUMMARY_COLUMNS = (
 (ddof 1, NaN for fewer than 2 values). ``events_per_planned`` is the median over trials of
 the events realised per event of the planned path (1: the plan went as planned).
 ``restarted`` counts the trials in which the robot went back to its start to try again
-(``restarts`` > 0 in a row's ``extra`` JSON)."""
+(``restarts`` > 0 in a row's ``extra`` JSON). ``monitor_agreement_mean`` is the mean over
+trials of the fraction of a trial's checks at which the Process Monitor read the true
+formation (``monitor_agreement`` in ``extra``; NaN where no row has it)."""
 
 
-def _restarts(extra: object) -> int:
-    """``restarts`` from a row's ``extra`` JSON (0 when absent or unreadable)."""
+def _extra_number(extra: object, key: str) -> float | None:
+    """The number ``key`` of a row's ``extra`` JSON (``None`` when absent or unreadable)."""
     if isinstance(extra, str) and extra:
         try:
             value = json.loads(extra)
         except ValueError:
-            return 0
-        if isinstance(value, dict) and isinstance(value.get("restarts"), (int, float)):
-            return int(value["restarts"])
-    return 0
+            return None
+        number = value.get(key) if isinstance(value, dict) else None
+        if isinstance(number, (int, float)) and not isinstance(number, bool):
+            return float(number)
+    return None
+
+
+def _restarts(extra: object) -> int:
+    """``restarts`` from a row's ``extra`` JSON (0 when absent or unreadable)."""
+    value = _extra_number(extra, "restarts")
+    return 0 if value is None else int(value)
 
 
 def wilson_interval(successes: int, n: int, z: float = Z_95) -> tuple[float, float]:
@@ -165,6 +175,10 @@ def summarise(results: pd.DataFrame, order: Sequence[str] | None = None) -> pd.D
         row["wall_time_mean"] = _mean_std(col(counted, "wall_time"))[0]
         row["events_per_planned"] = _events_per_planned(counted)
         row["restarted"] = int(sum(_restarts(x) > 0 for x in col(counted, "extra")))
+        agreement = [_extra_number(x, "monitor_agreement") for x in col(counted, "extra")]
+        row["monitor_agreement_mean"] = _mean_std(
+            pd.Series([a for a in agreement if a is not None], dtype=float)
+        )[0]
         rows.append(row)
     out = pd.DataFrame(rows, columns=list(SUMMARY_COLUMNS))
     for c in ("n", "successes", "restarted", "errors", "infra_failures"):
