@@ -21,7 +21,6 @@ All lengths are in metres, angles in radians, masses in kilograms.
 
 from hds_pbd.task_model.loader import (
     FORMAT_VERSION,
-    NAME_PATTERN,
     bundled_task_model_path,
     load_task_model,
     model_error,
@@ -43,6 +42,7 @@ from hds_pbd.task_model.model import (
     Workspace,
 )
 from hds_pbd.task_model.polygons import polygon_area
+from hds_pbd.yaml_reader import NAME_PATTERN
 
 __all__ = [
     "FORMAT_VERSION",

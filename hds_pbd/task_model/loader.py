@@ -3,11 +3,8 @@
 from __future__ import annotations
 
 import math
-import re
 from pathlib import Path
 from typing import Any
-
-import yaml
 
 from hds_pbd.errors import InputError
 from hds_pbd.safeio import compose_yaml, load_yaml, read_text
@@ -27,113 +24,15 @@ from hds_pbd.task_model.model import (
     Workspace,
 )
 from hds_pbd.task_model.polygons import inside_or_on, not_simple, polygon_area, turns
+from hds_pbd.yaml_reader import YamlReader, yaml_lines
 
 __all__ = ["bundled_task_model_path", "load_task_model", "model_error", "parse_task_model"]
 
 FORMAT_VERSION = 1
 """The task model format this module reads."""
 
-NAME_PATTERN = re.compile(r"^[A-Za-z0-9_]+$")
-"""A name in the file: letters, digits and underscores (``-`` and ``+`` build the contact
-labels ``a-4+c-3``; ``.`` is kept for generated names)."""
 
-
-def _lines(node: yaml.Node | None, path: str = "", out: dict[str, int] | None = None):
-    """``dotted.path[i]`` → 1-based line of every key and item of a composed document."""
-    out = {} if out is None else out
-    if isinstance(node, yaml.MappingNode):
-        for k, v in node.value:
-            sub = f"{path}.{k.value}" if path else str(k.value)
-            out.setdefault(sub, k.start_mark.line + 1)
-            _lines(v, sub, out)
-    elif isinstance(node, yaml.SequenceNode):
-        for i, v in enumerate(node.value):
-            sub = f"{path}[{i}]"
-            out.setdefault(sub, v.start_mark.line + 1)
-            _lines(v, sub, out)
-    return out
-
-
-class _Reader:
-    """Checks values against the format, raising :class:`InputError` at their line."""
-
-    def __init__(self, source: str, lines: dict[str, int]) -> None:
-        self.source = source
-        self.lines = lines
-
-    def error(self, message: str, path: str, value: Any = None) -> InputError:
-        probe = path
-        while probe and probe not in self.lines:
-            probe = re.sub(r"(\.[^.\[]*|\[\d+\])$", "", probe)
-        return InputError(
-            message,
-            source=self.source,
-            line=self.lines.get(probe),
-            field=path or None,
-            value=value,
-        )
-
-    def mapping(
-        self, data: Any, path: str, required: tuple[str, ...], optional: tuple[str, ...] = ()
-    ) -> dict:
-        if not isinstance(data, dict):
-            raise self.error("must be a mapping", path, data)
-        known = required + optional
-        for key in data:
-            if key not in known:
-                raise self.error(
-                    f"unknown key (expected one of: {', '.join(known)})", _join(path, key)
-                )
-        for key in required:
-            if key not in data:
-                raise self.error("missing key", _join(path, key))
-        return data
-
-    def number(self, data: Any, path: str, *, minimum: float | None = None, above=None) -> float:
-        if isinstance(data, bool) or not isinstance(data, (int, float)):
-            raise self.error("must be a number", path, data)
-        value = float(data)
-        if not math.isfinite(value):
-            raise self.error("must be finite", path, data)
-        if minimum is not None and value < minimum:
-            raise self.error(f"must be >= {minimum:g}", path, data)
-        if above is not None and value <= above:
-            raise self.error(f"must be > {above:g}", path, data)
-        return value
-
-    def vector(self, data: Any, path: str, n: int, *, minimum=None) -> tuple[float, ...]:
-        if not isinstance(data, list) or len(data) != n:
-            raise self.error(f"must be a list of {n} numbers", path, data)
-        return tuple(self.number(v, f"{path}[{i}]", minimum=minimum) for i, v in enumerate(data))
-
-    def text(self, data: Any, path: str) -> str:
-        if not isinstance(data, str):
-            raise self.error("must be text", path, data)
-        return data
-
-    def name(self, data: Any, path: str) -> str:
-        if isinstance(data, int) and not isinstance(data, bool):
-            data = str(data)  # an edge numbered 4 (unquoted) is named "4"
-        if not isinstance(data, str) or not NAME_PATTERN.match(data):
-            raise self.error("a name is letters, digits and _ only", path, data)
-        return data
-
-    def choice(self, data: Any, path: str, options: tuple[str, ...]) -> str:
-        if data not in options:
-            raise self.error(f"must be one of: {', '.join(options)}", path, data)
-        return str(data)
-
-    def flag(self, data: Any, path: str) -> bool:
-        if not isinstance(data, bool):
-            raise self.error("must be true or false", path, data)
-        return data
-
-
-def _join(path: str, key: Any) -> str:
-    return f"{path}.{key}" if path else str(key)
-
-
-def _material(r: _Reader, data: Any, path: str) -> Material:
+def _material(r: YamlReader, data: Any, path: str) -> Material:
     d = r.mapping(
         data,
         path,
@@ -166,7 +65,7 @@ def _material(r: _Reader, data: Any, path: str) -> Material:
     )
 
 
-def _polygon(r: _Reader, data: Any, path: str) -> list[tuple[float, float]]:
+def _polygon(r: YamlReader, data: Any, path: str) -> list[tuple[float, float]]:
     """A checked counter-clockwise simple polygon of ``[x, y]`` points."""
     if not isinstance(data, list):
         raise r.error("must be a list of [x, y] points", path, data)
@@ -175,7 +74,7 @@ def _polygon(r: _Reader, data: Any, path: str) -> list[tuple[float, float]]:
     return pts
 
 
-def _check_outline(r: _Reader, pts: list, path: str) -> None:
+def _check_outline(r: YamlReader, pts: list, path: str) -> None:
     if len(pts) < 3:
         raise r.error(f"a polygon needs at least 3 vertices, got {len(pts)}", path)
     why = not_simple(pts)
@@ -191,7 +90,7 @@ def _check_outline(r: _Reader, pts: list, path: str) -> None:
 
 
 def _outline(
-    r: _Reader, owner: str, data: dict, path: str, clockwise: bool = False
+    r: YamlReader, owner: str, data: dict, path: str, clockwise: bool = False
 ) -> tuple[tuple[Vertex, ...], tuple[Edge, ...]]:
     """Vertices and edges of ``vertices:`` and ``edges:``, names generated where missing."""
     vpath = f"{path}.vertices"
@@ -236,7 +135,7 @@ def _outline(
     return tuple(vertices), tuple(edges)
 
 
-def _part(r: _Reader, data: Any) -> Part:
+def _part(r: YamlReader, data: Any) -> Part:
     path = "part"
     d = r.mapping(
         data,
@@ -272,7 +171,7 @@ def _part(r: _Reader, data: Any) -> Part:
     )
 
 
-def _compliance(r: _Reader, data: Any, path: str, vertices: tuple[Vertex, ...]) -> Compliance:
+def _compliance(r: YamlReader, data: Any, path: str, vertices: tuple[Vertex, ...]) -> Compliance:
     d = r.mapping(
         data,
         path,
@@ -314,7 +213,7 @@ def _compliance(r: _Reader, data: Any, path: str, vertices: tuple[Vertex, ...]) 
     )
 
 
-def _fixture(r: _Reader, data: Any, path: str) -> Fixture:
+def _fixture(r: YamlReader, data: Any, path: str) -> Fixture:
     d = r.mapping(
         data,
         path,
@@ -370,7 +269,7 @@ def _fixture(r: _Reader, data: Any, path: str) -> Fixture:
     )
 
 
-def _pose(r: _Reader, data: Any, path: str, stroke: float) -> tuple[float, float, float, float]:
+def _pose(r: YamlReader, data: Any, path: str, stroke: float) -> tuple[float, float, float, float]:
     x, y, theta, delta = r.vector(data, path, 4)
     if not 0.0 <= delta <= stroke:
         what = f"[0, {stroke:g}] (the stroke)" if stroke else "0 (the part is rigid)"
@@ -378,7 +277,7 @@ def _pose(r: _Reader, data: Any, path: str, stroke: float) -> tuple[float, float
     return (x, y, theta, delta)
 
 
-def _bounds(r: _Reader, data: Any, path: str, *, open_ended: bool) -> tuple[float, float]:
+def _bounds(r: YamlReader, data: Any, path: str, *, open_ended: bool) -> tuple[float, float]:
     """``[low, high]`` with low < high; ``null`` for an unbounded side where allowed."""
     if not isinstance(data, list) or len(data) != 2:
         what = "numbers or null" if open_ended else "numbers"
@@ -394,7 +293,7 @@ def _bounds(r: _Reader, data: Any, path: str, *, open_ended: bool) -> tuple[floa
     return values[0], values[1]
 
 
-def _region(r: _Reader, data: Any) -> Region:
+def _region(r: YamlReader, data: Any) -> Region:
     d = r.mapping({} if data is None else data, "region", (), ("x", "y", "yaw"))
     unbounded = [None, None]
     yaw = _bounds(r, d.get("yaw", [-math.pi, math.pi]), "region.yaw", open_ended=False)
@@ -414,7 +313,7 @@ OPTIONAL_TOP_KEYS = ("description", "sensors", "region")
 def parse_task_model(text: str, source: str = "<task model>") -> AssemblyTask:
     """Parse task model text; see :func:`load_task_model`."""
     data = load_yaml(text, source)
-    r = _Reader(source, _lines(compose_yaml(text, source)))
+    r = YamlReader(source, yaml_lines(compose_yaml(text, source)))
     d = r.mapping(data, "", TOP_KEYS, OPTIONAL_TOP_KEYS)
     if d["version"] != FORMAT_VERSION:
         raise r.error(
@@ -493,7 +392,7 @@ def _span(bounds: tuple[float, float]) -> str:
     return "[" + ", ".join("null" if math.isinf(b) else f"{b:g}" for b in bounds) + "]"
 
 
-def _check_names(r: _Reader, part: Part, fixtures: tuple[Fixture, ...]) -> None:
+def _check_names(r: YamlReader, part: Part, fixtures: tuple[Fixture, ...]) -> None:
     """Object names, and vertex and edge names, unique in the task."""
     seen: dict[str, str] = {}
     owners = [("part", part)] + [(f"fixtures[{i}]", f) for i, f in enumerate(fixtures)]
@@ -556,10 +455,10 @@ def model_error(task: AssemblyTask, key: str, message: str, value: Any = None) -
     """
     lines: dict[str, int] = {}
     try:
-        lines = _lines(compose_yaml(read_text(task.source, "task model"), task.source))
+        lines = yaml_lines(compose_yaml(read_text(task.source, "task model"), task.source))
     except (InputError, OSError):
         pass  # a model parsed from text, or a file gone since: no line then
-    return _Reader(task.source, lines).error(message, key, value)
+    return YamlReader(task.source, lines).error(message, key, value)
 
 
 def bundled_task_model_path(name: str = "spindle") -> Path:
