@@ -66,9 +66,14 @@ from hds_pbd.demonstration.plans import (
     _plan_duration,
     draw_style,
     parse_strategy,
-    plan_demonstration,
 )
 from hds_pbd.demonstration.signatures import head_in_rebate, strategy_signature, truth_signature
+from hds_pbd.demonstration.waypoints import (
+    Sketch,
+    check_fixtures,
+    load_waypoints,
+    plan_demonstration,
+)
 from hds_pbd.demonstration.writer import (
     LOADED_COLUMN,
     LOADED_FORCE,
@@ -214,10 +219,11 @@ def _stderr_progress(text: str) -> None:
 
 
 def demonstrate(
-    strategy: str | Strategy,
+    strategy: str | Strategy | None = None,
     seed: int = 0,
     noise: dict[str, Any] | None = None,
     *,
+    waypoints: str | Path | Sketch | None = None,
     record_period: float = DEFAULT_RECORD_PERIOD,
     style: Style | None = None,
     progress: Callable[[str], None] | None = None,
@@ -228,7 +234,8 @@ def demonstrate(
     ----------
     strategy
         ``"head=NAME,body=NAME"`` (see :data:`HEAD_STRATEGIES`, :data:`BODY_STRATEGIES`)
-        or a :class:`Strategy`.
+        or a :class:`Strategy`: its shipped sketch
+        (:func:`~hds_pbd.demonstration.waypoints.strategy_sketch`) is played.
     seed
         Seeds the style (speed, wiggles, hesitations, retries) and the sensor noise.
     noise
@@ -236,6 +243,10 @@ def demonstrate(
         default: the ``free_spindle`` plant scenario's sensor noise.
     record_period
         Recording period, s: a multiple of the 1 ms sensor period (default 5 ms, 200 Hz).
+    waypoints
+        Instead of ``strategy``: a sketch of the person's own
+        (:mod:`hds_pbd.demonstration.waypoints`), a file or a :class:`Sketch`, of the spindle
+        task (the free plant is the spindle's).
     style
         Overrides the seeded style (for tests).
     progress
@@ -253,11 +264,27 @@ def demonstrate(
     Raises
     ------
     InputError
-        On an unknown strategy or a bad ``noise`` or ``record_period``.
+        On an unknown strategy, neither or both of ``strategy`` and ``waypoints``, a sketch
+        of another task, or a bad ``noise`` or ``record_period``.
     """
-    strat = parse_strategy(strategy) if isinstance(strategy, str) else strategy
-    if isinstance(strat, Strategy):
+    if (strategy is None) == (waypoints is None):
+        raise InputError("give a strategy or a sketch (waypoints), not both", field="strategy")
+    if waypoints is not None:
+        sketch = waypoints if isinstance(waypoints, Sketch) else load_waypoints(waypoints)
+        if sketch.task != TASK_NAME:
+            raise InputError(
+                f"the sketch is of task {sketch.task!r}: the simulated demonstrator moves "
+                f"the {TASK_NAME} task's free part only",
+                source=sketch.source or None,
+                field="task",
+                value=sketch.task,
+            )
+        check_fixtures(sketch, _load_cells())
+        nominal, name = list(sketch.segments), sketch.strategy
+    else:
+        strat = parse_strategy(strategy) if isinstance(strategy, str) else strategy
         parse_strategy(strat.text())
+        nominal, name = plan_demonstration(strat), strat.text()
     noise = _check_noise(noise)
     ratio = record_period / SENSOR_PERIOD_S
     if not (math.isfinite(ratio) and ratio >= 1 and abs(ratio - round(ratio)) < WHOLE_RATIO_TOL):
@@ -267,12 +294,19 @@ def demonstrate(
             value=record_period,
         )
     step = int(round(ratio))
-    nominal = plan_demonstration(strat)
     style = style if style is not None else draw_style(seed, len(nominal))
     plan = _expand(nominal, style)
     duration = _plan_duration(plan, style.speed)
     run = _simulate(plan, style, duration=duration, noise=noise, seed=seed, progress=progress)
-    return _to_recording(run, strat, seed, noise, style, plan, step)
+    return _to_recording(run, name, seed, noise, style, plan, step)
+
+
+def _load_cells() -> tuple[str, ...]:
+    """The spindle task's fixtures on load cells, in the task model's order."""
+    from hds_pbd.task_model import bundled_task_model_path, load_task_model
+
+    task = load_task_model(bundled_task_model_path(TASK_NAME))
+    return tuple(f.name for f in task.fixtures if f.load_cell)
 
 
 def _check_noise(noise: Any) -> dict[str, Any] | None:
@@ -296,7 +330,7 @@ def _check_noise(noise: Any) -> dict[str, Any] | None:
 
 def _to_recording(
     run: _Run,
-    strat: Strategy,
+    strategy: str,
     seed: int,
     noise: dict[str, Any] | None,
     style: Style,
@@ -324,7 +358,7 @@ def _to_recording(
     lead = {
         "task": TASK_NAME,
         "source": "hds_pbd.demonstrator (simulated human, free_spindle plant, hydroelastic)",
-        "strategy": strat.text(),
+        "strategy": strategy,
         "seed": int(seed),
         "noise": used_noise,
         "sensor_period_s": SENSOR_PERIOD_S,

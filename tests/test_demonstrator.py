@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -47,6 +48,8 @@ from hds_pbd.demonstrator import (
 from hds_pbd.errors import InputError
 from hds_pbd.metrics import state_path
 from hds_pbd.recording import load_recording
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 # --- parsing ------------------------------------------------------------------------------
@@ -112,6 +115,17 @@ def test_cli_parser_and_bad_input(tmp_path):
         ["demonstrate", "--strategy", "head=guided,body=direct-body", "--out", "/no/such/r.csv"]
     )
     with pytest.raises(InputError, match="directory /no/such does not exist"):
+        run_demonstrate_command(args)
+    # A sketch instead of a strategy: one of the two, and a sketch of the spindle task.
+    with pytest.raises(SystemExit):
+        parser.parse_args(
+            ["demonstrate", "--strategy", "head=guided,body=direct-body", "--waypoints", "w.yaml"]
+            + ["--out", str(tmp_path / "r.csv")]
+        )
+    args = parser.parse_args(
+        ["demonstrate", "--waypoints", "no.yaml", "--out", str(tmp_path / "r.csv")]
+    )
+    with pytest.raises(InputError, match="no.yaml"):
         run_demonstrate_command(args)
 
 

@@ -37,15 +37,23 @@ def add_demonstrate_parser(subparsers: Any) -> argparse.ArgumentParser:
         description=(
             "Simulate a human demonstrating the spindle insertion with a head and a body "
             f"strategy (head: {', '.join(HEAD_STRATEGIES)}; body: "
-            f"{', '.join(BODY_STRATEGIES)}) and write the recording (CSV with a JSON "
-            "header; sensed pose and forces, velocities, hand wrench, ground truth)."
+            f"{', '.join(BODY_STRATEGIES)}), or with a sketch of your own (--waypoints), "
+            "and write the recording (CSV with a JSON header; sensed pose and forces, "
+            "velocities, hand wrench, ground truth)."
         ),
     )
-    parser.add_argument(
+    what = parser.add_mutually_exclusive_group(required=True)
+    what.add_argument(
         "--strategy",
-        required=True,
         metavar="head=NAME,body=NAME",
-        help="e.g. head=guided,body=push-forward",
+        help="e.g. head=guided,body=push-forward (its sketch is shipped)",
+    )
+    what.add_argument(
+        "--waypoints",
+        metavar="W.yaml",
+        help="a sketch of the strategy: the part poses and pushes the hand moves through "
+        "(format: hds_pbd.demonstration.waypoints; the shipped ones are under "
+        "models/spindle/demonstrations/)",
     )
     parser.add_argument("--seed", default="0", metavar="N", help="style and noise seed")
     parser.add_argument("--out", required=True, metavar="REC.csv", help="the recording")
@@ -66,9 +74,9 @@ def run_demonstrate_command(args: argparse.Namespace) -> str:
     Raises
     ------
     InputError
-        On a bad strategy, seed or rate, or an output path that cannot be written.
+        On a bad strategy, sketch, seed or rate, or an output path that cannot be written.
     """
-    strategy = parse_strategy(args.strategy)
+    strategy = parse_strategy(args.strategy) if args.waypoints is None else None
     seed = seed_number(args.seed)
     rate = number(args.rate, "--rate")
     step = 1000.0 / rate if rate > 0 and math.isfinite(rate) else float("nan")
@@ -77,7 +85,11 @@ def run_demonstrate_command(args: argparse.Namespace) -> str:
     out = check_output_file(args.out, "--out")
     progress = None if args.quiet else _stderr_progress
     rec = demonstrate(
-        strategy, seed, record_period=round(step) * SENSOR_PERIOD_S, progress=progress
+        strategy,
+        seed,
+        waypoints=args.waypoints,
+        record_period=round(step) * SENSOR_PERIOD_S,
+        progress=progress,
     )
     try:
         save_recording(rec, out)

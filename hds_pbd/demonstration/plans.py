@@ -1,9 +1,10 @@
-"""A simulated person's plans: the strategies of seed 001's Table 1 as segments.
+"""A simulated person's plans: segments, strategies and the person's style.
 
 A plan is a list of :class:`Move` (blend to a pose), :class:`Guarded` (move at a velocity
-until a support force or a compression is felt) and :class:`Hold` segments, composed per
-demonstration from a head-insertion and a body-insertion strategy
-(:func:`plan_demonstration`); :class:`Style` is the person's seeded inconsistency.
+until a support force or a compression is felt) and :class:`Hold` segments, read from a
+sketch file (:mod:`hds_pbd.demonstration.waypoints`; the spindle's strategies of seed
+001's Table 1 are shipped as such files); :class:`Style` is the person's seeded
+inconsistency.
 """
 
 from __future__ import annotations
@@ -244,143 +245,6 @@ def _arc(p0: np.ndarray, p1: np.ndarray, pivot: np.ndarray, b: float, db: float)
     v_xy = db * ((rho1 - rho0) * e + rho * dphi * e_perp)
     vel = np.array([*v_xy, db * (p1[2] - p0[2])])
     return pose, vel
-
-
-class _Task:
-    """The numbers the plans are made of, from the plant's dimensions (m, rad)."""
-
-    def __init__(self) -> None:
-        from hds_pbd.plant.dimensions import DIMENSIONS
-
-        sp, su = DIMENSIONS.spindle, DIMENSIONS.supports
-        self.h = sp.half_length
-        self.r = sp.radius
-        self.inner = 0.5 * su.gap
-        self.floor = 0.5 * su.gap + su.rebate_depth
-        self.lip = su.lip
-        self.mouth_back = su.lip + su.rebate_width
-        self.yc = su.rebate_center_y
-        self.start = tuple(float(v) for v in DIMENSIONS.start_pose[:3])
-        self.goal = tuple(float(v) for v in DIMENSIONS.goal_pose[:3])
-
-    def head_at(self, hx: float, hy: float, theta: float, delta: float = 0.0):
-        """Spindle pose (x, y, θ) with the head face centre at (hx, hy) and compression δ."""
-        c = self.h - delta
-        return (hx + c * math.cos(theta), hy + c * math.sin(theta), theta)
-
-    def head_in(self, theta: float, delta: float, hy: float | None = None):
-        """Pose with the head face centre on the left rebate floor (a pivot about the head)."""
-        return self.head_at(-self.floor, self.yc if hy is None else hy, theta, delta)
-
-    def head_pivot(self, hy: float | None = None) -> tuple[float, float]:
-        """The head contact on the left rebate floor, m."""
-        return (-self.floor, self.yc if hy is None else hy)
-
-    def back_side_through(
-        self, point: tuple[float, float], head_x: float, theta: float, clearance: float = 0.0
-    ):
-        """Pose at tilt θ whose back side (cd) passes ``clearance`` (m) in front of ``point``
-        and whose head face centre is at x = ``head_x``."""
-        n_b = np.array([-math.sin(theta), math.cos(theta)])
-        u = np.array([math.cos(theta), math.sin(theta)])
-        base = np.asarray(point, dtype=float) - (self.r + clearance) * n_b  # on the axis
-        s = (head_x - base[0]) / u[0] + self.h  # origin's distance along u from base
-        o = base + s * u
-        return (float(o[0]), float(o[1]), theta)
-
-    @property
-    def corner_g(self) -> tuple[float, float]:
-        """The right support's front-inner corner G, m."""
-        return (self.inner, 0.0)
-
-
-def _axis(theta: float, speed: float) -> tuple[float, float, float]:
-    """Velocity ``speed`` (m/s) along the spindle axis, head to tail."""
-    return (speed * math.cos(theta), speed * math.sin(theta), 0.0)
-
-
-def _head_plan(head: str, k: _Task) -> list[Segment]:
-    """Segments that bring the head into the left rebate (delayed: the tail first)."""
-    if head == "direct-head":
-        # Straight in along the axis, tilted so that the back side clears corner G and
-        # passes just under the back of the rebate mouth.
-        th = -0.25
-        mouth = (-k.inner, k.mouth_back - 0.0015)
-        return [
-            Move(k.back_side_through(mouth, -0.080, th, 0.030), 1.2, wiggle=True),
-            Move(k.back_side_through(mouth, -0.095, th), 0.9),
-            Guarded(_axis(th, -0.04), side="left", force=1.0, timeout=1.5, retry=True),
-            Guarded(_axis(th, -0.02), delta=0.018, timeout=2.0),
-        ]
-    if head == "guided":
-        th = -0.173
-        n_b = (-math.sin(th), math.cos(th))
-        press = 0.0015
-        return [
-            Move(k.back_side_through(k.corner_g, -0.075, th, 0.010), 1.4, wiggle=True),
-            Guarded((0.02 * n_b[0], 0.02 * n_b[1], 0.0), side="right", force=0.5, retry=True),
-            Move((press * n_b[0], press * n_b[1], 0.0), 0.3, relative=True),
-            Guarded(_axis(th, -0.03), side="left", force=1.0, timeout=3.0),
-            Guarded((-0.02, 0.0, 0.0), delta=0.018, timeout=2.0),
-        ]
-    if head == "delayed":
-        # Head face against the left support's front-inner corner A, compress, swing the
-        # tail up into line with the right rebate with the head face sliding up onto the lip
-        # corner B, seat the tail first; the head follows last.
-        th0, th1 = -0.05, 0.067
-        hy0 = -0.004
-        return [
-            Move(k.head_at(-0.100, hy0 - 0.02, th0), 1.2, wiggle=True),
-            Move(k.head_at(-0.108, hy0, th0), 0.7),
-            Guarded((-0.03, 0.0, 0.0), side="left", force=1.0, timeout=1.5, retry=True),
-            Guarded((-0.02, 0.0, 0.0), delta=0.036, timeout=2.5),
-            Move(k.head_at(-k.inner, k.lip, th1, 0.043), 1.4),
-            Guarded(_axis(th1, 0.012), side="right", force=0.5, timeout=2.5),
-        ]
-    raise AssertionError(head)
-
-
-def _body_plan(body: str, k: _Task) -> list[Segment]:
-    """Segments from the head in the left rebate to seated."""
-    pivot = k.head_pivot()
-    goal = k.goal
-    if body == "direct-body":
-        return [
-            Move(k.head_in(0.0, 0.040), 1.2, pivot=pivot),
-            Move(goal, 1.0),
-            Hold(0.8),
-        ]
-    if body == "push-forward":
-        # Low in the rebate so that the back side clears the mouth corner C while the tail
-        # swings forward past the right rebate; then the tail face meets corner I.
-        th, hy = 0.07, k.yc - 0.0008
-        pv = k.head_pivot(hy)
-        return [
-            Move(k.head_in(th, 0.040, hy), 1.3, pivot=pv),
-            Guarded(_axis(th, 0.015), side="right", force=0.5, timeout=2.0),
-            Move(k.head_in(0.0, 0.022, hy), 1.0, pivot=pv),
-            Move(goal, 0.8),
-            Hold(0.8),
-        ]
-    if body == "creep-over":
-        th = -0.05
-        return [
-            Move(k.head_in(th, 0.028), 1.0, pivot=pivot),
-            Guarded(_axis(th, 0.012), side="right", force=0.5, timeout=2.0),
-            Move(k.head_in(0.0, 0.012), 1.4, pivot=pivot),
-            Move(goal, 0.8),
-            Hold(0.8),
-        ]
-    raise AssertionError(body)
-
-
-def plan_demonstration(strategy: Strategy) -> list[Segment]:
-    """The nominal plan (no style) of a strategy, from the start pose to seated."""
-    k = _Task()
-    segs = _head_plan(strategy.head, k)
-    if strategy.head == "delayed":  # the tail is in already: pivot about it, head in last
-        return [Hold(0.3), *segs, Move(k.goal, 1.6), Hold(0.8)]
-    return [Hold(0.3), *segs, *_body_plan(strategy.body, k)]
 
 
 def _plan_duration(plan: Sequence[Segment], speed: float) -> float:
