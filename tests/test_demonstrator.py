@@ -122,6 +122,12 @@ def test_cli_parser_and_bad_input(tmp_path):
             ["demonstrate", "--strategy", "head=guided,body=direct-body", "--waypoints", "w.yaml"]
             + ["--out", str(tmp_path / "r.csv")]
         )
+    peg = ROOT / "models/peg_in_hole/demonstrations/straight-in.yaml"
+    args = parser.parse_args(
+        ["demonstrate", "--waypoints", str(peg), "--out", str(tmp_path / "r.csv")]
+    )
+    with pytest.raises(InputError, match="task 'peg_in_hole'"):
+        run_demonstrate_command(args)
     args = parser.parse_args(
         ["demonstrate", "--waypoints", "no.yaml", "--out", str(tmp_path / "r.csv")]
     )

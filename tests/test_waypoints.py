@@ -125,6 +125,30 @@ def test_an_unshipped_sketch_is_refused_naming_the_shipped_ones():
         bundled_sketch_path("spindle", "sideways")
 
 
+def test_the_peg_sketches_rest_on_its_block_and_end_at_its_goal():
+    from hds_pbd.contact.geometry import TaskGeometry
+    from hds_pbd.task_model import load_task_model
+
+    task = load_task_model(ROOT / "models" / "peg_in_hole" / "task_model.yaml")
+    g = TaskGeometry(task)
+    cells = tuple(f.name for f in task.fixtures if f.load_cell)
+    names = sorted(p.stem for p in (ROOT / "models" / "peg_in_hole" / "demonstrations").glob("*"))
+    assert names == ["slide-along-face", "straight-in", "tilt-and-rotate"]
+    for name in names:
+        sketch = load_waypoints(bundled_sketch_path("peg_in_hole", name))
+        assert (sketch.task, sketch.strategy) == ("peg_in_hole", name)
+        check_fixtures(sketch, cells)
+        moves = [s for s in sketch.segments if isinstance(s, Move) and not s.relative]
+        poses = [np.array([*s.target, 0.0]) for s in moves]
+        # No waypoint presses into the block by more than the 0.5 mm of a pressed slide.
+        assert max(float(g.penetration(q)) for q in poses) <= 0.5e-3 + 1e-9, name
+        goal = np.asarray(task.goal.pose)
+        assert np.linalg.norm(poses[-1][:2] - goal[:2]) <= task.goal.position_tolerance
+        assert abs(poses[-1][2] - goal[2]) <= task.goal.angle_tolerance
+        # The first waypoint is clear of the block: the person approaches it free.
+        assert float(g.penetration(poses[0])) == 0.0
+
+
 def test_demonstrate_takes_a_strategy_or_a_sketch_of_the_spindle():
     from hds_pbd.demonstrator import demonstrate
 
@@ -132,7 +156,8 @@ def test_demonstrate_takes_a_strategy_or_a_sketch_of_the_spindle():
         demonstrate("head=guided,body=direct-body", waypoints=parse_waypoints(GOOD))
     with pytest.raises(InputError, match="not both"):
         demonstrate()
+    peg = bundled_sketch_path("peg_in_hole", "straight-in")
     with pytest.raises(InputError, match="peg_in_hole"):
-        demonstrate(waypoints=parse_waypoints(GOOD.replace("task: spindle", "task: peg_in_hole")))
+        demonstrate(waypoints=peg)
     with pytest.raises(InputError, match="no load cell"):
         demonstrate(waypoints=parse_waypoints(GOOD.replace("fixture: right", "fixture: x")))
