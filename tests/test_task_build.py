@@ -99,3 +99,23 @@ def test_errors_name_the_file_line_key_and_value(tmp_path, capsys):
     assert code == 2 and "--seeds = '0': must be in [1, 100000]" in err
     code, _, err = run(capsys, "task", "build", str(tmp_path / "none.yaml"), "--out", "o")
     assert code == 2 and "none.yaml" in err
+
+
+def test_plan_takes_a_built_task_directory(tmp_path, capsys):
+    import networkx as nx
+
+    d = tmp_path / "peg"
+    # 5 seeds a primitive: the smallest sampling here whose goal has an event into it.
+    assert run(capsys, "task", "build", PEG, "--out", str(d), "--seeds", "5")[0] == 0
+    task = load_task(str(d / "task.yaml"))
+    graph = nx.DiGraph(list(task.transitions))
+    path = nx.shortest_path(graph, task.start, task.goal)
+    demos = tmp_path / "demos.csv"
+    rows = [f"d1,{k},{s},{'' if k == 0 else 0.05}" for k, s in enumerate(path)]
+    demos.write_text("demo,step,state,length\n" + "\n".join(rows) + "\n")
+    code, out, err = run(capsys, "plan", str(demos), "--task", str(d), "--json")
+    assert code == 0, err
+    assert json.loads(out)["path"] == path  # the one demonstrated path, over the peg's graph
+    # A directory that is no built task is refused, naming its build file.
+    code, out, err = run(capsys, "plan", str(demos), "--task", str(tmp_path))
+    assert code == 2 and "build.json" in err

@@ -1,4 +1,4 @@
-"""The command line's shared option readers: numbers and seeds, checked once, one message.
+"""The command line's shared option readers: numbers, seeds, tasks, checked once, one message.
 
 Each reads an option's text as ``argparse`` left it and raises
 :class:`~hds_pbd.errors.InputError` naming the option and the value, so that every
@@ -13,7 +13,7 @@ from typing import Any
 from hds_pbd.errors import InputError
 from hds_pbd.limits import RANGES, check_count
 
-__all__ = ["nonnegative_number", "number", "positive_number", "seed_number"]
+__all__ = ["nonnegative_number", "number", "planner_task_file", "positive_number", "seed_number"]
 
 
 def number(text: Any, field: str) -> float:
@@ -49,3 +49,24 @@ def nonnegative_number(text: Any, field: str) -> float:
 def seed_number(text: Any, field: str = "--seed") -> int:
     """A random seed: a whole number within the seeds' range (:data:`hds_pbd.limits.RANGES`)."""
     return check_count(text, field, int(RANGES["seed"].lo), int(RANGES["seed"].hi))
+
+
+def planner_task_file(text: str | None, field: str = "--task") -> str | None:
+    """The planner's task file that ``--task`` names: a task YAML as given, or the
+    ``task.yaml`` of a built task directory (``hds-pbd task build``), its model checked
+    against the hash the build recorded.
+
+    Raises
+    ------
+    InputError
+        On a directory that is no built task, naming its ``build.json``, key and value.
+    """
+    if text is None:
+        return None
+    from pathlib import Path
+
+    if Path(text).is_dir():
+        from hds_pbd.contact.task_build import read_task_directory
+
+        return str(read_task_directory(text).files["task"])
+    return text

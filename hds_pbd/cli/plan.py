@@ -10,6 +10,7 @@ from typing import Any
 
 import pandas as pd
 
+from hds_pbd.cli.options import planner_task_file
 from hds_pbd.contact.formations import spindle_task_path
 from hds_pbd.costs import (
     DISPOSITIONS,
@@ -46,8 +47,9 @@ def add_plan_parser(subparsers: Any) -> argparse.ArgumentParser:
     )
     plan.add_argument(
         "--task",
-        metavar="TASK.yaml",
-        help="the task model (default: the bundled spindle task's contact formations)",
+        metavar="TASK.yaml|DIR",
+        help="the planner's task: a task YAML, or a task directory that hds-pbd task build "
+        "made (default: the bundled spindle task's contact formations)",
     )
     plan.add_argument(
         "--example",
@@ -125,7 +127,8 @@ def _load_inputs(args: argparse.Namespace) -> _Inputs:
     else:
         if not args.demos:
             raise InputError("missing DEMOS.csv (or --example NAME)", field="DEMOS.csv")
-        demos_path, task_path = args.demos, args.task or spindle_task_path()
+        demos_path = args.demos
+        task_path = planner_task_file(args.task) or spindle_task_path()
     task = load_task(task_path)
     demos = load_demonstrations(demos_path, task)
     return _Inputs(task=task, demos=demos, model=CostModel.parse(args.cost_model))
