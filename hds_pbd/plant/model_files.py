@@ -20,6 +20,12 @@ from pydrake.multibody.parsing import Parser
 
 from hds_pbd.plant.dimensions import DIMENSIONS, TaskDimensions
 from hds_pbd.plant.kinematics import dh_transform
+from hds_pbd.plant.sdf_text import box_inertia as _box_inertia
+from hds_pbd.plant.sdf_text import cylinder_inertia as _cyl_inertia
+from hds_pbd.plant.sdf_text import inertial_xml as _inertial
+from hds_pbd.plant.sdf_text import num as _f
+from hds_pbd.plant.sdf_text import proximity_xml as _hydro
+from hds_pbd.plant.sdf_text import vec as _vec
 
 __all__ = [
     "ConfigureParser",
@@ -101,19 +107,6 @@ def MakeParser(plant, scene_graph=None) -> Parser:
     return parser
 
 
-def _f(v: float) -> str:
-    v = float(v)
-    if v == 0.0:
-        return "0"
-    if v == int(v) and abs(v) < 1e15:
-        return str(int(v))
-    return repr(v)  # shortest text that reads back as exactly v
-
-
-def _vec(*vals: float) -> str:
-    return " ".join(_f(v) for v in vals)
-
-
 def _rpy(R: np.ndarray) -> tuple[float, float, float]:
     """Roll-pitch-yaw (x-y-z extrinsic) of a rotation matrix, rad."""
     pitch = math.asin(max(-1.0, min(1.0, -R[2, 0])))
@@ -128,30 +121,6 @@ def _rpy(R: np.ndarray) -> tuple[float, float, float]:
 
 def _pose(X: np.ndarray) -> str:
     return _vec(*X[:3, 3], *_rpy(X[:3, :3]))
-
-
-def _box_inertia(m: float, sx: float, sy: float, sz: float) -> tuple[float, float, float]:
-    return (m * (sy**2 + sz**2) / 12, m * (sx**2 + sz**2) / 12, m * (sx**2 + sy**2) / 12)
-
-
-def _cyl_inertia(m: float, r: float, length: float) -> tuple[float, float, float]:
-    """Principal moments of a solid cylinder with its axis along z."""
-    t = m * (3 * r * r + length * length) / 12
-    return (t, t, m * r * r / 2)
-
-
-def _inertial(m: float, pose: str, moments: tuple[float, float, float]) -> str:
-    ixx, iyy, izz = moments
-    return (
-        "      <inertial>\n"
-        f"        <pose>{pose}</pose>\n"
-        f"        <mass>{_f(m)}</mass>\n"
-        "        <inertia>\n"
-        f"          <ixx>{_f(ixx)}</ixx><ixy>0</ixy><ixz>0</ixz>\n"
-        f"          <iyy>{_f(iyy)}</iyy><iyz>0</iyz><izz>{_f(izz)}</izz>\n"
-        "        </inertia>\n"
-        "      </inertial>\n"
-    )
 
 
 def _shape(kind: str, dims: tuple[float, ...]) -> str:
@@ -316,22 +285,6 @@ def scorbot_sdf(
         + "".join(joints)
         + "  </model>\n</sdf>\n"
     )
-
-
-def _hydro(compliant: bool, modulus: float, hint: float, tau: float, hc: float, mu: float) -> str:
-    ind = "          "
-    out = ""
-    if compliant:
-        out += f"{ind}<drake:compliant_hydroelastic/>\n"
-        out += f"{ind}<drake:hydroelastic_modulus>{_f(modulus)}</drake:hydroelastic_modulus>\n"
-        out += f"{ind}<drake:mesh_resolution_hint>{_f(hint)}</drake:mesh_resolution_hint>\n"
-    else:
-        out += f"{ind}<drake:rigid_hydroelastic/>\n"
-    out += f"{ind}<drake:relaxation_time>{_f(tau)}</drake:relaxation_time>\n"
-    out += f"{ind}<drake:hunt_crossley_dissipation>{_f(hc)}</drake:hunt_crossley_dissipation>\n"
-    out += f"{ind}<drake:mu_dynamic>{_f(mu)}</drake:mu_dynamic>\n"
-    out += f"{ind}<drake:mu_static>{_f(mu)}</drake:mu_static>\n"
-    return out
 
 
 def spindle_sdf(dims: TaskDimensions = DIMENSIONS) -> str:
