@@ -36,7 +36,9 @@ part:
 fixtures:
   - name: block
     load_cell: true
-    height: 0.040
+    # From the table up to 20 mm above the peg's top face (the task plane at 0.10, the peg
+    # 20 mm thick): the peg's whole thickness meets the hole's walls.
+    height: 0.130
     mass: 2.0
     material:
       friction: 0.3
