@@ -1,12 +1,13 @@
-"""Demonstrations on the free spindle: by a simulated person or by teleoperation.
+"""Demonstrations on the free part: by a simulated person or by teleoperation.
 
 :mod:`hds_pbd.demonstrator` and :mod:`hds_pbd.teleop` run the sessions; the parts are here.
 
 Modules
 -------
 free_spindle
-    ``AddFreeSpindle``: the ``free_spindle`` plant, its sensors and the true support force,
-    driven by a hand (a plan, or an input device).
+    ``AddFreePart``: the ``free_spindle`` plant of a task (``AddFreeSpindle``: the
+    spindle's), its sensors and the true load-cell forces, driven by a hand (a plan, or an
+    input device).
 writer
     ``session_recording``: a session's samples as a recording, the truth labelled from the
     true pose (one writer for both kinds of session); ``relabel``.

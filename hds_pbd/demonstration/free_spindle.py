@@ -1,8 +1,11 @@
 """The free-part diagram shared by the simulated demonstrator and teleoperation.
 
-The ``free_spindle`` plant (the spindle on x, y, θ joints driven by a "hand", SAP's
-implicit PD toward a desired state), its sensors, and a noise-free support force sensor
-for the ground truth; the hand's driver (a plan or an input device) is the caller's.
+The ``free_spindle`` plant (the part on x, y, θ joints driven by a "hand", SAP's implicit
+PD toward a desired state), its sensors, and a noise-free load-cell sensor for the ground
+truth; the hand's driver (a plan or an input device) is the caller's. The part is the
+spindle by default, or that of any built task (:func:`AddFreePart` with a
+:class:`~hds_pbd.plant.part_plant.TaskPlantModel`, e.g. ``read_task_directory(DIR)
+.plant_model()``).
 """
 
 from __future__ import annotations
@@ -12,11 +15,18 @@ from typing import Any
 
 from pydrake.systems.framework import DiagramBuilder, OutputPort
 
-from hds_pbd.plant.builders import HAND_INSTANCE, AddSpindleSensors, MakeFreeSpindlePlant
+from hds_pbd.plant.builders import HAND_INSTANCE, AddSpindleSensors, MakeFreePartPlant
 from hds_pbd.plant.config import PlantScenario
+from hds_pbd.plant.part_plant import TaskPlantModel, spindle_plant_model
 from hds_pbd.plant.sensors import SupportForceSensor
 
-__all__ = ["HAND_VELOCITY_JOINTS", "FreeSpindle", "AddFreeSpindle", "hand_velocity_indices"]
+__all__ = [
+    "HAND_VELOCITY_JOINTS",
+    "FreeSpindle",
+    "AddFreePart",
+    "AddFreeSpindle",
+    "hand_velocity_indices",
+]
 
 HAND_VELOCITY_JOINTS = ("hand_x", "hand_y", "hand_theta", "spindle_cap_slider")
 """The joints whose velocities a recording holds as vx, vy, vtheta, vdelta."""
@@ -33,26 +43,74 @@ class FreeSpindle:
     truth_force: Any
     """A noise-free :class:`~hds_pbd.plant.sensors.SupportForceSensor` (the ground truth's)."""
     hand: Any
-    """The hand's model instance (its desired-state input drives the spindle)."""
+    """The hand's model instance (its desired-state input drives the part)."""
+    model: TaskPlantModel | None = None
+    """The task's plant model (``None``: the spindle's)."""
 
     def logged_ports(self) -> dict[str, OutputPort]:
         """The signals a recording is made of, by log name, in recording order: ``pose``,
         ``fl``, ``fr`` (sensed), ``true_pose``, ``tfl``, ``tfr`` (true), ``state`` (the
-        plant's) and ``act`` (the hand's net actuation)."""
-        return {
-            "pose": self.pose_sensor.GetOutputPort("spindle_pose"),
-            "fl": self.force_sensor.GetOutputPort("left_force"),
-            "fr": self.force_sensor.GetOutputPort("right_force"),
-            "true_pose": self.pose_sensor.GetOutputPort("true_pose"),
-            "tfl": self.truth_force.GetOutputPort("left_force"),
-            "tfr": self.truth_force.GetOutputPort("right_force"),
-            "state": self.plant.get_state_output_port(),
-            "act": self.plant.get_net_actuation_output_port(self.hand),
-        }
+        plant's) and ``act`` (the hand's net actuation). For a task whose load cells are
+        not the spindle's ``left`` and ``right``, ``f_<fixture>`` and ``tf_<fixture>``
+        take the place of ``fl``, ``fr``, ``tfl`` and ``tfr``."""
+        cells = self.model.load_cells if self.model is not None else ("left", "right")
+        keys = {"left": "fl", "right": "fr"} if cells == ("left", "right") else {}
+        out = {"pose": self.pose_sensor.GetOutputPort("spindle_pose")}
+        for name in cells:
+            out[keys.get(name, f"f_{name}")] = self.force_sensor.GetOutputPort(f"{name}_force")
+        out["true_pose"] = self.pose_sensor.GetOutputPort("true_pose")
+        for name in cells:
+            key = "t" + keys.get(name, f"f_{name}")
+            out[key] = self.truth_force.GetOutputPort(f"{name}_force")
+        out["state"] = self.plant.get_state_output_port()
+        out["act"] = self.plant.get_net_actuation_output_port(self.hand)
+        return out
+
+
+def AddFreePart(
+    scenario: PlantScenario, builder: DiagramBuilder, model: TaskPlantModel
+) -> FreeSpindle:
+    """Add a task's free-part plant, its sensors and the true load-cell forces to ``builder``.
+
+    Parameters
+    ----------
+    scenario
+        A ``free_spindle`` plant scenario (validated by the caller): the hand, the physics
+        and the sensors' noise.
+    builder
+        The diagram under construction.
+    model
+        The task's plant (``read_task_directory(DIR).plant_model()``, or
+        :func:`~hds_pbd.plant.part_plant.spindle_plant_model`).
+
+    Returns
+    -------
+    FreeSpindle
+        The systems added: ``plant``, ``spindle_pose_sensor`` (the part's pose in the task
+        frame), ``support_force_sensor`` and ``true_support_force`` (by those names in the
+        diagram).
+    """
+    plant, scene_graph = MakeFreePartPlant(scenario, builder, model)
+    pose_sensor, force_sensor = AddSpindleSensors(scenario, builder, plant, model)
+    truth_force = builder.AddNamedSystem(
+        "true_support_force",
+        SupportForceSensor(
+            plant,
+            0.0,
+            period=scenario.sensors.period,
+            fixtures=model.load_cells,
+            task_frame=model.task_frame,
+        ),
+    )
+    builder.Connect(
+        plant.get_reaction_forces_output_port(), truth_force.GetInputPort("reaction_forces")
+    )
+    hand = plant.GetModelInstanceByName(HAND_INSTANCE)
+    return FreeSpindle(plant, scene_graph, pose_sensor, force_sensor, truth_force, hand, model)
 
 
 def AddFreeSpindle(scenario: PlantScenario, builder: DiagramBuilder) -> FreeSpindle:
-    """Add the free-spindle plant, its sensors and the true support force to ``builder``.
+    """:func:`AddFreePart` of the spindle (:func:`~hds_pbd.plant.part_plant.spindle_plant_model`).
 
     Parameters
     ----------
@@ -60,23 +118,8 @@ def AddFreeSpindle(scenario: PlantScenario, builder: DiagramBuilder) -> FreeSpin
         A ``free_spindle`` plant scenario (validated by the caller).
     builder
         The diagram under construction.
-
-    Returns
-    -------
-    FreeSpindle
-        The systems added: ``plant``, ``spindle_pose_sensor``, ``support_force_sensor``
-        and ``true_support_force`` (by those names in the diagram).
     """
-    plant, scene_graph = MakeFreeSpindlePlant(scenario, builder)
-    pose_sensor, force_sensor = AddSpindleSensors(scenario, builder, plant)
-    truth_force = builder.AddNamedSystem(
-        "true_support_force", SupportForceSensor(plant, 0.0, period=scenario.sensors.period)
-    )
-    builder.Connect(
-        plant.get_reaction_forces_output_port(), truth_force.GetInputPort("reaction_forces")
-    )
-    hand = plant.GetModelInstanceByName(HAND_INSTANCE)
-    return FreeSpindle(plant, scene_graph, pose_sensor, force_sensor, truth_force, hand)
+    return AddFreePart(scenario, builder, spindle_plant_model())
 
 
 def hand_velocity_indices(plant: Any) -> list[int]:

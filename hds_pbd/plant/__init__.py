@@ -1,4 +1,5 @@
-"""The plant of the spindle task: Scorbot ER-VII, compressible spindle, supports, sensors.
+"""The plant of the spindle task (Scorbot ER-VII, compressible spindle, supports, sensors),
+and the free-part plant of any task model.
 
 Modules
 -------
@@ -9,17 +10,24 @@ kinematics
     DH forward kinematics and task-plane IK of the Scorbot (NumPy only).
 model_files
     SDFormat text generated from the dimensions, ``ConfigureParser``, ``MakeParser``.
+task_sdf
+    The SDFormat models of any task model (part, fixtures, meshes), for ``hds-pbd task
+    build``.
+part_plant
+    :class:`~hds_pbd.plant.part_plant.TaskPlantModel`: a task's model files and the names
+    in them (``spindle_plant_model``, ``task_plant_model``).
 config
     :class:`~hds_pbd.plant.config.PlantScenario` and ``load_plant_scenario``
     (the bundled ``hds_pbd/data/scenarios/plant.yaml``).
 builders
-    ``MakeScorbotSpindlePlant``, ``MakeFreeSpindlePlant``, ``AddSpindleSensors``,
+    ``MakeScorbotSpindlePlant``, ``MakeFreePartPlant``, ``MakeFreeSpindlePlant``,
+    ``AddSpindleSensors``,
     ``AddSupportForceSplit``, ``MakeSpindlePlantDiagram``; the model instance names
     ``ARM_INSTANCE`` (the Scorbot, its motor joints), ``DRIVE_INSTANCE`` (its lash and flex
     joints, when backlash or joint compliance is on) and ``HAND_INSTANCE`` (the free
     spindle's hand).
 sensors
-    ``SpindlePoseSensor`` and ``SupportForceSensor`` LeafSystems.
+    ``SpindlePoseSensor`` and ``SupportForceSensor`` LeafSystems (their noise: ``noise``).
 motions
     The scripted insertion used by the benchmark and the recording.
 
@@ -39,6 +47,7 @@ _HOME = {
     "AddSpindleSensors": "builders",
     "AddSpindleVisualization": "builders",
     "AddSupportForceSplit": "builders",
+    "MakeFreePartPlant": "builders",
     "MakeFreeSpindlePlant": "builders",
     "MakeScorbotSpindlePlant": "builders",
     "MakeSpindlePlant": "builders",
@@ -54,6 +63,9 @@ _HOME = {
     "solve_spindle_ik": "kinematics",
     "ConfigureParser": "model_files",
     "MakeParser": "model_files",
+    "TaskPlantModel": "part_plant",
+    "spindle_plant_model": "part_plant",
+    "task_plant_model": "part_plant",
 }
 
 
@@ -72,6 +84,7 @@ __all__ = [
     "AddSpindleVisualization",
     "AddSupportForceSplit",
     "ConfigureParser",
+    "MakeFreePartPlant",
     "MakeFreeSpindlePlant",
     "MakeParser",
     "MakeScorbotSpindlePlant",
@@ -80,9 +93,12 @@ __all__ = [
     "PlantScenario",
     "ScorbotReachError",
     "TaskDimensions",
+    "TaskPlantModel",
     "hold_desired_state",
     "initial_task_pose",
     "load_plant_scenario",
     "scorbot_fk",
     "solve_spindle_ik",
+    "spindle_plant_model",
+    "task_plant_model",
 ]

@@ -1,9 +1,11 @@
-"""Plant builders of the spindle task.
+"""Plant builders of the spindle task, and the free-part plant of any task.
 
 ``MakeScorbotSpindlePlant``: the Scorbot ER-VII holds the spindle (weld or bushing grasp) above
-the two supports. ``MakeFreeSpindlePlant``: the spindle moves in the task plane on x, y, θ
-joints driven by a hand (PD), for demonstrations by hand. ``MakeSpindlePlantDiagram`` wraps
-either one with the sensors into a diagram whose ports are named ``"<block>.<signal>"``.
+the two supports. ``MakeFreePartPlant``: a task's part moves in the task plane on x, y, θ
+joints driven by a hand (PD), for demonstrations by hand, above the task's fixtures
+(:class:`~hds_pbd.plant.part_plant.TaskPlantModel`); ``MakeFreeSpindlePlant`` is the
+spindle's. ``MakeSpindlePlantDiagram`` wraps either spindle plant with the sensors into a
+diagram whose ports are named ``"<block>.<signal>"``.
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ from pydrake.geometry import (
     Role,
     SceneGraph,
 )
-from pydrake.math import RigidTransform
+from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.meshcat import ContactVisualizer, ContactVisualizerParams
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant
 from pydrake.multibody.tree import (
@@ -43,6 +45,7 @@ from hds_pbd.plant.kinematics import (
     world_from_base,
 )
 from hds_pbd.plant.model_files import MODEL_GENERATORS, MODEL_URLS, MakeParser, scorbot_sdf
+from hds_pbd.plant.part_plant import TaskPlantModel, spindle_plant_model
 from hds_pbd.plant.sensors import SpindlePoseSensor, SupportForceSensor
 
 __all__ = [
@@ -52,6 +55,7 @@ __all__ = [
     "AddSpindleSensors",
     "AddSpindleVisualization",
     "AddSupportForceSplit",
+    "MakeFreePartPlant",
     "MakeFreeSpindlePlant",
     "MakeScorbotSpindlePlant",
     "MakeSpindlePlant",
@@ -79,13 +83,26 @@ def _add_model(parser, key: str, dims: TaskDimensions) -> list:
     return parser.AddModelsFromString(MODEL_GENERATORS[key](dims), "sdf")
 
 
-def _add_spindle_and_supports(plant: MultibodyPlant, dims: TaskDimensions) -> None:
+def _add_task_models(plant: MultibodyPlant, model: TaskPlantModel) -> None:
+    """Parse the part and fixtures of ``model`` into ``plant``; add the element's spring."""
     parser = MakeParser(plant)
-    _add_model(parser, "spindle", dims)
-    _add_model(parser, "supports", dims)
-    sp = dims.spindle
-    slider = plant.GetJointByName("spindle_cap_slider")
-    plant.AddForceElement(PrismaticSpring(slider, -sp.spring_preload, sp.spring_stiffness))
+    for kind, value in model.sources:
+        if kind == "url":
+            parser.AddModels(url=value)
+        elif kind == "file":
+            parser.AddModels(value)
+        elif kind == "sdf":
+            parser.AddModelsFromString(value, "sdf")
+        else:
+            raise ValueError(f"a model source is 'url', 'file' or 'sdf', got {kind!r}")
+    if model.slider is not None and model.spring is not None:
+        stiffness, preload = model.spring
+        slider = plant.GetJointByName(model.slider)
+        plant.AddForceElement(PrismaticSpring(slider, -preload, stiffness))
+
+
+def _add_spindle_and_supports(plant: MultibodyPlant, dims: TaskDimensions) -> None:
+    _add_task_models(plant, spindle_plant_model(dims))
 
 
 def _add_drive_trains(
@@ -272,6 +289,81 @@ def MakeScorbotSpindlePlant(
     return plant, scene_graph
 
 
+def MakeFreePartPlant(
+    scenario: PlantScenario,
+    builder: DiagramBuilder,
+    model: TaskPlantModel,
+    initial_pose: np.ndarray | None = None,
+) -> tuple[MultibodyPlant, SceneGraph]:
+    """Add a task's part, free in the task plane, and its fixtures, to ``builder``.
+
+    The part frame rides on a chain world → ``hand_x`` (prismatic x) → ``hand_y``
+    (prismatic y) → ``hand_theta`` (revolute z) → weld, from the frame ``task_plane`` (the
+    task frame at the task-plane height); the joint positions are the pose (x, y, θ) in the
+    task frame and the element's slider, where the part has one, gives δ. The three joints
+    are actuated (model instance ``hand``) with SAP's implicit PD toward the hand's desired
+    state; leave that input unconnected to release the part (PD disarmed, actuation input
+    applies).
+
+    Parameters
+    ----------
+    scenario : PlantScenario
+        ``kind`` must be ``"free_spindle"`` (the free-part plant; the hand's gains).
+    builder : DiagramBuilder
+        Receives the plant (named ``"plant"``) and the scene graph.
+    model : TaskPlantModel
+        The task's models and names.
+    initial_pose : numpy.ndarray, shape (4,), optional
+        (x m, y m, θ rad, δ m) at t = 0; default ``scenario.initial_pose``, else the
+        model's start pose.
+
+    Returns
+    -------
+    tuple of (MultibodyPlant, SceneGraph)
+        Finalized plant and its scene graph.
+    """
+    _check_kind(scenario, "free_spindle")
+    plant, scene_graph = AddMultibodyPlant(scenario.plant_config, builder)
+    _add_task_models(plant, model)
+    hand = plant.AddModelInstance(HAND_INSTANCE)
+    h = scenario.hand
+    inertia = SpatialInertia.SolidSphereWithMass(h.carriage_mass, 0.01)
+    cx = plant.AddRigidBody("hand_x_carriage", hand, inertia)
+    cy = plant.AddRigidBody("hand_y_carriage", hand, inertia)
+    ct = plant.AddRigidBody("hand_theta_carriage", hand, inertia)
+    p_WT = [model.origin[0], model.origin[1], model.plane_height]
+    X_WT = (
+        RigidTransform(p_WT)
+        if model.yaw == 0.0
+        else RigidTransform(RotationMatrix.MakeZRotation(model.yaw), p_WT)
+    )
+    plane = plant.AddFrame(FixedOffsetFrame("task_plane", plant.world_frame(), X_WT))
+    part = plant.GetBodyByName(model.part_body)
+    joints = [
+        plant.AddJoint(PrismaticJoint("hand_x", plane, cx.body_frame(), [1.0, 0.0, 0.0])),
+        plant.AddJoint(PrismaticJoint("hand_y", cx.body_frame(), cy.body_frame(), [0.0, 1.0, 0.0])),
+        plant.AddJoint(RevoluteJoint("hand_theta", cy.body_frame(), ct.body_frame(), [0, 0, 1.0])),
+    ]
+    # A joint belongs to its child's model instance: end the hand's chain on its own carriage
+    # so that all three joints (and their actuators) are the hand's.
+    plant.WeldFrames(ct.body_frame(), part.body_frame())
+    for joint, kp, kd, limit in zip(joints, h.kp, h.kd, h.effort_limits, strict=True):
+        act = plant.AddJointActuator(joint.name(), joint, limit)
+        if kp > 0.0 or kd > 0.0:  # zero gains: a pure force (torque) actuator
+            act.set_controller_gains(PdControllerGains(p=kp, d=kd))
+    plant.Finalize()
+    if initial_pose is None:
+        initial_pose = scenario.initial_pose if scenario.initial_pose else model.start_pose
+    pose = np.asarray(initial_pose, dtype=float).reshape(4)
+    for joint, value in zip(joints, pose[:3], strict=True):
+        joint.set_default_positions([value])
+    if model.slider is not None:
+        plant.GetJointByName(model.slider).set_default_translation(pose[3])
+    elif pose[3] != 0.0:
+        raise ValueError(f"a rigid part has δ = 0, the initial pose says {pose[3]!r}")
+    return plant, scene_graph
+
+
 def MakeFreeSpindlePlant(
     scenario: PlantScenario,
     builder: DiagramBuilder,
@@ -279,12 +371,8 @@ def MakeFreeSpindlePlant(
 ) -> tuple[MultibodyPlant, SceneGraph]:
     """Add the spindle, free in the task plane, and the supports, to ``builder``.
 
-    The spindle frame rides on a chain world → ``hand_x`` (prismatic x) → ``hand_y``
-    (prismatic y) → ``hand_theta`` (revolute z) → weld, at the task-plane height; the joint
-    positions are the task-plane pose (x, y, θ) and the cap slider gives δ. The three joints
-    are actuated (model instance ``hand``) with SAP's implicit PD toward the hand's desired
-    state; leave that input unconnected to release the spindle (PD disarmed, actuation
-    input applies).
+    :func:`MakeFreePartPlant` of :func:`~hds_pbd.plant.part_plant.spindle_plant_model`:
+    the joints ``hand_x``, ``hand_y``, ``hand_theta`` carry the tube, the cap slider gives δ.
 
     Parameters
     ----------
@@ -299,38 +387,8 @@ def MakeFreeSpindlePlant(
         Finalized plant and its scene graph.
     """
     _check_kind(scenario, "free_spindle")
-    plant, scene_graph = AddMultibodyPlant(scenario.plant_config, builder)
-    _add_spindle_and_supports(plant, dims)
-    hand = plant.AddModelInstance(HAND_INSTANCE)
-    h = scenario.hand
-    inertia = SpatialInertia.SolidSphereWithMass(h.carriage_mass, 0.01)
-    cx = plant.AddRigidBody("hand_x_carriage", hand, inertia)
-    cy = plant.AddRigidBody("hand_y_carriage", hand, inertia)
-    ct = plant.AddRigidBody("hand_theta_carriage", hand, inertia)
-    plane = plant.AddFrame(
-        FixedOffsetFrame(
-            "task_plane", plant.world_frame(), RigidTransform([0, 0, dims.layout.spindle_height])
-        )
-    )
-    tube = plant.GetBodyByName("spindle_tube")
-    joints = [
-        plant.AddJoint(PrismaticJoint("hand_x", plane, cx.body_frame(), [1.0, 0.0, 0.0])),
-        plant.AddJoint(PrismaticJoint("hand_y", cx.body_frame(), cy.body_frame(), [0.0, 1.0, 0.0])),
-        plant.AddJoint(RevoluteJoint("hand_theta", cy.body_frame(), ct.body_frame(), [0, 0, 1.0])),
-    ]
-    # A joint belongs to its child's model instance: end the hand's chain on its own carriage
-    # so that all three joints (and their actuators) are the hand's.
-    plant.WeldFrames(ct.body_frame(), tube.body_frame())
-    for joint, kp, kd, limit in zip(joints, h.kp, h.kd, h.effort_limits, strict=True):
-        act = plant.AddJointActuator(joint.name(), joint, limit)
-        if kp > 0.0 or kd > 0.0:  # zero gains: a pure force (torque) actuator
-            act.set_controller_gains(PdControllerGains(p=kp, d=kd))
-    plant.Finalize()
-    pose = initial_task_pose(scenario, dims)
-    for joint, value in zip(joints, pose[:3], strict=True):
-        joint.set_default_positions([value])
-    plant.GetJointByName("spindle_cap_slider").set_default_translation(pose[3])
-    return plant, scene_graph
+    model = spindle_plant_model(dims)
+    return MakeFreePartPlant(scenario, builder, model, initial_task_pose(scenario, dims))
 
 
 def MakeSpindlePlant(
@@ -346,9 +404,17 @@ def MakeSpindlePlant(
 
 
 def AddSpindleSensors(
-    scenario: PlantScenario, builder: DiagramBuilder, plant: MultibodyPlant
+    scenario: PlantScenario,
+    builder: DiagramBuilder,
+    plant: MultibodyPlant,
+    model: TaskPlantModel | None = None,
 ) -> tuple[SpindlePoseSensor, SupportForceSensor]:
-    """Add and connect the spindle-pose sensor and the support load cells.
+    """Add and connect the part-pose sensor and the fixtures' load cells.
+
+    Parameters
+    ----------
+    model : TaskPlantModel, optional
+        The task whose part and load cells to sense; default the spindle's.
 
     Returns
     -------
@@ -356,6 +422,12 @@ def AddSpindleSensors(
         Named ``"spindle_pose_sensor"`` and ``"support_force_sensor"``.
     """
     s = scenario.sensors
+    names: dict = {}
+    cells: dict = {}
+    if model is not None:
+        frame = model.task_frame
+        names = dict(body=model.part_body, slider=model.slider, task_frame=frame)
+        cells = dict(fixtures=model.load_cells, task_frame=frame)
     pose = builder.AddNamedSystem(
         "spindle_pose_sensor",
         SpindlePoseSensor(
@@ -364,12 +436,13 @@ def AddSpindleSensors(
             seed=s.seed,
             period=s.period,
             noise_block=s.noise_block,
+            **names,
         ),
     )
     force = builder.AddNamedSystem(
         "support_force_sensor",
         SupportForceSensor(
-            plant, s.force_std, seed=s.seed, period=s.period, noise_block=s.noise_block
+            plant, s.force_std, seed=s.seed, period=s.period, noise_block=s.noise_block, **cells
         ),
     )
     builder.Connect(plant.get_body_poses_output_port(), pose.GetInputPort("body_poses"))
