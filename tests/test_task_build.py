@@ -32,9 +32,10 @@ def test_two_builds_with_one_seed_are_identical_and_complete(tmp_path, capsys, p
     for d in dirs:
         code, out, err = run(capsys, "task", "build", PEG, "--out", str(d), "--seeds", "2")
         assert code == 0, err
-    names = sorted(p.name for p in dirs[0].iterdir())
-    assert names == sorted([BUILD_FILE, *FILES.values()])
-    assert sorted(p.name for p in dirs[1].iterdir()) == names
+    names = sorted(str(p.relative_to(dirs[0])) for p in dirs[0].rglob("*") if p.is_file())
+    models = ["models/block_left.obj", "models/block_right.obj", "models/fixtures.sdf"]
+    assert names == sorted([BUILD_FILE, *FILES.values(), *models, "models/peg.sdf"])
+    assert sorted(str(p.relative_to(dirs[1])) for p in dirs[1].rglob("*") if p.is_file()) == names
     for name in names:
         assert (dirs[0] / name).read_bytes() == (dirs[1] / name).read_bytes(), name
     # Progress on stderr (the count as the sampling goes on), the summary on stdout.
@@ -64,10 +65,19 @@ def test_two_builds_with_one_seed_are_identical_and_complete(tmp_path, capsys, p
     found = read_task_directory(dirs[0])
     assert found.model == dirs[0] / "task_model.yaml" and found.source == meta["model"]
     assert load_task_model(found.model).goal == peg_task.goal
+    assert [str(p.relative_to(dirs[0])) for p in found.models] == meta["models"]
+    plant_model = found.plant_model()  # the plant's models, from the directory
+    assert plant_model.sources[0] == ("file", str(dirs[0] / "models" / "peg.sdf"))
+    assert (plant_model.part_body, plant_model.load_cells) == ("peg_body", ("block",))
     (dirs[1] / "task_model.yaml").write_text("version: 1\n")
     with pytest.raises(InputError, match="changed since the build") as e:
         read_task_directory(dirs[1])
     assert e.value.field == "model_sha256" and e.value.source.endswith(BUILD_FILE)
+    # A directory built before the plant's models were written reads, but makes no plant.
+    (dirs[0] / BUILD_FILE).write_text(json.dumps({k: v for k, v in meta.items() if k != "models"}))
+    with pytest.raises(InputError, match="holds no plant models") as e:
+        read_task_directory(dirs[0]).plant_model()
+    assert e.value.field == "models"
 
 
 def test_another_seed_samples_otherwise(tmp_path, capsys):

@@ -3,8 +3,9 @@
 ``hds-pbd task build MODEL.yaml --out DIR [--seed N] [--seeds N] [--neighbour-events]``
 enumerates the task's contact formations and writes into ``DIR`` the formation catalogue
 (``formations.json``), the planner's task (``task.yaml``), the contact sheet
-(``formations.png``), a copy of the model and ``build.json`` (the model's path and
-SHA-256, the seed, the counts); see :mod:`hds_pbd.contact.task_build`. The same seed gives
+(``formations.png``), a copy of the model, the plant's SDFormat models (``models/``) and
+``build.json`` (the model's path and SHA-256, the seed, the counts); see
+:mod:`hds_pbd.contact.task_build`. The same seed gives
 the same files. Progress (how the formation count grows as the sampling goes on) goes to
 stderr, the summary to stdout.
 """
@@ -49,8 +50,8 @@ def add_task_parser(subparsers: Any) -> argparse.ArgumentParser:
         "build",
         help="formations, planner task and contact sheet of a task model",
         description="Enumerate the contact formations of a task model and write the task "
-        "directory: formations.json, task.yaml, formations.png, the model's copy and "
-        "build.json. The same seed gives the same files.",
+        "directory: formations.json, task.yaml, formations.png, the model's copy, the "
+        "plant's SDF models (models/) and build.json. The same seed gives the same files.",
     )
     b.add_argument("model", metavar="MODEL.yaml", help="the task model file")
     b.add_argument(

@@ -1,4 +1,5 @@
-"""A task directory built from a task model file: formations, planner task, contact sheet.
+"""A task directory built from a task model file: formations, planner task, contact sheet,
+the plant's models.
 
 :func:`build_task` reads a task model (``docs/task_model.md``), enumerates its contact
 formations (:func:`hds_pbd.contact.formations.enumerate_formations`) and writes into one
@@ -13,13 +14,16 @@ task.yaml         the planner's task (:func:`hds_pbd.task.load_task`): the forma
                   states with their dof, start 2 (no contact), goal 1, the events
 formations.png    the contact sheet: every formation drawn at its witness
 task_model.yaml   a copy of the model file, byte for byte
+models/           the SDFormat models of the part and the fixtures, and the meshes of
+                  the pieces that are no box (:mod:`hds_pbd.plant.task_sdf`)
 build.json        what was built from what: the model file (its path and SHA-256), the
                   seed and sampling, the counts, the files
 ================  ======================================================================
 
 The build is deterministic: the same model, seed and sampling give the same bytes in every
 file. :func:`read_task_directory` finds the model of a built directory again (the copy,
-checked against the hash).
+checked against the hash), and :meth:`TaskDirectory.plant_model` the plant's models
+(:class:`~hds_pbd.plant.part_plant.TaskPlantModel`).
 """
 
 from __future__ import annotations
@@ -44,6 +48,8 @@ from hds_pbd.contact.formations import (
 from hds_pbd.contact.geometry import TaskGeometry
 from hds_pbd.contact.sheet import write_contact_sheet
 from hds_pbd.errors import InputError
+from hds_pbd.plant.part_plant import TaskPlantModel, task_plant_model
+from hds_pbd.plant.task_sdf import task_model_files
 from hds_pbd.safeio import (
     atomic_path,
     atomic_write,
@@ -53,7 +59,7 @@ from hds_pbd.safeio import (
     write_text_atomic,
 )
 from hds_pbd.task import task_to_dict
-from hds_pbd.task_model import AssemblyTask, parse_task_model
+from hds_pbd.task_model import AssemblyTask, load_task_model, parse_task_model
 
 __all__ = [
     "BUILD_FILE",
@@ -81,6 +87,9 @@ FILES = {
 
 DEFAULT_SEEDS = 3000
 """Seed poses per primitive of a build (``--seeds``)."""
+
+MODELS_DIR = "models"
+"""The directory of the plant's model files in a task directory."""
 
 
 @dataclass(frozen=True)
@@ -118,7 +127,8 @@ class TaskBuild:
                 f"{len(cat.formations)} formations ({dofs}), {len(cat.events)} feasible events",
                 f"goal: formation 1 ({members} member formation{'s' * (members != 1)}, "
                 f"{goal.label}: {'+'.join(goal.primitives)})",
-                f"wrote {self.directory}/ ({', '.join([BUILD_FILE, *FILES.values()])}) "
+                f"wrote {self.directory}/ "
+                f"({', '.join([BUILD_FILE, *FILES.values(), MODELS_DIR + '/'])}) "
                 f"in {self.seconds:.1f} s",
             ]
         )
@@ -172,6 +182,7 @@ def build_task(
     task = parse_task_model(read_text(source, "task model"), source)
     data = read_bounded(source, "task model")
     geometry = TaskGeometry(task)
+    models = task_model_files(task)  # refuses a model that makes no plant, before sampling
     if progress:
         progress(
             f"{task.name}: {len(geometry.primitives)} primitives, {n_seeds} seed poses each, "
@@ -203,6 +214,12 @@ def build_task(
         write_contact_sheet(catalogue, tmp, geometry)
     with atomic_write(paths["model"], mode="wb") as f:
         f.write(data)
+    (directory / MODELS_DIR).mkdir(exist_ok=True)
+    for stale in sorted((directory / MODELS_DIR).iterdir()):
+        if stale.is_file() and stale.name not in models:  # from an earlier build
+            stale.unlink()
+    for name, text in models.items():
+        write_text_atomic(directory / MODELS_DIR / name, text)
     meta = {
         "format": BUILD_FORMAT,
         "task": task.name,
@@ -215,6 +232,7 @@ def build_task(
         "events": len(catalogue.events),
         "goal_members": ["+".join(m) for m in catalogue.formations[0].members],
         "files": dict(FILES),
+        "models": [f"{MODELS_DIR}/{name}" for name in models],
         "hds_pbd": __version__,
     }
     write_text_atomic(directory / BUILD_FILE, json.dumps(meta, indent=1) + "\n")
@@ -239,6 +257,9 @@ class TaskDirectory:
         How it was sampled.
     files
         Every file by role (``formations``, ``task``, ``sheet``, ``model``), full paths.
+    models
+        The plant's model files (``models/...``), full paths; empty for a directory built
+        before they were written.
     """
 
     directory: Path
@@ -247,6 +268,24 @@ class TaskDirectory:
     seed: int
     seeds_per_primitive: int
     files: dict[str, Path]
+    models: tuple[Path, ...] = ()
+
+    def plant_model(self) -> TaskPlantModel:
+        """The plant of the task: its model files and the names in them.
+
+        Raises
+        ------
+        InputError
+            For a directory without the models (built before ``hds-pbd task build``
+            wrote them): build it again.
+        """
+        if not self.models:
+            raise InputError(
+                "holds no plant models (built by an older hds-pbd): build it again",
+                source=str(self.directory / BUILD_FILE),
+                field="models",
+            )
+        return task_plant_model(load_task_model(self.model), self.directory / MODELS_DIR)
 
 
 def read_task_directory(directory: str | Path) -> TaskDirectory:
@@ -293,6 +332,14 @@ def read_task_directory(directory: str | Path) -> TaskDirectory:
     for key in ("seed", "seeds_per_primitive"):
         if isinstance(meta.get(key), bool) or not isinstance(meta.get(key), int):
             raise fail("must be a whole number", key, meta.get(key))
+    models: list[Path] = []
+    for k, name in enumerate(meta.get("models", [])):
+        rel = Path(name) if isinstance(name, str) else None
+        if rel is None or rel.parent != Path(MODELS_DIR) or rel.name in ("", "..", "."):
+            raise fail(f"must be a file name under {MODELS_DIR}/", f"models[{k}]", name)
+        if not (directory / rel).is_file():
+            raise fail(f"missing from {directory}", f"models[{k}]", name)
+        models.append(directory / rel)
     return TaskDirectory(
         directory=directory,
         model=files["model"],
@@ -300,4 +347,5 @@ def read_task_directory(directory: str | Path) -> TaskDirectory:
         seed=meta["seed"],
         seeds_per_primitive=meta["seeds_per_primitive"],
         files=files,
+        models=tuple(models),
     )
