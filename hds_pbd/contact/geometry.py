@@ -88,7 +88,7 @@ class SupportEdge:
     label
         Its name in the task model (``"4"``): the part of a primitive's label after ``-``.
     side
-        The fixture's name (``"left"`` or ``"right"``).
+        The fixture's name (the spindle's supports: ``"left"`` or ``"right"``).
     name
         What it is (``"rebate floor"``; the task model's description).
     p0, p1
@@ -144,6 +144,9 @@ class Primitive:
     involves_head
         Whether it touches what the part's compliant element moves (a moved vertex, or an
         edge between two moved vertices), so that δ can change.
+    load_cell
+        The load cell its contact force reaches: the fixture's name when the fixture stands
+        on one, ``None`` when it does not (the contact is then sensed by pose alone).
     """
 
     label: str
@@ -152,6 +155,7 @@ class Primitive:
     edge: int
     side: str
     involves_head: bool = False
+    load_cell: str | None = None
 
 
 def _rot(theta: np.ndarray) -> np.ndarray:
@@ -188,6 +192,16 @@ class TaskGeometry:
     task_dof
         The part's degrees of freedom in the task plane: 4 (x, y, θ, δ) with a compliant
         element, 3 without (δ stays 0).
+    fixtures
+        The fixtures' names, in file order.
+    load_cells
+        The names of the fixtures that stand on a load cell, in file order: the order of
+        the sensed forces, ``(fx, fy)`` of each in turn, shape (2 len(load_cells),) (the
+        spindle: ``("left", "right")``, forces ``fl_x, fl_y, fr_x, fr_y``; the peg in
+        hole: ``("block",)``).
+    primitive_cells
+        Per primitive, the index of its load cell in ``load_cells``, or -1 for a fixture
+        without one, int, shape (n_primitives,).
     """
 
     def __init__(self, task: AssemblyTask | None = None, dims: TaskDimensions = DIMENSIONS) -> None:
@@ -209,6 +223,8 @@ class TaskGeometry:
         self.start_pose = task.start
         self.region = task.region
         self.task_dof = 4 if part.compliance else 3
+        self.fixtures = tuple(f.name for f in task.fixtures)
+        self.load_cells = tuple(f.name for f in task.fixtures if f.load_cell)
         n_v = len(part.vertices)
         self._local_vertices = np.array([v.xy for v in part.vertices], dtype=float)
         self._head_mask = np.array([i in moving for i in range(n_v)], dtype=float)
@@ -253,15 +269,23 @@ class TaskGeometry:
         self._piece_axes = [a / np.linalg.norm(a, axis=1, keepdims=True) for a in self._piece_axes]
         self._check_normals()
         head = set(self.head_vertices)
+        cells = set(self.load_cells)
         prims: list[Primitive] = []
         for vi, v in enumerate(self.part_vertices):
             for ei, e in enumerate(self.edges):
-                prims.append(Primitive(f"{v}-{e.label}", "VE", vi, ei, e.side, v in head))
+                cell = e.side if e.side in cells else None
+                label = f"{v}-{e.label}"
+                prims.append(Primitive(label, "VE", vi, ei, e.side, v in head, cell))
         for wi, w in enumerate(self.vertices):
             for si, name in enumerate(self.part_edges):
                 both = {self.part_vertices[si], self.part_vertices[(si + 1) % n_v]} <= head
-                prims.append(Primitive(f"{w.letter}-{name}", "EV", wi, si, w.side, both))
+                cell = w.side if w.side in cells else None
+                prims.append(Primitive(f"{w.letter}-{name}", "EV", wi, si, w.side, both, cell))
         self.primitives = tuple(prims)
+        self.primitive_cells = np.array(
+            [-1 if p.load_cell is None else self.load_cells.index(p.load_cell) for p in prims],
+            dtype=int,
+        )
         self.index = {p.label: i for i, p in enumerate(prims)}
         self._ve = np.array([p.kind == "VE" for p in prims])
         self._edge_p0 = np.array([e.p0 for e in self.edges])
@@ -272,7 +296,6 @@ class TaskGeometry:
         self._edge_inv_len2 = 1.0 / (self._edge_seg**2).sum(-1)
         self._edge_n_p0 = (self._edge_n * self._edge_p0).sum(-1)
         self._edge_seg_p0 = (self._edge_seg * self._edge_p0).sum(-1)
-        self._side_right = np.array([p.side == "right" for p in prims])
         self._head = np.array([p.involves_head for p in prims])
         # distances_stacked: VE distances and positions from one batched product (by the
         # edge normals, then by the edge directions); EV from the part's edges in order.
