@@ -75,9 +75,11 @@ class ContactMonitor(Protocol):
         t
             Time of the sample, s.
         pose
-            Sensed spindle pose (x m, y m, θ rad, δ m), shape (4,).
+            Sensed part pose (x m, y m, θ rad, δ m), shape (4,).
         forces
-            Sensed support forces (left x, left y, right x, right y), N, shape (4,).
+            Sensed load-cell forces, ``(fx, fy)`` of each load cell in the task model's
+            order (:attr:`~hds_pbd.contact.geometry.TaskGeometry.load_cells`; the
+            spindle's: left x, left y, right x, right y), N, shape (2 n_cells,).
         """
         ...
 
@@ -100,7 +102,7 @@ def run_monitor(
     poses
         Shape (n, 4).
     forces
-        Shape (n, 4).
+        N, shape (n, 2 n_cells): per sample, as :meth:`ContactMonitor.step` takes them.
     start
         The formation the monitor is in before the first sample (default: its
         ``initial_state``, the task's start), as for a monitor running since before the

@@ -1,20 +1,23 @@
 """Process Monitor algorithms: which contact formation the sensed signals show.
 
 The geometric monitor follows seed 000: the sensed pose narrows the choice to the few
-formations whose primitives are all near contact, and the sensed support forces pick one: a
-formation predicts, for each support, a force inside the friction cones of its primitives
-there (and none on a support it does not touch). Each candidate's score adds its position
-misfit and the force misfit. The position misfit judges each primitive alone, in distance
-standard deviations: the formation's primitives should be in contact (or sunk in a little),
-and the nearby primitives it leaves out should be apart. The pose is low-passed first
-(``filter_tau``), which shrinks its noise by about ``sqrt(dt / 2 tau)``.
+formations whose primitives are all near contact, and the sensed load-cell forces pick one:
+a formation predicts, for each load cell (each fixture that stands on one, in the task
+model's order: :attr:`TaskGeometry.load_cells`), a force inside the friction cones of its
+primitives there (and none on a load cell it does not touch). A contact on a fixture
+without a load cell predicts no force anywhere: it is judged by the pose alone. Each
+candidate's score adds its position misfit and the force misfit. The position misfit
+judges each primitive alone, in distance standard deviations: the formation's primitives
+should be in contact (or sunk in a little), and the nearby primitives it leaves out should
+be apart. The pose is low-passed first (``filter_tau``), which shrinks its noise by about
+``sqrt(dt / 2 tau)``.
 A new formation is accepted by a cumulative-sum test: its score advantage over the current
 formation, summed over samples (each capped, negative ones too), must reach ``threshold``
 (twice that when it is not a neighbour of the current formation), so that strong evidence
 switches in a few samples, weak evidence in more, and noise does not chatter.
 
 Per sample the scores are computed for all feasible formations at once; what depends only
-on which primitives are candidates (the feasible member sets, their primitives, supports
+on which primitives are candidates (the feasible member sets, their primitives, load cells
 and Occam rows) is built the first time a set of candidates is seen and kept.
 """
 
@@ -32,7 +35,7 @@ from hds_pbd.contact.formations import (
     FormationCatalogue,
     load_spindle_catalogue,
 )
-from hds_pbd.contact.geometry import SPINDLE_EDGES, TaskGeometry
+from hds_pbd.contact.geometry import TaskGeometry, spindle_task_model
 from hds_pbd.contact.monitor_api import (
     DEFAULT_MONITOR,
     MONITOR_KINDS,
@@ -53,7 +56,7 @@ class GeometricMonitorConfig:
         A primitive is a candidate while its signed distance is within this many position
         standard deviations of contact.
     min_force, min_force_sigmas
-        Smallest support force that counts as contact on that support: the lesser of
+        Smallest load-cell force that counts as contact on that load cell: the lesser of
         ``min_force`` (N) and ``min_force_sigmas`` force standard deviations (a light
         contact is seen once it stands out of the noise).
     contact_tol
@@ -81,7 +84,7 @@ class GeometricMonitorConfig:
     evidence_cap
         Most evidence one sample can add (so that one noise spike cannot switch).
     occam
-        Score added per primitive whose cone is apart from its support's other contacts
+        Score added per primitive whose cone is apart from its load cell's other contacts
         and that the measured force does not need.
     """
 
@@ -110,18 +113,19 @@ class _MemberTables:
     maskf: np.ndarray
     """Which primitives each member set holds, 0/1, shape (members, primitives)."""
     side_has: np.ndarray
-    """Whether each member set touches each support, shape (members, 2)."""
+    """Whether each member set touches each load cell's fixture, shape (members, cells)."""
     side_angles: np.ndarray
-    """Per member set and support, its rows of ``relative``, shape (members, 2, width)."""
+    """Per member set and load cell, its rows of ``relative``, shape (members, cells,
+    width)."""
     occam_member: np.ndarray
     """Each Occam row's member set, shape (r,)."""
     occam_partners: np.ndarray
     """Each Occam row's partner rows of ``relative``, shape (r, width)."""
     relative: np.ndarray
-    """Force directions relative to their support's force, as linear maps of the sample's
-    angles, shape (rows, 7)."""
+    """Force directions relative to their load cell's force, as linear maps of the sample's
+    angles, shape (rows, angles)."""
     occam_gaps: np.ndarray
-    """Per Occam row, the angle to each partner, as linear maps, shape (width, r, 7)."""
+    """Per Occam row, the angle to each partner, as linear maps, shape (width, r, angles)."""
     occam: float
     """The config's weight of an Occam row."""
 
@@ -130,8 +134,8 @@ class _Feasible:
     """The member sets feasible for one set of candidate primitives, and their arrays.
 
     Built once per set of candidate primitives (the set changes every few samples). The
-    force test works on the angles of the used angle-table rows relative to each
-    support's force, and on their negatives: the minimum of both over a group of rows
+    force test works on the angles of the used angle-table rows relative to each load
+    cell's force, and on their negatives: the minimum of both over a group of rows
     gives the group's ``lo`` and ``-hi`` at once.
 
     Attributes
@@ -149,25 +153,27 @@ class _Feasible:
         Which of them each member set includes, and which it leaves out, shape (m, n),
         0/1.
     has, lacks
-        Whether each member set touches each support, and whether not, shape (m, 2).
+        Whether each member set touches each load cell's fixture, and whether not, shape
+        (m, cells).
     angles
-        Rows of the used force directions relative to their support's force, plus π, as
-        a linear map of the sample's angles ``(1, normals ab..da, force left, right)``,
-        shape (u, 7); ``None`` when no member set has a primitive (then ``groups`` and
-        the Occam rows are ``None`` too).
+        Rows of the used force directions relative to their load cell's force, plus π, as
+        a linear map of the sample's angles ``(1, the part edges' normals, each load
+        cell's force)``, shape (u, angles); ``None`` when no member set has a primitive on
+        a load cell's fixture (then ``groups`` and the Occam rows are ``None`` too).
     groups
-        Per member set and support, then per Occam row (the other primitives on its
-        support): its relative angles and their negatives, as indices into the flattened
-        (2, u) signed angles, padded by repeating one, shape (width, 2, 2 m + r).
+        Per member set and load cell, then per Occam row (the other primitives on its
+        load cell): its relative angles and their negatives, as indices into the
+        flattened (2, u) signed angles, padded by repeating one, shape
+        (width, 2, cells m + r).
     gaps
-        Per Occam row (a primitive on a support with two or more): the angle between its
+        Per Occam row (a primitive on a load cell with two or more): the angle between its
         force direction and each partner's, plus π, as a linear map of the sample's
-        angles, shape (width r, 7) (partner-major, padded by repeating one).
+        angles, shape (width r, angles) (partner-major, padded by repeating one).
     occam_owner
         Occam rows per member set, shape (m, r), 0/1 times the config's ``occam``;
         ``None`` when there are none.
     m2
-        ``2 m``: the groups of the member sets (before the Occam rows').
+        ``cells m``: the groups of the member sets (before the Occam rows').
     no_position
         With no candidates, the position misfit of each member set (zeros, shape (m,));
         otherwise ``None``.
@@ -175,8 +181,8 @@ class _Feasible:
         Indices that repeat the u used rows twice, and 1.0 then -1.0 for each, shape (2 u,)
         (the signed angles of ``groups``, flattened).
     per_side
-        Per member set and support, the index of each of the three per-support force
-        terms in their (3, 2) array, shape (3, m, 2).
+        Per member set and load cell, the index of each of the three per-cell force
+        terms in their (3, cells) array, shape (3, m, cells).
     """
 
     __slots__ = (
@@ -210,7 +216,8 @@ class _Feasible:
             where.setdefault(fid, []).append(pos)
         self.at = {fid: (p[0] if len(p) == 1 else np.array(p)) for fid, p in where.items()}
         near = self.near = np.flatnonzero(candidate)
-        self.m2 = 2 * len(members)
+        n_cells = tables.side_has.shape[1]
+        self.m2 = n_cells * len(members)
         self.no_position = None if len(near) else np.zeros(len(members))
         self.mask = np.ascontiguousarray(tables.maskf.take(members, 0).take(near, 1))
         self.left_out = 1.0 - self.mask
@@ -242,7 +249,8 @@ class _Feasible:
         self.angles = tables.relative[used]
         self.twice = np.concatenate([np.arange(len(used))] * 2)
         self.signs = np.repeat([1.0, -1.0], len(used))
-        self.per_side = np.broadcast_to(np.arange(6).reshape(3, 1, 2), (3, len(members), 2)).copy()
+        per = np.arange(3 * n_cells).reshape(3, 1, n_cells)
+        self.per_side = np.broadcast_to(per, (3, len(members), n_cells)).copy()
         local = place[flat].T  # (width, groups)
         self.groups = np.ascontiguousarray(np.stack([local, local + len(used)], 1))
         if len(rows):
@@ -254,16 +262,28 @@ class _Feasible:
 class GeometricMonitor:
     """The geometric Process Monitor (a :class:`~hds_pbd.contact.monitor_api.ContactMonitor`).
 
+    Works on any task: built from its geometry and its formation catalogue (for a built
+    task directory, :func:`hds_pbd.contact.task_contact.load_task_contact`), it reads the
+    sensed pose and the forces of the geometry's load cells
+    (:attr:`~hds_pbd.contact.geometry.TaskGeometry.load_cells`, in that order).
+
     Parameters
     ----------
     catalogue
-        The task's contact formations (default: the shipped spindle catalogue).
+        The task's contact formations (default: the shipped spindle catalogue, for the
+        spindle's geometry only).
     noise
         Expected sensor noise.
     config
         Tuning.
     geometry
-        The task geometry.
+        The task geometry (default: the spindle's).
+
+    Raises
+    ------
+    InputError
+        When another task's geometry comes without its catalogue, or a catalogue names a
+        primitive the geometry does not have (a catalogue of another task).
     """
 
     name = "geometric"
@@ -279,11 +299,18 @@ class GeometricMonitor:
         config: GeometricMonitorConfig | None = None,
         geometry: TaskGeometry | None = None,
     ) -> None:
+        self.geometry = geometry or TaskGeometry()
+        g = self.geometry
+        if catalogue is None and g.task.name != spindle_task_model().name:
+            raise InputError(
+                "the geometric monitor of a task other than the bundled spindle needs its "
+                "formation catalogue (catalogue=, e.g. from a task directory's formations.json)",
+                field="catalogue",
+                value=g.task.name,
+            )
         self.catalogue = catalogue or load_spindle_catalogue()
         self.noise = noise or NoiseModel()
         self.config = config or GeometricMonitorConfig()
-        self.geometry = geometry or TaskGeometry()
-        g = self.geometry
         sx, sy, sth, sde = self.noise.pose_std
         lever = g.half_length
         # One distance sigma for every primitive: position, lever arm of θ, compression.
@@ -293,6 +320,14 @@ class GeometricMonitor:
         ids, members = [], []
         for f in self.catalogue.formations:
             for m in f.members or (f.primitives,):
+                unknown = [label for label in m if label not in g.index]
+                if unknown:
+                    raise InputError(
+                        f"formation {f.id} ({f.label}): primitive {unknown[0]!r} is not one "
+                        f"of the {g.task.name} task's (a catalogue of another task?)",
+                        field="catalogue",
+                        value="+".join(m),
+                    )
                 ids.append(f.id)
                 members.append([g.index[label] for label in m])
         self._ids = ids
@@ -301,14 +336,19 @@ class GeometricMonitor:
         for k, rows in enumerate(members):
             mask[k, rows] = True
         self._maskf = mask.astype(float)
-        right = [p.side == "right" for p in g.primitives]
+        # Each primitive's load cell (-1: a fixture without one, sensed by pose alone).
+        cell = g.primitive_cells.tolist()
+        n_cells = len(g.load_cells)
+        n_part_edges = len(g.part_edges)
+        self._n_cells = n_cells
+        self._n_forces = 2 * n_cells
         self._neighbours = {f.id: set() for f in self.catalogue.formations}
         for a, b in self.catalogue.events:
             self._neighbours[a].add(b)
         self._half_cone = math.atan(g.friction)
-        # The direction of the force a contact puts on its support, as a row of an angle
-        # table: a VE contact's is fixed (into the support edge), rows 0..n_prim-1; an EV
-        # contact's follows the spindle edge's outward normal, row n_prim + edge, set per
+        # The direction of the force a contact puts on its fixture, as a row of an angle
+        # table: a VE contact's is fixed (into the fixture edge), rows 0..n_prim-1; an EV
+        # contact's follows the part edge's outward normal, row n_prim + edge, set per
         # sample.
         self._phi_ve = np.array(
             [
@@ -318,19 +358,19 @@ class GeometricMonitor:
                 for p in g.primitives
             ]
         )
-        n_rows = n_prim + len(SPINDLE_EDGES)
+        n_rows = n_prim + n_part_edges
         row = [i if p.kind == "VE" else n_prim + p.edge for i, p in enumerate(g.primitives)]
         width = max(1, max(len(r) for r in members))
-        # Per member set and support: its primitives' rows as indices into the flattened
-        # (2 supports, n_rows) relative angles, padded by repeating the first (a repeat
-        # changes no minimum or maximum); per primitive on a support with two or more
+        # Per member set and load cell: its primitives' rows as indices into the flattened
+        # (n_cells, n_rows) relative angles, padded by repeating the first (a repeat
+        # changes no minimum or maximum); per primitive on a load cell with two or more
         # (Occam), its index and its partners'.
-        self._side_angles = np.zeros((len(members), 2, width), dtype=int)
-        self._side_has = np.zeros((len(members), 2), dtype=bool)
+        self._side_angles = np.zeros((len(members), n_cells, width), dtype=int)
+        self._side_has = np.zeros((len(members), n_cells), dtype=bool)
         occam_member, occam_angle, occam_partners = [], [], []
         for k, rows in enumerate(members):
-            for side in (0, 1):
-                sel = [side * n_rows + row[r] for r in rows if right[r] == bool(side)]
+            for side in range(n_cells):
+                sel = [side * n_rows + row[r] for r in rows if cell[r] == side]
                 if not sel:
                     continue
                 self._side_has[k, side] = True
@@ -343,15 +383,15 @@ class GeometricMonitor:
         self._occam_member = np.array(occam_member, dtype=int)
         self._occam_angle = np.array(occam_angle, dtype=int)
         self._occam_partners = np.array(occam_partners, dtype=int).reshape(-1, width)
-        # Each (support, row) pair's force direction relative to the support's force,
-        # plus π, as a linear map of (1, normal angles ab..da, force angles left, right).
-        self._relative = np.zeros((2 * n_rows, 7))
-        for side in (0, 1):
+        # Each (load cell, row) pair's force direction relative to the cell's force, plus
+        # π, as a linear map of (1, the part edges' normal angles, each cell's force angle).
+        self._relative = np.zeros((n_cells * n_rows, 1 + n_part_edges + n_cells))
+        for side in range(n_cells):
             at = side * n_rows
             self._relative[at : at + n_prim, 0] = self._phi_ve + np.pi
             self._relative[at + n_prim : at + n_rows, 0] = np.pi
-            self._relative[at + n_prim : at + n_rows, 1:5] = np.eye(len(SPINDLE_EDGES))
-            self._relative[at : at + n_rows, 5 + side] = -1.0
+            self._relative[at + n_prim : at + n_rows, 1 : 1 + n_part_edges] = np.eye(n_part_edges)
+            self._relative[at : at + n_rows, 1 + n_part_edges + side] = -1.0
         # Per Occam row and partner: the angle between their force directions, plus π, as
         # a linear map of the sample's angles, shape (width, rows, 7).
         partners = self._relative[self._occam_partners.T]
@@ -360,7 +400,7 @@ class GeometricMonitor:
         # Per-sample constants as 0-d arrays (the same numbers as the Python floats, which a
         # ufunc would convert at every call).
         self._inv_var = 1.0 / self._sigma_f**2
-        self._inv_var2 = np.array([self._inv_var, self._inv_var])
+        self._inv_var2 = np.full(n_cells, self._inv_var)
         self._zero = np.array(0.0)
         self._two_pi = np.array(2 * np.pi)
         self._pi = np.array(np.pi)
@@ -463,14 +503,19 @@ class GeometricMonitor:
             pos = feasible.mask.dot(zin) + np.minimum(
                 feasible.left_out.dot(exc), self._exclusion_cap
             )
-        fx_l, fy_l, fx_r, fy_r = np.asarray(forces, dtype=float).reshape(4).tolist()
-        mag_l, mag_r = math.hypot(fx_l, fy_l), math.hypot(fx_r, fy_r)
+        # (fx, fy) of each load cell in turn.
+        f = np.asarray(forces, dtype=float).reshape(self._n_forces).tolist()
+        fx, fy = f[0::2], f[1::2]
+        mags = list(map(math.hypot, fx, fy))
         inv_var = self._inv_var
-        if feasible.angles is None:  # no member set touches: all force is misfit
-            return feasible, pos + (mag_l * mag_l + mag_r * mag_r) * inv_var
-        # Force misfit per support: inside the hull of the friction cones of the
-        # formation's primitives there and at least min_force; none on an untouched support.
-        angles = np.array([1.0, *normal_angles, math.atan2(fy_l, fx_l), math.atan2(fy_r, fx_r)])
+        if feasible.angles is None:  # no member set touches a load cell: all force is misfit
+            total = 0.0
+            for m in mags:
+                total += m * m
+            return feasible, pos + total * inv_var
+        # Force misfit per load cell: inside the hull of the friction cones of the
+        # formation's primitives there and at least min_force; none on an untouched one.
+        angles = np.array([1.0, *normal_angles, *map(math.atan2, fy, fx)])
         off = feasible.angles.dot(angles) % self._two_pi - self._pi  # wrapped to [-π, π)
         # Per group, max(lo - h, -(hi + h)) (= max(lo, -hi) - h): how far the force is
         # outside the cones' hull.
@@ -479,12 +524,11 @@ class GeometricMonitor:
         outside = np.maximum(lo_signed[0], lo_signed[1]) - self._half_cone_0d
         m2 = feasible.m2
         least = self._min_force
-        short_l, short_r = max(least - mag_l, 0.0), max(least - mag_r, 0.0)
-        per = np.array(
-            [[mag_l, mag_r], [short_l * short_l, short_r * short_r], [mag_l**2, mag_r**2]]
-        )
-        excess = np.minimum(np.maximum(outside[:m2].reshape(-1, 2), self._zero), self._half_pi)
-        mag, short2, mag2 = per.take(feasible.per_side)  # each row of per, (m, 2)
+        shorts = [max(least - m, 0.0) for m in mags]
+        per = np.array([mags, [s * s for s in shorts], [m**2 for m in mags]])
+        excess = outside[:m2].reshape(-1, self._n_cells)
+        excess = np.minimum(np.maximum(excess, self._zero), self._half_pi)
+        mag, short2, mag2 = per.take(feasible.per_side)  # each row of per, (m, cells)
         dist = mag * np.sin(excess)
         dist *= dist
         dist += short2
@@ -492,7 +536,7 @@ class GeometricMonitor:
         score = pos + dist.dot(self._inv_var2)
         if feasible.gaps is None:
             return feasible, score
-        # Occam: a primitive whose friction cone is apart from the others' on its support,
+        # Occam: a primitive whose friction cone is apart from the others' on its load cell,
         # and without which the force is still explained, carries no load: not a contact.
         gap = np.abs(feasible.gaps.dot(angles) % self._two_pi - self._pi)
         apart = gap.reshape(-1, len(outside) - m2).min(0) > self._two_half_cones
@@ -625,7 +669,10 @@ def make_monitor(
         ``{"pose_std": [x, y, theta, delta], "force_std": f}``; defaults to the task's
         sensor noise (0.5 mm, 0.5°, 0.2 mm, 0.2 N).
     options
-        Passed to the monitor's constructor.
+        Passed to the monitor's constructor: for the geometric monitor of a task other than
+        the spindle, its ``geometry`` and ``catalogue``
+        (:func:`hds_pbd.contact.task_contact.load_task_contact`); the learned monitor is
+        the spindle's only.
     """
     model = NoiseModel.from_dict(noise)
     if kind == "geometric":
