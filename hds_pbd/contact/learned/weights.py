@@ -16,7 +16,7 @@ from hds_pbd.contact.formations import (
     load_spindle_catalogue,
     spindle_data_dir,
 )
-from hds_pbd.contact.geometry import TaskGeometry
+from hds_pbd.contact.geometry import TaskGeometry, spindle_task_model
 from hds_pbd.contact.learned.features import FeatureMap
 from hds_pbd.contact.learned.mlp import MLP
 from hds_pbd.contact.learned.monitor import FORMAT_VERSION, LearnedMonitor, LearnedMonitorConfig
@@ -156,7 +156,9 @@ def load_learned_monitor(
         The task's formations (default: the shipped spindle catalogue); every output id
         of the net must be one of its formations.
     geometry
-        The task geometry.
+        The task geometry: the spindle's (the default). The net and its features are the
+        spindle task's; another task's geometry is refused (its geometric monitor reads
+        any task).
     confirm
         Overrides the saved hysteresis length.
     margin
@@ -171,14 +173,22 @@ def load_learned_monitor(
     ------
     InputError
         Naming the file when it is missing, corrupt, or does not fit the catalogue or the
-        feature map.
+        feature map; for a geometry of a task other than the spindle.
     """
     p = Path(path) if path is not None else default_weights_path()
+    g = geometry or TaskGeometry()
+    if g.task.name != spindle_task_model().name:
+        raise InputError(
+            f"the learned monitor is trained on the spindle task only, not {g.task.name!r}: "
+            "use the geometric monitor (--monitor geometric) for another task",
+            source=str(p),
+            field="geometry",
+            value=g.task.name,
+        )
     if noise is not None and not isinstance(noise, NoiseModel):
         noise = NoiseModel.from_dict(noise)
     net, saved = _read_weights(p)
     cat = catalogue or load_spindle_catalogue()
-    g = geometry or TaskGeometry()
     known = {f.id for f in cat.formations}
     missing = [i for i in saved.ids if i not in known]
     if missing:
