@@ -524,8 +524,14 @@ class GeometricMonitor:
         outside = np.maximum(lo_signed[0], lo_signed[1]) - self._half_cone_0d
         m2 = feasible.m2
         least = self._min_force
-        shorts = [max(least - m, 0.0) for m in mags]
-        per = np.array([mags, [s * s for s in shorts], [m**2 for m in mags]])
+        short2, mag2 = [], []
+        for m in mags:
+            short = least - m
+            if short < 0.0:  # as max(short, 0.0), NaN kept
+                short = 0.0
+            short2.append(short * short)
+            mag2.append(m**2)
+        per = np.array([mags, short2, mag2])
         excess = outside[:m2].reshape(-1, self._n_cells)
         excess = np.minimum(np.maximum(excess, self._zero), self._half_pi)
         mag, short2, mag2 = per.take(feasible.per_side)  # each row of per, (m, cells)
