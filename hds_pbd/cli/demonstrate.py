@@ -46,14 +46,15 @@ def add_demonstrate_parser(subparsers: Any) -> argparse.ArgumentParser:
     what.add_argument(
         "--strategy",
         metavar="head=NAME,body=NAME",
-        help="e.g. head=guided,body=push-forward (its sketch is shipped)",
+        help="e.g. head=guided,body=push-forward, its sketch shipped (default: none; this "
+        "or --waypoints)",
     )
     what.add_argument(
         "--waypoints",
         metavar="W.yaml",
         help="a sketch of the strategy: the part poses and pushes the hand moves through "
         "(format: hds_pbd.demonstration.waypoints; the shipped ones are under "
-        "models/spindle/demonstrations/)",
+        "models/spindle/demonstrations/; default: none; this or --strategy)",
     )
     parser.add_argument("--seed", default="0", metavar="N", help="style and noise seed")
     parser.add_argument("--out", required=True, metavar="REC.csv", help="the recording")
