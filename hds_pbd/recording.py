@@ -1,4 +1,4 @@
-"""Recorded time series of the spindle task: what the Process Monitor reads offline.
+"""Recorded time series of a task: what the Process Monitor reads offline.
 
 A recording is a CSV file with one row per sensor sample and the columns
 
@@ -16,10 +16,14 @@ fr_y      N     right support force, y
 truth     --    optional: the contact formation in force (a state id), text
 ========  ====  =============================================================
 
-in any order; any other column is kept, as text. An optional first line ``# {...}`` holds a
-JSON object, the header (for instance ``{"units": {"t": "s", "x": "m"}, "task": "spindle",
-"seed": 3}``); a ``units`` entry that disagrees with the table above is refused, so that a
-file in millimetres is never read as metres.
+in any order; any other column is kept, as text. A task whose load cells are not the
+spindle's ``left`` and ``right`` names them in the header, ``"load_cells": ["block"]``
+(in the task model's order; ``"task"`` names the task), and has two force columns per load
+cell instead of the four above, ``f_<cell>_x`` and ``f_<cell>_y`` (N, in the task frame's
+axes): :attr:`Recording.forces` then has shape (n, 2 n_cells). An optional first line
+``# {...}`` holds a JSON object, the header (for instance ``{"units": {"t": "s", "x":
+"m"}, "task": "spindle", "seed": 3}``); a ``units`` entry that disagrees with the table
+above is refused, so that a file in millimetres is never read as metres.
 
 Where pyarrow is installed, a recording can also be a Parquet file (a path ending in
 ``.parquet``): the same columns (the required ones float64, the others text) and the
@@ -49,7 +53,14 @@ POSE_COLUMNS = ("x", "y", "theta", "delta")
 """Columns of the sensed spindle pose, in the order of :attr:`Recording.poses`."""
 
 FORCE_COLUMNS = ("fl_x", "fl_y", "fr_x", "fr_y")
-"""Columns of the sensed support forces, in the order of :attr:`Recording.forces`."""
+"""Columns of the sensed support forces of the spindle's load cells, in the order of
+:attr:`Recording.forces` (another task's: :func:`force_columns`)."""
+
+SPINDLE_LOAD_CELLS = ("left", "right")
+"""The load cells whose forces are :data:`FORCE_COLUMNS` (a header without ``load_cells``)."""
+
+LOAD_CELLS_KEY = "load_cells"
+"""The header key naming a recording's load cells, in the order of its force columns."""
 
 TIME_COLUMN = "t"
 TRUTH_COLUMN = "truth"
@@ -71,6 +82,32 @@ UNITS: Mapping[str, str] = {
 
 HEADER_PREFIX = "# "
 
+
+def force_columns(load_cells: Sequence[str] | None = None) -> tuple[str, ...]:
+    """The force columns of a recording of these load cells, in :attr:`Recording.forces`
+    order: :data:`FORCE_COLUMNS` for the spindle's (``None`` or ``("left", "right")``),
+    else ``f_<cell>_x, f_<cell>_y`` per load cell (``("block",)``: ``f_block_x, f_block_y``).
+    """
+    if load_cells is None or tuple(load_cells) == SPINDLE_LOAD_CELLS:
+        return FORCE_COLUMNS
+    return tuple(f"f_{c}_{axis}" for c in load_cells for axis in ("x", "y"))
+
+
+def header_load_cells(header: Mapping[str, Any]) -> tuple[str, ...]:
+    """A header's load cells (:data:`LOAD_CELLS_KEY`; the spindle's without the key)."""
+    cells = header.get(LOAD_CELLS_KEY)
+    return SPINDLE_LOAD_CELLS if cells is None else tuple(cells)
+
+
+def _numeric_columns(header: Mapping[str, Any]) -> tuple[str, ...]:
+    return (TIME_COLUMN, *POSE_COLUMNS, *force_columns(header_load_cells(header)))
+
+
+def _quantity(column: str) -> str:
+    # The per-load-cell force columns are forces like the spindle's.
+    return COLUMN_QUANTITIES.get(column, "force")
+
+
 PARQUET_HEADER_KEY = b"hds_pbd.header"
 """The Parquet schema-metadata key that holds a recording's JSON header."""
 
@@ -89,7 +126,8 @@ class Recording:
     poses
         Sensed spindle pose (x m, y m, theta rad, delta m); shape (n, 4).
     forces
-        Sensed support forces (left x, left y, right x, right y), N; shape (n, 4).
+        Sensed load-cell forces, N; shape (n, 2 n_cells): ``(fx, fy)`` of each of
+        :attr:`load_cells` in turn (the spindle's left x, left y, right x, right y).
     truth
         The formation in force at each sample (state ids), length n; ``None`` without a
         ``truth`` column.
@@ -129,9 +167,20 @@ class Recording:
         return int(self.times.shape[0])
 
     @property
+    def load_cells(self) -> tuple[str, ...]:
+        """The load cells of :attr:`forces`, in order (the header's ``load_cells``, else
+        the spindle's ``("left", "right")``)."""
+        return header_load_cells(self.header)
+
+    @property
+    def force_columns(self) -> tuple[str, ...]:
+        """The columns of :attr:`forces` (:func:`force_columns` of :attr:`load_cells`)."""
+        return force_columns(self.load_cells)
+
+    @property
     def extra_columns(self) -> list[str]:
         """Columns beyond the required ones and ``truth``, in file order."""
-        known = {*NUMERIC_COLUMNS, TRUTH_COLUMN}
+        known = {*_numeric_columns(self.header), TRUTH_COLUMN}
         return [c for c in self.frame.columns if c not in known]
 
 
@@ -153,12 +202,14 @@ def make_recording(
     poses
         Shape (n, 4): x m, y m, theta rad, delta m; finite.
     forces
-        Shape (n, 4): left x, left y, right x, right y, N; finite.
+        Shape (n, 2 n_cells): ``(fx, fy)`` of each load cell, N, finite (the spindle's
+        left x, left y, right x, right y).
     truth
         Optional formation at each sample, length n (normalised with ``state_id``).
     header
         Optional JSON-serialisable header; its ``units``, if any, must agree with
-        :data:`UNITS`.
+        :data:`UNITS`; its ``load_cells``, if any, name the load cells (default the
+        spindle's two).
     extras
         Optional further columns, each of length n; kept as text.
     source
@@ -176,9 +227,18 @@ def make_recording(
     f = np.array(forces, dtype=float)
     if n < 2:
         raise ValueError(f"a recording needs at least 2 samples, got {n}")
-    for name, arr in (("poses", p), ("forces", f)):
-        if arr.shape != (n, 4):
-            raise ValueError(f"{name} must have shape ({n}, 4), got {arr.shape}")
+    head = dict(header or {})
+    try:
+        _check_header(head, source=source)
+        json.dumps(head)
+    except InputError as e:
+        raise ValueError(str(e)) from None
+    except (TypeError, ValueError) as e:
+        raise ValueError(f"header must be JSON-serialisable: {e}") from None
+    fcols = force_columns(header_load_cells(head))
+    for name, arr, width in (("poses", p, 4), ("forces", f, len(fcols))):
+        if arr.shape != (n, width):
+            raise ValueError(f"{name} must have shape ({n}, {width}), got {arr.shape}")
     for name, arr in (("times", t), ("poses", p), ("forces", f)):
         if not np.all(np.isfinite(arr)):
             raise ValueError(f"{name} must be finite")
@@ -190,7 +250,7 @@ def make_recording(
         )
     data: dict[str, Any] = {TIME_COLUMN: t}
     data.update({c: p[:, i] for i, c in enumerate(POSE_COLUMNS)})
-    data.update({c: f[:, i] for i, c in enumerate(FORCE_COLUMNS)})
+    data.update({c: f[:, i] for i, c in enumerate(fcols)})
     labels = None
     if truth is not None:
         labels = [state_id(v) for v in truth]
@@ -204,14 +264,6 @@ def make_recording(
         if len(column) != n:
             raise ValueError(f"extra column {name!r} must have {n} values, got {len(column)}")
         data[name] = pd.Series(column, dtype=object)
-    head = dict(header or {})
-    try:
-        _check_header(head, source=source)
-        json.dumps(head)
-    except InputError as e:
-        raise ValueError(str(e)) from None
-    except (TypeError, ValueError) as e:
-        raise ValueError(f"header must be JSON-serialisable: {e}") from None
     return _build(pd.DataFrame(data), labels, head, source)
 
 
@@ -226,7 +278,7 @@ def _build(
     return Recording(
         times=frozen(frame[TIME_COLUMN].to_numpy()),
         poses=frozen(frame[list(POSE_COLUMNS)].to_numpy()),
-        forces=frozen(frame[list(FORCE_COLUMNS)].to_numpy()),
+        forces=frozen(frame[list(force_columns(header_load_cells(header)))].to_numpy()),
         truth=truth,
         header=header,
         source=source,
@@ -244,6 +296,8 @@ def _check_header(header: Any, *, source: str | None, line: int | None = None) -
         )
     if "noise" in header:
         check_noise(header["noise"], source=source, line=line, field="header.noise")
+    _check_load_cells(header.get(LOAD_CELLS_KEY, SPINDLE_LOAD_CELLS), source=source, line=line)
+    fcols = set(force_columns(header_load_cells(header)))
     units = header.get("units")
     if units is None:
         return
@@ -252,7 +306,7 @@ def _check_header(header: Any, *, source: str | None, line: int | None = None) -
             "must be an object {column: unit}", source=source, line=line, field="units"
         )
     for column, unit in units.items():
-        expected = UNITS.get(column)
+        expected = UNITS.get(column) if column not in fcols else "N"
         if expected is not None and unit != expected:
             raise InputError(
                 f"unit disagrees with the recording format ({column} is in {expected})",
@@ -261,6 +315,23 @@ def _check_header(header: Any, *, source: str | None, line: int | None = None) -
                 field=f"units.{column}",
                 value=unit,
             )
+
+
+def _check_load_cells(cells: Any, *, source: str | None, line: int | None) -> None:
+    ok = (
+        isinstance(cells, list | tuple)
+        and len(cells) > 0
+        and all(isinstance(c, str) and c.isidentifier() and c.isascii() for c in cells)
+        and len(set(cells)) == len(cells)
+    )
+    if not ok:
+        raise InputError(
+            "must be a non-empty list of distinct load-cell names (letters, digits, _)",
+            source=source,
+            line=line,
+            field=f"header.{LOAD_CELLS_KEY}",
+            value=cells,
+        )
 
 
 def load_recording(path: str | Path) -> Recording:
@@ -314,7 +385,8 @@ def parse_recording(text: str, source: str = "<recording>") -> Recording:
             break
     if columns is None:
         raise InputError("recording has a header line but no columns", source=source)
-    _check_columns(columns, source, header_line)
+    numeric = _numeric_columns(header)
+    _check_columns(columns, source, header_line, numeric)
 
     index = {name: k for k, name in enumerate(columns)}
     values: dict[str, list[Any]] = {name: [] for name in columns}
@@ -329,7 +401,7 @@ def parse_recording(text: str, source: str = "<recording>") -> Recording:
                 source=source,
                 line=line,
             )
-        for name in NUMERIC_COLUMNS:
+        for name in numeric:
             values[name].append(_number(row[index[name]], source=source, line=line, column=name))
         t = values[TIME_COLUMN][-1]
         if previous is not None and not t > previous:
@@ -347,7 +419,7 @@ def parse_recording(text: str, source: str = "<recording>") -> Recording:
                 raise InputError("empty value", source=source, line=line, field=TRUTH_COLUMN)
             values[TRUTH_COLUMN].append(state_id(label))
         for name in columns:
-            if name not in NUMERIC_COLUMNS and name != TRUTH_COLUMN:
+            if name not in numeric and name != TRUTH_COLUMN:
                 values[name].append(row[index[name]])
 
     n = len(values[TIME_COLUMN])
@@ -361,7 +433,7 @@ def parse_recording(text: str, source: str = "<recording>") -> Recording:
         {
             name: (
                 np.array(values[name], dtype=float)
-                if name in NUMERIC_COLUMNS
+                if name in numeric
                 else pd.Series(values[name], dtype=object)
             )
             for name in columns
@@ -394,17 +466,19 @@ def _parse_header(line: str, source: str) -> dict[str, Any]:
     return header
 
 
-def _check_columns(columns: list[str], source: str, line: int | None) -> None:
+def _check_columns(
+    columns: list[str], source: str, line: int | None, numeric: Sequence[str] = NUMERIC_COLUMNS
+) -> None:
     for name in columns:
         if not name:
             raise InputError("empty column name", source=source, line=line)
         if columns.count(name) > 1:
             raise InputError("column appears twice", source=source, line=line, field=name)
-    for name in NUMERIC_COLUMNS:
+    for name in numeric:
         if name not in columns:
             raise InputError(
                 f"missing column (header is {','.join(columns)}; need "
-                f"{','.join(NUMERIC_COLUMNS)}[,{TRUTH_COLUMN}])",
+                f"{','.join(numeric)}[,{TRUTH_COLUMN}])",
                 source=source,
                 line=line,
                 field=name,
@@ -413,11 +487,11 @@ def _check_columns(columns: list[str], source: str, line: int | None) -> None:
 
 def _number(text: str, *, source: str, line: int, column: str) -> float:
     value = parse_number(text, source=source, line=line, field=column)
-    rng = RANGES[COLUMN_QUANTITIES[column]]
+    rng = RANGES[_quantity(column)]
     if not rng.lo <= value <= rng.hi:
         check_range(
             value,
-            COLUMN_QUANTITIES[column],
+            _quantity(column),
             source=source,
             line=line,
             field=column,
@@ -460,11 +534,12 @@ def _load_parquet(source: str) -> Recording:
             raise InputError(f"broken JSON header: {e}", source=source, field="header") from None
         _check_header(header, source=source)
     columns = list(table.column_names)
-    _check_columns(columns, source, line=None)
+    numeric = _numeric_columns(header)
+    _check_columns(columns, source, None, numeric)
     frame = table.to_pandas()
     data: dict[str, Any] = {}
     for name in columns:
-        if name in NUMERIC_COLUMNS:
+        if name in numeric:
             try:
                 values = frame[name].to_numpy(dtype=float)
             except (TypeError, ValueError):
@@ -482,7 +557,7 @@ def _load_parquet(source: str) -> Recording:
                     field=name,
                     value=values[row],
                 )
-            rng = RANGES[COLUMN_QUANTITIES[name]]
+            rng = RANGES[_quantity(name)]
             bad = np.flatnonzero((values < rng.lo) | (values > rng.hi))
             if bad.size:
                 row = int(bad[0])
@@ -522,9 +597,10 @@ def _load_parquet(source: str) -> Recording:
 def _save_parquet(recording: Recording, path: str | Path) -> None:
     pa = _pyarrow(str(path))
     frame = recording.frame
+    numeric = _numeric_columns(recording.header)
     arrays = [
         pa.array(frame[name].to_numpy(dtype=float), type=pa.float64())
-        if name in NUMERIC_COLUMNS
+        if name in numeric
         else pa.array([str(c) for c in frame[name]], type=pa.string())
         for name in frame.columns
     ]
@@ -565,7 +641,8 @@ def save_recording(recording: Recording, path: str | Path) -> None:
         out.write(HEADER_PREFIX + json.dumps(recording.header) + "\n")
     writer = csv.writer(out, lineterminator="\n")
     writer.writerow(list(frame.columns))
-    numeric = [name in NUMERIC_COLUMNS for name in frame.columns]
+    numeric_names = _numeric_columns(recording.header)
+    numeric = [name in numeric_names for name in frame.columns]
     columns = [frame[name].tolist() for name in frame.columns]
     for k in range(len(frame)):
         writer.writerow(
