@@ -26,6 +26,11 @@ Human-like inconsistency, seeded and reproducible (:class:`Style`): an overall s
 per demonstration, a small wiggle on free moves, hesitations (pauses) between segments, and
 an occasional back-off and retry on making first contact.
 
+Any built task (``hds-pbd task build``) is demonstrated the same way from a sketch of its
+own (:func:`demonstrate` with ``task=DIR`` and ``waypoints=``): its free part
+(:func:`~hds_pbd.demonstration.free_spindle.AddFreePart`), its start pose, its sensor
+noise, its load cells and its formation catalogue for the truth.
+
 A recording (:func:`demonstrate`) holds the sensed pose and support forces at the recording
 rate (default 200 Hz: every 5th sensor sample of the 1 kHz sensors), the true velocities
 ``vx, vy, vtheta, vdelta``, the hand's commanded wrench ``hand_fx, hand_fy, hand_tz`` (the
@@ -42,6 +47,7 @@ free-spindle diagram and the recording writer); their names stay importable from
 from __future__ import annotations
 
 import dataclasses as dc
+import hashlib
 import math
 import sys
 import time
@@ -124,13 +130,61 @@ class _Run:
 
     times: np.ndarray  # (n,)
     poses: np.ndarray  # (n, 4) sensed
-    forces: np.ndarray  # (n, 4) sensed
+    forces: np.ndarray  # (n, 2 n_cells) sensed
     true_poses: np.ndarray  # (n, 4)
-    true_forces: np.ndarray  # (n, 4)
+    true_forces: np.ndarray  # (n, 2 n_cells)
     velocities: np.ndarray  # (n, 4)
     wrench: np.ndarray  # (n, 3)
     segment: np.ndarray  # (n,)
     wall_s: float
+
+
+@dc.dataclass(frozen=True)
+class _TaskSetting:
+    """What a demonstration of a built task (``task=DIR``) is made of."""
+
+    directory: str
+    name: str
+    plant: Any  # hds_pbd.plant.part_plant.TaskPlantModel
+    contact: Any  # hds_pbd.contact.task_contact.TaskContact
+    start: tuple[float, float, float, float]
+    noise: dict[str, Any]
+    header: dict[str, Any]
+
+    @property
+    def load_cells(self) -> tuple[str, ...]:
+        return tuple(self.contact.geometry.load_cells)
+
+
+def _task_setting(directory: str | Path) -> _TaskSetting:
+    from hds_pbd.contact.task_build import read_task_directory
+    from hds_pbd.contact.task_contact import load_task_contact
+
+    found = read_task_directory(directory)
+    contact = load_task_contact(directory)
+    task = contact.geometry.task
+    sensors = task.sensors
+    if abs(sensors.period - SENSOR_PERIOD_S) > 1e-12:
+        raise InputError(
+            f"the simulated demonstrator samples its sensors every {SENSOR_PERIOD_S:g} s",
+            source=str(found.model),
+            field="sensors.period",
+            value=sensors.period,
+        )
+    start = tuple(float(v) for v in task.start)
+    return _TaskSetting(
+        directory=str(directory),
+        name=task.name,
+        plant=found.plant_model(),
+        contact=contact,
+        start=start,  # type: ignore[arg-type]
+        noise={"pose_std": [float(v) for v in sensors.pose_std], "force_std": sensors.force_std},
+        header={
+            "model_sha256": hashlib.sha256(Path(found.model).read_bytes()).hexdigest(),
+            "start_pose": list(start),
+            "goal_pose": [float(v) for v in task.goal.pose],
+        },
+    )
 
 
 def _simulate(
@@ -141,12 +195,17 @@ def _simulate(
     noise: dict[str, Any] | None,
     seed: int,
     progress: Callable[[str], None] | None = None,
+    setting: _TaskSetting | None = None,
 ) -> _Run:
     from pydrake.systems.analysis import Simulator
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.systems.primitives import LogVectorOutput
 
-    from hds_pbd.demonstration.free_spindle import AddFreeSpindle, hand_velocity_indices
+    from hds_pbd.demonstration.free_spindle import (
+        AddFreePart,
+        AddFreeSpindle,
+        hand_velocity_indices,
+    )
     from hds_pbd.plant import load_plant_scenario
     from hds_pbd.plant.dimensions import DIMENSIONS
 
@@ -157,24 +216,29 @@ def _simulate(
             scenario.sensors.pose_std = [float(v) for v in noise["pose_std"]]
         if "force_std" in noise:
             scenario.sensors.force_std = float(noise["force_std"])
-    scenario.initial_pose = list(DIMENSIONS.start_pose)
+    start = DIMENSIONS.start_pose if setting is None else setting.start
+    scenario.initial_pose = list(start)
     scenario.validate()
     period = scenario.sensors.period
 
     builder = DiagramBuilder()
-    free = AddFreeSpindle(scenario, builder)
+    if setting is None:
+        free, cells, slider = AddFreeSpindle(scenario, builder), ("left", "right"), None
+    else:
+        free = AddFreePart(scenario, builder, setting.plant)
+        cells, slider = setting.load_cells, setting.plant.slider
     plant = free.plant
     hand = builder.AddNamedSystem(
         "human_hand",
-        make_hand_system(plan, style, np.asarray(DIMENSIONS.start_pose), period=0.005),
+        make_hand_system(plan, style, np.asarray(start), period=0.005, load_cells=cells),
     )
     builder.Connect(
         free.pose_sensor.GetOutputPort("spindle_pose"), hand.GetInputPort("spindle_pose")
     )
-    builder.Connect(free.force_sensor.GetOutputPort("left_force"), hand.GetInputPort("left_force"))
-    builder.Connect(
-        free.force_sensor.GetOutputPort("right_force"), hand.GetInputPort("right_force")
-    )
+    for cell in cells:
+        builder.Connect(
+            free.force_sensor.GetOutputPort(f"{cell}_force"), hand.GetInputPort(f"{cell}_force")
+        )
     builder.Connect(
         hand.GetOutputPort("desired_state"), plant.get_desired_state_input_port(free.hand)
     )
@@ -201,13 +265,23 @@ def _simulate(
     data = {k: v.FindLog(context) for k, v in logs.items()}
     times = data["pose"].sample_times()
     state = data["state"].data().T
+    # The load cells' logs in order, between the pose's and the true pose's.
+    keys = list(data)
+    sensed = keys[1 : keys.index("true_pose")]
+    true = keys[keys.index("true_pose") + 1 : keys.index("state")]
+    if setting is None:
+        velocities = state[:, hand_velocity_indices(plant)]
+    else:
+        velocities = state[:, hand_velocity_indices(plant, slider)]
+        if slider is None:  # a rigid part: vdelta is 0
+            velocities = np.hstack([velocities, np.zeros((len(times), 1))])
     return _Run(
         times=times,
         poses=data["pose"].data().T,
-        forces=np.hstack([data["fl"].data().T, data["fr"].data().T]),
+        forces=np.hstack([data[k].data().T for k in sensed]),
         true_poses=data["true_pose"].data().T,
-        true_forces=np.hstack([data["tfl"].data().T, data["tfr"].data().T]),
-        velocities=state[:, hand_velocity_indices(plant)],
+        true_forces=np.hstack([data[k].data().T for k in true]),
+        velocities=velocities,
         wrench=data["act"].data().T,
         segment=data["segment"].data()[0],
         wall_s=wall,
@@ -227,6 +301,7 @@ def demonstrate(
     record_period: float = DEFAULT_RECORD_PERIOD,
     style: Style | None = None,
     progress: Callable[[str], None] | None = None,
+    task: str | Path | None = None,
 ) -> Recording:
     """Simulate one human demonstration and record it.
 
@@ -240,13 +315,18 @@ def demonstrate(
         Seeds the style (speed, wiggles, hesitations, retries) and the sensor noise.
     noise
         ``{"pose_std": [x m, y m, θ rad, δ m], "force_std": N}``, either key optional;
-        default: the ``free_spindle`` plant scenario's sensor noise.
+        default: the ``free_spindle`` plant scenario's sensor noise (with ``task``, the
+        task model's ``sensors``).
     record_period
         Recording period, s: a multiple of the 1 ms sensor period (default 5 ms, 200 Hz).
     waypoints
         Instead of ``strategy``: a sketch of the person's own
         (:mod:`hds_pbd.demonstration.waypoints`), a file or a :class:`Sketch`, of the spindle
-        task (the free plant is the spindle's).
+        task, or of ``task``'s.
+    task
+        A task directory (``hds-pbd task build``): its free part, start pose, sensor noise,
+        load cells and catalogue; it takes a sketch (``waypoints``), not a ``strategy``.
+        ``None``: the bundled spindle (its shipped plant files and catalogue).
     style
         Overrides the seeded style (for tests).
     progress
@@ -255,37 +335,59 @@ def demonstrate(
     Returns
     -------
     Recording
-        Columns t, x, y, theta, delta, fl_x, fl_y, fr_x, fr_y (sensed), truth, then vx, vy
+        Columns t, x, y, theta, delta, fl_x, fl_y, fr_x, fr_y (sensed; with ``task``,
+        ``f_<cell>_x, f_<cell>_y`` per load cell, see
+        :func:`hds_pbd.recording.force_columns`), truth, then vx, vy
         (m/s), vtheta (rad/s), vdelta (m/s) (true), hand_fx, hand_fy (N), hand_tz (N·m)
         (the hand's applied actuation), segment (plan segment index). The header names
         task, strategy, seed, noise, style, dimensions, periods, the plan and whether it
-        ended seated, and the wall time.
+        ended seated, and the wall time; with ``task``, the header names its load cells
+        (``load_cells``) and holds ``task_model`` (directory, start and goal poses) in place
+        of the spindle's ``dimensions``.
 
     Raises
     ------
     InputError
-        On an unknown strategy, neither or both of ``strategy`` and ``waypoints``, a sketch
-        of another task, or a bad ``noise`` or ``record_period``.
+        On an unknown strategy, neither or both of ``strategy`` and ``waypoints``, a
+        strategy with ``task``, a sketch of another task than the one demonstrated, a push
+        on a fixture without a load cell, a directory that is no built task, or a bad
+        ``noise`` or ``record_period``.
     """
     if (strategy is None) == (waypoints is None):
         raise InputError("give a strategy or a sketch (waypoints), not both", field="strategy")
+    setting = None if task is None else _task_setting(task)
+    task_name = TASK_NAME if setting is None else setting.name
     if waypoints is not None:
         sketch = waypoints if isinstance(waypoints, Sketch) else load_waypoints(waypoints)
-        if sketch.task != TASK_NAME:
+        if sketch.task != task_name:
+            where = (
+                f"the bundled {TASK_NAME} task is demonstrated (give --task DIR of the "
+                f"{sketch.task} task's build)"
+                if setting is None
+                else f"{setting.directory} is the {task_name} task's build"
+            )
             raise InputError(
-                f"the sketch is of task {sketch.task!r}: the simulated demonstrator moves "
-                f"the {TASK_NAME} task's free part only",
+                f"the sketch is of task {sketch.task!r}: {where}",
                 source=sketch.source or None,
                 field="task",
                 value=sketch.task,
             )
-        check_fixtures(sketch, _load_cells())
+        check_fixtures(sketch, _load_cells() if setting is None else setting.load_cells)
         nominal, name = list(sketch.segments), sketch.strategy
+    elif setting is not None:
+        raise InputError(
+            f"a strategy names one of the spindle's shipped sketches: demonstrate the "
+            f"{setting.name} task with a sketch of it (waypoints)",
+            field="strategy",
+            value=str(strategy),
+        )
     else:
         strat = parse_strategy(strategy) if isinstance(strategy, str) else strategy
         parse_strategy(strat.text())
         nominal, name = plan_demonstration(strat), strat.text()
     noise = _check_noise(noise)
+    if setting is not None:
+        noise = {**setting.noise, **(noise or {})}
     ratio = record_period / SENSOR_PERIOD_S
     if not (math.isfinite(ratio) and ratio >= 1 and abs(ratio - round(ratio)) < WHOLE_RATIO_TOL):
         raise InputError(
@@ -297,8 +399,10 @@ def demonstrate(
     style = style if style is not None else draw_style(seed, len(nominal))
     plan = _expand(nominal, style)
     duration = _plan_duration(plan, style.speed)
-    run = _simulate(plan, style, duration=duration, noise=noise, seed=seed, progress=progress)
-    return _to_recording(run, name, seed, noise, style, plan, step)
+    run = _simulate(
+        plan, style, duration=duration, noise=noise, seed=seed, progress=progress, setting=setting
+    )
+    return _to_recording(run, name, seed, noise, style, plan, step, setting)
 
 
 def _load_cells() -> tuple[str, ...]:
@@ -336,6 +440,7 @@ def _to_recording(
     style: Style,
     plan: Sequence[Segment],
     step: int,
+    setting: _TaskSetting | None = None,
 ) -> Recording:
     from hds_pbd.demonstration.writer import SessionSamples, session_recording
     from hds_pbd.plant import load_plant_scenario
@@ -356,7 +461,7 @@ def _to_recording(
         wrench=run.wrench[idx],
     )
     lead = {
-        "task": TASK_NAME,
+        "task": TASK_NAME if setting is None else setting.name,
         "source": "hds_pbd.demonstrator (simulated human, free_spindle plant, hydroelastic)",
         "strategy": strategy,
         "seed": int(seed),
@@ -379,6 +484,8 @@ def _to_recording(
         wall_s=run.wall_s,
         columns={"segment": [str(int(v)) for v in run.segment[idx]]},
         units={},
+        contact=None if setting is None else setting.contact,
+        task_header=None if setting is None else setting.header,
     )
 
 
@@ -403,13 +510,18 @@ def summary_text(rec: Recording, path: str | Path | None = None) -> str:
     from hds_pbd.metrics import state_path
 
     h = rec.header
+    seated = f"seated {'yes' if h.get('seated') else 'NO'}"
+    spindle = h.get("task", TASK_NAME) == TASK_NAME and "load_cells" not in h
+    if spindle:
+        head, body = truth_signature(rec)
+        seated += f"; signature head={head},body={body}"
     lines = [
-        f"strategy {h.get('strategy')}  seed {h.get('seed')}  "
+        ("" if spindle else f"task {h.get('task')}  ")
+        + f"strategy {h.get('strategy')}  seed {h.get('seed')}  "
         f"{rec.times[-1]:.2f} s simulated in {h.get('wall_s')} s wall  "
         f"{len(rec)} samples at {1.0 / h.get('record_period_s', 0.005):g} Hz",
         f"truth path {'-'.join(state_path(rec.truth or []))}",
-        f"seated {'yes' if h.get('seated') else 'NO'}; signature "
-        f"head={truth_signature(rec)[0]},body={truth_signature(rec)[1]}",
+        seated,
     ]
     if path is not None:
         lines.append(f"wrote {path}")

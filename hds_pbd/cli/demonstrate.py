@@ -38,8 +38,9 @@ def add_demonstrate_parser(subparsers: Any) -> argparse.ArgumentParser:
             "Simulate a human demonstrating the spindle insertion with a head and a body "
             f"strategy (head: {', '.join(HEAD_STRATEGIES)}; body: "
             f"{', '.join(BODY_STRATEGIES)}), or with a sketch of your own (--waypoints), "
-            "and write the recording (CSV with a JSON header; sensed pose and forces, "
-            "velocities, hand wrench, ground truth)."
+            "or any built task (--task DIR) with a sketch of it, and write the recording "
+            "(CSV with a JSON header; sensed pose and forces per load cell, velocities, "
+            "hand wrench, ground truth)."
         ),
     )
     what = parser.add_mutually_exclusive_group(required=True)
@@ -54,7 +55,14 @@ def add_demonstrate_parser(subparsers: Any) -> argparse.ArgumentParser:
         metavar="W.yaml",
         help="a sketch of the strategy: the part poses and pushes the hand moves through "
         "(format: hds_pbd.demonstration.waypoints; the shipped ones are under "
-        "models/spindle/demonstrations/; default: none; this or --strategy)",
+        "models/<task>/demonstrations/; default: none; this or --strategy)",
+    )
+    parser.add_argument(
+        "--task",
+        metavar="DIR",
+        help="a task directory that hds-pbd task build made: its free part, start pose, "
+        "sensor noise, load cells and formations (needs --waypoints of its task; default: "
+        "the bundled spindle)",
     )
     parser.add_argument("--seed", default="0", metavar="N", help="style and noise seed")
     parser.add_argument("--out", required=True, metavar="REC.csv", help="the recording")
@@ -77,6 +85,14 @@ def run_demonstrate_command(args: argparse.Namespace) -> str:
     InputError
         On a bad strategy, sketch, seed or rate, or an output path that cannot be written.
     """
+    task = getattr(args, "task", None)
+    if task is not None and args.waypoints is None:
+        raise InputError(
+            "a task directory is demonstrated from a sketch of its task: give --waypoints "
+            "W.yaml (--strategy names the spindle's)",
+            field="--strategy",
+            value=args.strategy,
+        )
     strategy = parse_strategy(args.strategy) if args.waypoints is None else None
     seed = seed_number(args.seed)
     rate = number(args.rate, "--rate")
@@ -91,6 +107,7 @@ def run_demonstrate_command(args: argparse.Namespace) -> str:
         waypoints=args.waypoints,
         record_period=round(step) * SENSOR_PERIOD_S,
         progress=progress,
+        task=task,
     )
     try:
         save_recording(rec, out)

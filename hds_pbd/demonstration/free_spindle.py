@@ -122,7 +122,18 @@ def AddFreeSpindle(scenario: PlantScenario, builder: DiagramBuilder) -> FreeSpin
     return AddFreePart(scenario, builder, spindle_plant_model())
 
 
-def hand_velocity_indices(plant: Any) -> list[int]:
-    """Where the :data:`HAND_VELOCITY_JOINTS`' velocities are in the plant's state."""
+def hand_velocity_indices(plant: Any, slider: str | None = HAND_VELOCITY_JOINTS[3]) -> list[int]:
+    """Where the :data:`HAND_VELOCITY_JOINTS`' velocities are in the plant's state.
+
+    Parameters
+    ----------
+    plant
+        The free-part plant.
+    slider
+        The compliant element's joint (:attr:`TaskPlantModel.slider`; the spindle's cap
+        slider by default), ``None`` for a rigid part: then only the hand's three joints'
+        indices (x, y, θ).
+    """
     nq = plant.num_positions()
-    return [nq + plant.GetJointByName(name).velocity_start() for name in HAND_VELOCITY_JOINTS]
+    names = [*HAND_VELOCITY_JOINTS[:3], *([slider] if slider is not None else [])]
+    return [nq + plant.GetJointByName(name).velocity_start() for name in names]

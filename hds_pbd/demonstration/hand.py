@@ -1,4 +1,4 @@
-"""The simulated person's hand: a LeafSystem that plays a plan on the free spindle."""
+"""The simulated person's hand: a LeafSystem that plays a plan on a task's free part."""
 
 from __future__ import annotations
 
@@ -14,10 +14,34 @@ if TYPE_CHECKING:
     from pydrake.systems.framework import LeafSystem
 
 
+SPINDLE_LOAD_CELLS = ("left", "right")
+"""The spindle's load cells: the hand's default force inputs."""
+
+
 def make_hand_system(
-    plan: Sequence[Segment], style: Style, start: np.ndarray, period: float
+    plan: Sequence[Segment],
+    style: Style,
+    start: np.ndarray,
+    period: float,
+    load_cells: Sequence[str] = SPINDLE_LOAD_CELLS,
 ) -> LeafSystem:
-    """The :class:`HumanHand` LeafSystem (built lazily: importing this module needs no Drake)."""
+    """The :class:`HumanHand` LeafSystem (built lazily: importing this module needs no Drake).
+
+    Parameters
+    ----------
+    plan
+        The segments to play (with the style applied).
+    style
+        The person's style.
+    start : numpy.ndarray, shape (>= 3,)
+        The desired pose at t = 0 (x m, y m, θ rad, ...).
+    period
+        The update period, s.
+    load_cells
+        The task's load cells, in order: one force input ``<cell>_force`` each (the
+        spindle's ``left_force``, ``right_force``). A push stops on the one it names, or on
+        any (``"any"``).
+    """
     from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
     class HumanHand(LeafSystem):
@@ -28,8 +52,7 @@ def make_hand_system(
             name: HumanHand
             input_ports:
             - spindle_pose
-            - left_force
-            - right_force
+            - <cell>_force (one per load cell; the spindle's left_force, right_force)
             output_ports:
             - desired_state
             - segment
@@ -38,8 +61,9 @@ def make_hand_system(
         -----------
         spindle_pose : vector (4,)
             Sensed (x m, y m, θ rad, δ m).
-        left_force, right_force : vector (2,)
-            Sensed support forces, N.
+        <cell>_force : vector (2,)
+            Sensed force of each load cell (the spindle's ``left_force``,
+            ``right_force``), N.
 
         Output ports
         ------------
@@ -58,8 +82,9 @@ def make_hand_system(
             self._plan = list(plan)
             self._style = style
             self._pose = self.DeclareVectorInputPort("spindle_pose", 4)
-            self._left = self.DeclareVectorInputPort("left_force", 2)
-            self._right = self.DeclareVectorInputPort("right_force", 2)
+            self._cells = {
+                name: self.DeclareVectorInputPort(f"{name}_force", 2) for name in load_cells
+            }
             x0 = np.array([0.0, 0.0, *np.asarray(start, dtype=float)[:3]])
             self._state = self.DeclareDiscreteState(x0)
             self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._update)
@@ -116,9 +141,10 @@ def make_hand_system(
 
         def _guard(self, context, seg: Guarded) -> bool:
             if seg.force > 0.0:
-                fl = float(np.linalg.norm(self._left.Eval(context)))
-                fr = float(np.linalg.norm(self._right.Eval(context)))
-                felt = {"left": fl, "right": fr, "any": max(fl, fr)}[seg.side]
+                if seg.side == "any":
+                    felt = max(float(np.linalg.norm(p.Eval(context))) for p in self._cells.values())
+                else:
+                    felt = float(np.linalg.norm(self._cells[seg.side].Eval(context)))
                 if felt > seg.force:
                     return True
             if seg.delta > 0.0 and float(self._pose.Eval(context)[3]) > seg.delta:
