@@ -24,7 +24,6 @@ from typing import Any
 import numpy as np
 
 from hds_pbd.contact.monitor_api import (
-    DEFAULT_MONITOR,
     ContactMonitor,
     run_monitor,
 )
@@ -168,17 +167,23 @@ def learn(
     recordings: Sequence[str],
     out: str,
     *,
-    monitor: str = DEFAULT_MONITOR,
+    monitor: str | None = None,
     noise: dict[str, Any] | None = None,
     task: Any = None,
+    contact: Any = None,
 ) -> list[dict[str, Any]]:
     """Interpret recording files and write the demonstrations CSV; returns a summary row each.
 
     The monitor expects ``noise`` when given, else the noise a recording's header declares
     (``{"pose_std": [...], "force_std": ...}``), else the default sensor noise. With a
     ``task`` (:class:`~hds_pbd.task.TaskModel`), every recognised state must be one of its
-    states. ``out`` is written only when every recording was read and checked, and whole
-    (a temporary file renamed into place): a failure leaves an earlier ``out`` as it was.
+    states. ``monitor`` ``None``: :data:`~hds_pbd.contact.monitor_api.DEFAULT_MONITOR`, or
+    the geometric one with ``contact``. With ``contact`` (a built task's
+    :class:`~hds_pbd.contact.task_contact.TaskContact`) the recordings are of that task
+    and its geometric monitor reads them (``monitor`` must be ``"geometric"``); the C-space
+    length converts yaw with its part's half-length. ``out`` is written only when every
+    recording was read and checked, and whole (a temporary file renamed into place): a
+    failure leaves an earlier ``out`` as it was.
 
     Raises
     ------
@@ -187,18 +192,27 @@ def learn(
         the recordings, or ``out`` that cannot be written.
     """
     check_output_file(out, "--out", inputs=recordings)
-    from hds_pbd.contact.monitors import make_monitor
+    from hds_pbd.contact.task_contact import (
+        check_recording_task,
+        make_task_monitor,
+        monitor_kind,
+    )
 
+    monitor = monitor_kind(monitor, contact)
+    half_length = (
+        DIMENSIONS.spindle.half_length if contact is None else contact.geometry.half_length
+    )
     monitors: dict[str, Any] = {}
     rows, paths = [], []
     for path in recordings:
         rec = load_recording(path)
+        check_recording_task(rec, contact)
         # The noise the monitor expects: as given, else as the recording's header says.
         expected = noise if noise is not None else rec.header.get("noise")
         key = json.dumps(expected, sort_keys=True)
         if key not in monitors:
-            monitors[key] = make_monitor(monitor, expected)
-        visits = interpret(rec, monitors[key])
+            monitors[key] = make_task_monitor(monitor, expected, contact)
+        visits = interpret(rec, monitors[key], half_length=half_length)
         name = Path(path).stem
         if any(name == n for n, _ in paths):
             name = f"{name}_{len(paths)}"

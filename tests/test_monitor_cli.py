@@ -68,12 +68,17 @@ def parse(*argv):
 def test_parser_defaults():
     args = parse("r.csv")
     assert args.run is run_monitor_command
-    assert (args.recording, args.monitor, args.noise, args.json) == (
+    # No --monitor: the learned one for the spindle, the geometric one with --task DIR.
+    assert (args.recording, args.monitor, args.noise, args.json, args.task) == (
         "r.csv",
-        "learned",
+        None,
         None,
         False,
+        None,
     )
+    from hds_pbd.contact.task_contact import monitor_kind
+
+    assert monitor_kind(args.monitor, None) == "learned"
     assert parse("r.csv", "--monitor", "learned", "--json").monitor == "learned"
     with pytest.raises(SystemExit):
         parse("r.csv", "--monitor", "psychic")

@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 from typing import Any
 
+from hds_pbd.cli.options import planner_task_file
 from hds_pbd.contact.monitor_api import DEFAULT_MONITOR, MONITOR_KINDS
+from hds_pbd.contact.task_contact import load_task_contact
 from hds_pbd.fmt import dumps, plural
 from hds_pbd.interpreter import learn
 from hds_pbd.safeio import check_output_file
@@ -30,11 +33,17 @@ def add_learn_parser(subparsers: Any) -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--task",
-        metavar="TASK.yaml",
-        help="check every recognised state against this task (default: spindle)",
+        metavar="TASK.yaml|DIR",
+        help="check every recognised state against this planner's task (default: spindle); "
+        "a task directory that hds-pbd task build made: the recordings are of that task, "
+        "read with its geometric monitor",
     )
     p.add_argument(
-        "--monitor", default=DEFAULT_MONITOR, choices=list(MONITOR_KINDS), help="the monitor"
+        "--monitor",
+        default=None,
+        choices=list(MONITOR_KINDS),
+        help=f"the monitor (default: {DEFAULT_MONITOR}; with --task DIR, geometric: the "
+        "learned monitor is trained on the bundled spindle only)",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(run=_run_learn)
@@ -45,10 +54,13 @@ def _run_learn(args: argparse.Namespace) -> str:
     from hds_pbd.contact.formations import spindle_task_path
     from hds_pbd.task import load_task
 
-    task_path = args.task or spindle_task_path()
+    contact = None
+    if args.task is not None and Path(args.task).is_dir():
+        contact = load_task_contact(args.task)
+    task_path = planner_task_file(args.task) or spindle_task_path()
     check_output_file(args.out, "--out", inputs=[*args.recordings, task_path])
     task = load_task(task_path)
-    rows = learn(args.recordings, args.out, monitor=args.monitor, task=task)
+    rows = learn(args.recordings, args.out, monitor=args.monitor, task=task, contact=contact)
     if args.json:
         return dumps({"out": args.out, "demonstrations": rows})
     lines = [f"wrote {args.out} ({plural(len(rows), 'demonstration')})"]

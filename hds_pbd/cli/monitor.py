@@ -1,7 +1,7 @@
 """``hds-pbd monitor``: run a Process Monitor over a recorded time series and score it.
 
-``hds-pbd monitor RECORDING.csv [--monitor geometric|learned] [--noise FILE] [--json]``
-prints the recognised state path (consecutive repeats merged) and its events; where the
+``hds-pbd monitor RECORDING.csv [--task DIR] [--monitor geometric|learned] [--noise FILE]
+[--json]`` prints the recognised state path (consecutive repeats merged) and its events; where the
 recording has a ``truth`` column, also the per-sample accuracy, the confusion table, the
 median event-detection delay and the missed and spurious event counts.
 
@@ -11,6 +11,11 @@ The noise file is YAML::
     force_std: 0.2                                 # N, every force component
 
 Either key may be left out: the monitor then assumes its default for it.
+
+With ``--task DIR`` (a directory that ``hds-pbd task build`` made) the recording is of that
+task (its header names the task and its load cells) and the task's geometric monitor reads
+it (the default there; the learned monitor is the bundled spindle's only and is refused);
+without ``--noise`` it expects the noise the recording's header states.
 """
 
 from __future__ import annotations
@@ -59,16 +64,24 @@ def add_monitor_parser(subparsers: Any) -> argparse.ArgumentParser:
         help="recognise the contact states of a recorded time series",
         description=(
             "Run a Process Monitor over a recording (columns t,x,y,theta,delta,fl_x,fl_y,"
-            "fr_x,fr_y[,truth]) and print the recognised state path; with a truth column, "
-            "also the accuracy, the confusion table and the event-detection delay."
+            "fr_x,fr_y[,truth]; another task's: f_<cell>_x,f_<cell>_y per load cell) and "
+            "print the recognised state path; with a truth column, also the accuracy, the "
+            "confusion table and the event-detection delay."
         ),
     )
     parser.add_argument("recording", metavar="RECORDING.csv", help="the recorded time series")
     parser.add_argument(
+        "--task",
+        metavar="DIR",
+        help="a task directory that hds-pbd task build made, whose recording this is "
+        "(default: the bundled spindle)",
+    )
+    parser.add_argument(
         "--monitor",
-        default=DEFAULT_MONITOR,
+        default=None,
         choices=list(MONITOR_KINDS),
-        help=f"the monitor algorithm (default: {DEFAULT_MONITOR})",
+        help=f"the monitor algorithm (default: {DEFAULT_MONITOR}; with --task DIR, "
+        "geometric: the learned monitor is trained on the bundled spindle only)",
     )
     parser.add_argument(
         "--noise",
@@ -303,7 +316,16 @@ def run_monitor_command(args: argparse.Namespace) -> str:
     InputError
         On a bad recording, noise file, monitor kind or window.
     """
-    kind = getattr(args, "monitor", DEFAULT_MONITOR) or DEFAULT_MONITOR
+    from hds_pbd.contact.task_contact import (
+        check_recording_task,
+        load_task_contact,
+        make_task_monitor,
+        monitor_kind,
+    )
+
+    task_dir = getattr(args, "task", None)
+    contact = None if task_dir is None else load_task_contact(task_dir)
+    kind = monitor_kind(getattr(args, "monitor", None), contact)
     if kind not in MONITOR_KINDS:
         raise InputError(
             f"unknown monitor (expected one of {', '.join(MONITOR_KINDS)})",
@@ -312,9 +334,14 @@ def run_monitor_command(args: argparse.Namespace) -> str:
         )
     window_s = _window(getattr(args, "window", DEFAULT_WINDOW_S))
     recording = load_recording(args.recording)
+    check_recording_task(recording, contact)
     noise_path = getattr(args, "noise", None)
     noise = load_noise(noise_path) if noise_path else None
-    monitor = _make_monitor(kind, noise)
+    if contact is None:
+        monitor = _make_monitor(kind, noise)
+    else:
+        expected = noise if noise is not None else recording.header.get("noise")
+        monitor = make_task_monitor(kind, expected, contact)
     recognised = [
         str(s) for s in run_monitor(monitor, recording.times, recording.poses, recording.forces)
     ]

@@ -12,17 +12,28 @@ built from, for any task directory that ``hds-pbd task build`` wrote::
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from hds_pbd.contact.formations import FormationCatalogue, catalogue_from_json
 from hds_pbd.contact.geometry import TaskGeometry
+from hds_pbd.contact.monitor_api import DEFAULT_MONITOR, ContactMonitor
 from hds_pbd.contact.task_build import read_task_directory
 from hds_pbd.errors import InputError
+from hds_pbd.recording import LOAD_CELLS_KEY, SPINDLE_LOAD_CELLS, Recording
 from hds_pbd.safeio import read_text
 from hds_pbd.task_model import load_task_model
 
-__all__ = ["TaskContact", "load_catalogue", "load_task_contact"]
+__all__ = [
+    "TaskContact",
+    "check_recording_task",
+    "load_catalogue",
+    "load_task_contact",
+    "make_task_monitor",
+    "monitor_kind",
+]
 
 
 def load_catalogue(path: str | Path) -> FormationCatalogue:
@@ -88,3 +99,78 @@ def load_task_contact(directory: str | Path) -> TaskContact:
                         source=str(found.files["formations"]),
                     )
     return TaskContact(geometry=geometry, catalogue=catalogue)
+
+
+def monitor_kind(kind: str | None, contact: TaskContact | None, field: str = "--monitor") -> str:
+    """The monitor to run: ``kind``, or the default where it is ``None``.
+
+    The learned monitor is trained on the bundled spindle's catalogue only: without a task
+    directory (``contact`` ``None``) the default is :data:`DEFAULT_MONITOR`; with one, the
+    geometric monitor, and the learned one is refused.
+
+    Raises
+    ------
+    InputError
+        For ``"learned"`` with a task directory, naming ``field`` and the value.
+    """
+    if contact is None:
+        return kind or DEFAULT_MONITOR
+    if kind in (None, "geometric"):
+        return "geometric"
+    raise InputError(
+        f"the learned monitor is trained on the bundled spindle only: the "
+        f"{contact.geometry.task.name} task (--task DIR) is monitored by the geometric "
+        f"monitor, the default with --task DIR",
+        field=field,
+        value=kind,
+    )
+
+
+def make_task_monitor(
+    kind: str, noise: Mapping[str, Any] | None, contact: TaskContact | None
+) -> ContactMonitor:
+    """``make_monitor(kind, noise)`` of the bundled spindle (``contact`` ``None``) or of a
+    built task (its geometry and catalogue; ``kind`` as :func:`monitor_kind` left it)."""
+    from hds_pbd.contact.monitors import make_monitor
+
+    if contact is None:
+        return make_monitor(kind, noise)
+    return make_monitor(kind, noise, geometry=contact.geometry, catalogue=contact.catalogue)
+
+
+def check_recording_task(recording: Recording, contact: TaskContact | None) -> None:
+    """Check that a recording is of the task monitored: its header's load cells (and, with
+    a task directory, its ``task``) are the task's.
+
+    Raises
+    ------
+    InputError
+        Naming the recording's file, the header key and its value.
+    """
+    header = recording.header
+    if contact is None:
+        if tuple(recording.load_cells) != SPINDLE_LOAD_CELLS:
+            raise InputError(
+                f"a recording of task {header.get('task')!r} (load cells "
+                f"{', '.join(recording.load_cells)}): give --task DIR of its built task",
+                source=recording.source,
+                field=f"header.{LOAD_CELLS_KEY}",
+                value=list(recording.load_cells),
+            )
+        return
+    name = contact.geometry.task.name
+    if "task" in header and header["task"] != name:
+        raise InputError(
+            f"a recording of another task than the {name} task of --task DIR",
+            source=recording.source,
+            field="header.task",
+            value=header["task"],
+        )
+    cells = tuple(contact.geometry.load_cells)
+    if tuple(recording.load_cells) != cells:
+        raise InputError(
+            f"the recording's load cells are not the {name} task's ({', '.join(cells)})",
+            source=recording.source,
+            field=f"header.{LOAD_CELLS_KEY}",
+            value=list(recording.load_cells),
+        )
