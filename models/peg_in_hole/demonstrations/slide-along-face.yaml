@@ -11,5 +11,5 @@ segments:
   - move: {by: [0.0, 0.0005, 0.0], duration: 0.3}
   - move: {to: [0.0, -0.0295, 1.5707963267948966], duration: 1.6}
   - push: {velocity: [0.0, 0.02, 0.0], fixture: block, force: 1.0, timeout: 3.0}
-  - move: {to: [0.0, 0.01, 1.5707963267948966], duration: 0.5}
+  - move: {to: [0.0, 0.0104, 1.5707963267948966], duration: 0.5}
   - hold: {duration: 0.8}

@@ -8,5 +8,5 @@ segments:
   - hold: {duration: 0.3}
   - move: {to: [0.0, -0.04, 1.5707963267948966], duration: 1.0, wiggle: true}
   - push: {velocity: [0.0, 0.02, 0.0], fixture: block, force: 1.0, timeout: 3.5, retry: true}
-  - move: {to: [0.0, 0.01, 1.5707963267948966], duration: 0.5}
+  - move: {to: [0.0, 0.0104, 1.5707963267948966], duration: 0.5}
   - hold: {duration: 0.8}

@@ -11,5 +11,5 @@ segments:
   - push: {velocity: [0.0, 0.01, 0.0], fixture: block, force: 0.5, timeout: 2.0, retry: true}
   - move: {to: [0.0, -0.024, 1.5707963267948966], duration: 1.2}
   - push: {velocity: [0.0, 0.02, 0.0], fixture: block, force: 1.0, timeout: 2.5}
-  - move: {to: [0.0, 0.01, 1.5707963267948966], duration: 0.5}
+  - move: {to: [0.0, 0.0104, 1.5707963267948966], duration: 0.5}
   - hold: {duration: 0.8}
