@@ -149,6 +149,13 @@ def test_spindle_file_names_and_numbers():
         ("position: 0.001", "position: 0.0", "goal.tolerance.position", 22, "must be > 0"),
         ("angle: 0.01", "angle: -0.01", "goal.tolerance.angle", 22, "must be > 0"),
         ("friction: 0.3", "friction: -0.3", "part.material.friction", 8, "must be >= 0"),
+        (
+            "friction: 0.3",
+            "friction: 0.3, hydroelastic_margin: -0.001",
+            "part.material.hydroelastic_margin",
+            8,
+            "must be >= 0",
+        ),
         ("mass: 1.0", "mass: heavy", "fixtures[0].mass", 12, "must be a number"),
         ("height: 0.05", "height: .nan", "fixtures[0].height", 11, "must be finite"),
         ("name: block", "name: my-block", "fixtures[0].name", 10, "letters, digits and _"),

@@ -153,6 +153,15 @@ def test_peg_models_hold_convex_pieces_with_their_materials(tmp_path, peg_task):
     assert all(g["hydro"]["hydroelastic_modulus"] is None for g in block)  # rigid
     assert plant.GetBodyByName("peg_body").default_mass() == 0.05
     assert plant.GetJointByName("block_support_weld").type_name() == "weld"
+    # The hydroelastic margin of the file's materials, on the part and on every piece.
+    assert peg_task.part.material.hydroelastic_margin == 0.0005
+    assert files["peg.sdf"].count("<drake:hydroelastic_margin>0.0005<") == 1
+    assert files[FIXTURES_FILE].count("<drake:hydroelastic_margin>0.0005<") == 3
+    inspector = scene_graph.model_inspector()
+    for body in ("peg_body", "block_support"):
+        for g in plant.GetCollisionGeometriesForBody(plant.GetBodyByName(body)):
+            props = inspector.GetProximityProperties(g)
+            assert props.GetProperty("hydroelastic", "margin") == 0.0005, body
 
 
 def test_a_non_rectangular_part_has_the_inertia_of_its_prism(tmp_path, peg_task):

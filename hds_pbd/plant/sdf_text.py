@@ -60,11 +60,18 @@ def inertial_xml(m: float, pose: str, moments: tuple[float, float, float], ixy: 
 
 
 def proximity_xml(
-    compliant: bool, modulus: float, hint: float, tau: float, hc: float, mu: float
+    compliant: bool,
+    modulus: float,
+    hint: float,
+    tau: float,
+    hc: float,
+    mu: float,
+    margin: float = 0.0,
 ) -> str:
     """The body of ``<drake:proximity_properties>``: compliant (``modulus`` Pa, resolution
     ``hint`` m) or rigid hydroelastic, relaxation time ``tau`` (s), Hunt-Crossley ``hc``
-    (s/m), friction ``mu`` static and dynamic."""
+    (s/m), friction ``mu`` static and dynamic, and a hydroelastic ``margin`` (m) where it
+    is > 0."""
     ind = "          "
     out = ""
     if compliant:
@@ -73,6 +80,8 @@ def proximity_xml(
         out += f"{ind}<drake:mesh_resolution_hint>{num(hint)}</drake:mesh_resolution_hint>\n"
     else:
         out += f"{ind}<drake:rigid_hydroelastic/>\n"
+    if margin > 0.0:
+        out += f"{ind}<drake:hydroelastic_margin>{num(margin)}</drake:hydroelastic_margin>\n"
     out += f"{ind}<drake:relaxation_time>{num(tau)}</drake:relaxation_time>\n"
     out += f"{ind}<drake:hunt_crossley_dissipation>{num(hc)}</drake:hunt_crossley_dissipation>\n"
     out += f"{ind}<drake:mu_dynamic>{num(mu)}</drake:mu_dynamic>\n"

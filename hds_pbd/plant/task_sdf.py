@@ -127,6 +127,7 @@ def _proximity(m: Material) -> str:
         m.relaxation_time,
         m.hunt_crossley_dissipation,
         m.friction,
+        m.hydroelastic_margin,
     )
 
 

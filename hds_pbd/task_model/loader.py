@@ -37,7 +37,13 @@ def _material(r: YamlReader, data: Any, path: str) -> Material:
         data,
         path,
         ("friction", "hydroelastic"),
-        ("hydroelastic_modulus", "resolution_hint", "relaxation_time", "hunt_crossley_dissipation"),
+        (
+            "hydroelastic_modulus",
+            "resolution_hint",
+            "relaxation_time",
+            "hunt_crossley_dissipation",
+            "hydroelastic_margin",
+        ),
     )
     kind = r.choice(d["hydroelastic"], f"{path}.hydroelastic", ("compliant", "rigid"))
     modulus = hint = 0.0
@@ -61,6 +67,9 @@ def _material(r: YamlReader, data: Any, path: str) -> Material:
         ),
         hunt_crossley_dissipation=r.number(
             d.get("hunt_crossley_dissipation", 0.0), f"{path}.hunt_crossley_dissipation", minimum=0
+        ),
+        hydroelastic_margin=r.number(
+            d.get("hydroelastic_margin", 0.0), f"{path}.hydroelastic_margin", minimum=0
         ),
     )
 

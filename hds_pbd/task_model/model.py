@@ -70,6 +70,9 @@ class Material:
         SAP dissipation time scale, s.
     hunt_crossley_dissipation
         s/m (used by the TAMSI and lagged solvers, ignored by SAP).
+    hydroelastic_margin
+        Drake's hydroelastic margin, m (0: none): contact is looked for this far before the
+        surfaces meet, which keeps a flat face sliding on another from chattering.
     """
 
     friction: float
@@ -78,6 +81,7 @@ class Material:
     resolution_hint: float
     relaxation_time: float
     hunt_crossley_dissipation: float
+    hydroelastic_margin: float = 0.0
 
 
 @dataclass(frozen=True)

@@ -32,6 +32,7 @@ part:
     resolution_hint: 0.002
     relaxation_time: 0.01
     hunt_crossley_dissipation: 5.0
+    hydroelastic_margin: 0.0005   # keeps a flat face sliding on the block from chattering
 
 fixtures:
   - name: block
@@ -44,6 +45,7 @@ fixtures:
       friction: 0.3
       hydroelastic: rigid
       relaxation_time: 0.01
+      hydroelastic_margin: 0.0005
     # Counter-clockwise from the front-left outer corner; the hole's walls at x = ±0.0105
     # (the peg's ±0.010 plus 0.5 mm), its bottom at y = 0.040, the chamfers from
     # x = ±0.0125 on the front face to 2 mm inside the hole.
