@@ -251,7 +251,9 @@ def test_the_peg_free_plant_senses_its_poses_and_the_push_into_the_hole(
     # deeper: the block's load cell reads the push, +y (into the hole), about 4 N less the
     # compliant peg's few µm of penetration.
     at_goal = _simulate(scenario, model, goal, goal + [0.0, 0.002, 0.0, 0.0], 0.3)
-    assert at_goal["contacts"] == 1
+    # The bottom, and the hole's walls 0.5 mm away: within the model's hydroelastic margin
+    # they are contacts too, at no force (the load cell reads the push alone, below).
+    assert at_goal["contacts"] >= 1
     fx, fy = at_goal["force"]
     assert 3.8 < fy < 4.0 and abs(fx) < 0.05, at_goal["force"]
     np.testing.assert_array_equal(at_goal["forces"], at_goal["force"])
