@@ -16,13 +16,16 @@ task_sdf
 part_plant
     :class:`~hds_pbd.plant.part_plant.TaskPlantModel`: a task's model files and the names
     in them (``spindle_plant_model``, ``task_plant_model``).
+scorbot_task
+    The Scorbot holding a task's part: its dimensions (robot base, task plane, finger
+    gap), the part in the tool frame, the task-plane IK of the held part.
 config
     :class:`~hds_pbd.plant.config.PlantScenario` and ``load_plant_scenario``
     (the bundled ``hds_pbd/data/scenarios/plant.yaml``).
 builders
-    ``MakeScorbotSpindlePlant``, ``MakeFreePartPlant``, ``MakeFreeSpindlePlant``,
-    ``AddSpindleSensors``,
-    ``AddSupportForceSplit``, ``MakeSpindlePlantDiagram``; the model instance names
+    ``MakeScorbotPartPlant``, ``MakeScorbotSpindlePlant``, ``MakeFreePartPlant``,
+    ``MakeFreeSpindlePlant``, ``AddSpindleSensors``, ``AddSupportForceSplit``,
+    ``MakeSpindlePlantDiagram``; the model instance names
     ``ARM_INSTANCE`` (the Scorbot, its motor joints), ``DRIVE_INSTANCE`` (its lash and flex
     joints, when backlash or joint compliance is on) and ``HAND_INSTANCE`` (the free
     spindle's hand).
@@ -49,6 +52,7 @@ _HOME = {
     "AddSupportForceSplit": "builders",
     "MakeFreePartPlant": "builders",
     "MakeFreeSpindlePlant": "builders",
+    "MakeScorbotPartPlant": "builders",
     "MakeScorbotSpindlePlant": "builders",
     "MakeSpindlePlant": "builders",
     "MakeSpindlePlantDiagram": "builders",
@@ -66,6 +70,9 @@ _HOME = {
     "TaskPlantModel": "part_plant",
     "spindle_plant_model": "part_plant",
     "task_plant_model": "part_plant",
+    "part_in_tool": "scorbot_task",
+    "solve_part_ik": "scorbot_task",
+    "task_dimensions": "scorbot_task",
 }
 
 
@@ -87,6 +94,7 @@ __all__ = [
     "MakeFreePartPlant",
     "MakeFreeSpindlePlant",
     "MakeParser",
+    "MakeScorbotPartPlant",
     "MakeScorbotSpindlePlant",
     "MakeSpindlePlant",
     "MakeSpindlePlantDiagram",
@@ -97,8 +105,11 @@ __all__ = [
     "hold_desired_state",
     "initial_task_pose",
     "load_plant_scenario",
+    "part_in_tool",
     "scorbot_fk",
+    "solve_part_ik",
     "solve_spindle_ik",
     "spindle_plant_model",
+    "task_dimensions",
     "task_plant_model",
 ]

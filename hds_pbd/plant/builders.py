@@ -38,14 +38,14 @@ from pydrake.systems.primitives import ConstantVectorSource, Demultiplexer, Matr
 from hds_pbd.plant.config import DriveConfig, PlantScenario
 from hds_pbd.plant.dimensions import DIMENSIONS, TaskDimensions
 from hds_pbd.plant.kinematics import (
-    X_TOOL_SPINDLE,
     grasp_offset_transform,
+    scorbot_fk,
     solve_spindle_ik,
-    spindle_pose_from_joints,
     world_from_base,
 )
 from hds_pbd.plant.model_files import MODEL_GENERATORS, MODEL_URLS, MakeParser, scorbot_sdf
 from hds_pbd.plant.part_plant import TaskPlantModel, spindle_plant_model
+from hds_pbd.plant.scorbot_task import part_in_tool, solve_part_ik, task_dimensions
 from hds_pbd.plant.sensors import SpindlePoseSensor, SupportForceSensor
 
 __all__ = [
@@ -57,6 +57,7 @@ __all__ = [
     "AddSupportForceSplit",
     "MakeFreePartPlant",
     "MakeFreeSpindlePlant",
+    "MakeScorbotPartPlant",
     "MakeScorbotSpindlePlant",
     "MakeSpindlePlant",
     "MakeSpindlePlantDiagram",
@@ -99,10 +100,6 @@ def _add_task_models(plant: MultibodyPlant, model: TaskPlantModel) -> None:
         stiffness, preload = model.spring
         slider = plant.GetJointByName(model.slider)
         plant.AddForceElement(PrismaticSpring(slider, -preload, stiffness))
-
-
-def _add_spindle_and_supports(plant: MultibodyPlant, dims: TaskDimensions) -> None:
-    _add_task_models(plant, spindle_plant_model(dims))
 
 
 def _add_drive_trains(
@@ -187,10 +184,28 @@ def MakeScorbotSpindlePlant(
 ) -> tuple[MultibodyPlant, SceneGraph]:
     """Add the Scorbot holding the spindle, and the supports, to ``builder``.
 
+    :func:`MakeScorbotPartPlant` of :func:`~hds_pbd.plant.part_plant.spindle_plant_model`
+    (bodies ``spindle_tube``, ``spindle_cap``, joint ``spindle_cap_slider``).
+    """
+    return MakeScorbotPartPlant(scenario, builder, spindle_plant_model(dims), dims)
+
+
+def MakeScorbotPartPlant(
+    scenario: PlantScenario,
+    builder: DiagramBuilder,
+    model: TaskPlantModel,
+    dims: TaskDimensions = DIMENSIONS,
+) -> tuple[MultibodyPlant, SceneGraph]:
+    """Add the Scorbot holding a task's part, and the task's fixtures, to ``builder``.
+
     The arm's actuators run SAP's implicit PD (gains from ``scenario.arm``) toward the plant's
     desired-state input of model instance ``scorbot_er7``; with gravity compensation on, the
-    arm's gravity torques are fed forward on its actuation input. Default positions put the
-    spindle at :func:`initial_task_pose`. With ``scenario.drive`` on, every joint is a motor
+    arm's gravity torques are fed forward on its actuation input. The part is held at the
+    model's grasp (:func:`~hds_pbd.plant.scorbot_task.part_in_tool`, off by
+    ``scenario.grasp.offset``), the fingers ``model.finger_gap`` apart, the robot base and
+    the task plane where the model puts them (:func:`~hds_pbd.plant.scorbot_task
+    .task_dimensions`). Default positions put the part at ``scenario.initial_pose``, else
+    the model's start pose (task frame). With ``scenario.drive`` on, every joint is a motor
     joint coupled to its link through backlash and compliance (:func:`_add_drive_trains`;
     the system ``"drive_flex_reference"`` holds the flex springs' zero).
 
@@ -201,6 +216,11 @@ def MakeScorbotSpindlePlant(
     builder : DiagramBuilder
         Receives the plant (named ``"plant"``), the scene graph and, with gravity
         compensation, the systems ``"gravity_compensation"`` and ``"gravity_selector"``.
+    model : TaskPlantModel
+        The task's part and fixtures (``read_task_directory(DIR).plant_model()``, or
+        :func:`~hds_pbd.plant.part_plant.spindle_plant_model`).
+    dims : TaskDimensions
+        The arm's dimensions (its layout and finger gap are the model's).
 
     Returns
     -------
@@ -208,6 +228,7 @@ def MakeScorbotSpindlePlant(
         Finalized plant and its scene graph.
     """
     _check_kind(scenario, "scorbot")
+    dims = task_dimensions(model, dims)
     plant, scene_graph = AddMultibodyPlant(scenario.plant_config, builder)
     parser = MakeParser(plant)
     drive = scenario.drive
@@ -216,23 +237,24 @@ def MakeScorbotSpindlePlant(
         (arm,) = parser.AddModelsFromString(text, "sdf")
     else:
         (arm,) = _add_model(parser, "scorbot", dims)
-    _add_spindle_and_supports(plant, dims)
+    _add_task_models(plant, model)
     flex_joints = _add_drive_trains(plant, arm, drive, dims) if drive.enabled else []
     X_W0 = RigidTransform(world_from_base(dims))
     plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("pedestal", arm), X_W0)
     tool = plant.GetFrameByName("tool", arm)
-    tube = plant.GetBodyByName("spindle_tube")
-    # The spindle where the gripper really holds it (the controller assumes X_TOOL_SPINDLE).
-    X_TS = RigidTransform(X_TOOL_SPINDLE @ grasp_offset_transform(scenario.grasp.offset))
+    body = plant.GetBodyByName(model.part_body)
+    # The part where the gripper really holds it (the controller assumes part_in_tool).
+    X_TP = part_in_tool(model)
+    X_TS = RigidTransform(X_TP @ grasp_offset_transform(scenario.grasp.offset))
     if scenario.grasp.kind == "weld":
-        plant.WeldFrames(tool, tube.body_frame(), X_TS)
+        plant.WeldFrames(tool, body.body_frame(), X_TS)
     else:
         g = scenario.grasp
         grasp = plant.AddFrame(FixedOffsetFrame("grasp", tool, X_TS))
         plant.AddForceElement(
             LinearBushingRollPitchYaw(
                 grasp,
-                tube.body_frame(),
+                body.body_frame(),
                 np.asarray(g.torque_stiffness, dtype=float),
                 np.asarray(g.torque_damping, dtype=float),
                 np.full(3, g.force_stiffness),
@@ -251,18 +273,26 @@ def MakeScorbotSpindlePlant(
     arm_bodies = [plant.GetBodyByName(f"link{i}", arm) for i in range(1, 6)]
     arm_bodies.append(plant.GetBodyByName("pedestal", arm))
     gripper = [plant.GetBodyByName(n, arm) for n in ("link4", "link5")]
-    spindle = [tube, plant.GetBodyByName("spindle_cap")]
+    part = [body]
+    if model.slider is not None:
+        part.append(plant.GetJointByName(model.slider).child_body())
     _exclude_collisions(plant, scene_graph, arm_bodies)
-    _exclude_collisions(plant, scene_graph, gripper, spindle)
+    _exclude_collisions(plant, scene_graph, gripper, part)
     plant.Finalize()
 
-    pose = initial_task_pose(scenario, dims)
-    q0 = solve_spindle_ik(pose[0], pose[1], pose[2], dims)
+    pose = np.asarray(
+        scenario.initial_pose if scenario.initial_pose else model.start_pose, dtype=float
+    ).reshape(4)
+    q0 = solve_part_ik(model, pose, dims)
     plant.SetDefaultPositions(arm, q0)
-    plant.GetJointByName("spindle_cap_slider").set_default_translation(pose[3])
+    if model.slider is not None:
+        plant.GetJointByName(model.slider).set_default_translation(pose[3])
+    elif pose[3] != 0.0:
+        raise ValueError(f"a rigid part has δ = 0, the initial pose says {pose[3]!r}")
     if scenario.grasp.kind == "bushing":
-        X_WS = spindle_pose_from_joints(q0, dims) @ grasp_offset_transform(scenario.grasp.offset)
-        plant.SetDefaultFloatingBaseBodyPose(tube, RigidTransform(X_WS))
+        X_WT = world_from_base(dims) @ scorbot_fk(q0, dims)
+        X_WS = X_WT @ X_TP @ grasp_offset_transform(scenario.grasp.offset)
+        plant.SetDefaultFloatingBaseBodyPose(body, RigidTransform(X_WS))
 
     if flex_joints:
         # The flex actuators' PD is the gear trains' spring: armed, at zero deflection.
@@ -451,14 +481,17 @@ def AddSpindleSensors(
     return pose, force
 
 
-def AddSupportForceSplit(builder: DiagramBuilder, force: SupportForceSensor) -> Demultiplexer:
-    """Split the load cells' ``forces`` (4,) into the left (output 0) and right (output 1)
-    readings, (x, y) N each, with Drake's ``Demultiplexer`` (named ``"support_force_split"``).
+def AddSupportForceSplit(
+    builder: DiagramBuilder, force: SupportForceSensor, n_cells: int = 2
+) -> Demultiplexer:
+    """Split the load cells' ``forces`` (2 n_cells,) into one (x, y) N reading per load cell
+    (output k: the k-th; the spindle's left is 0, right 1), with Drake's ``Demultiplexer``
+    (named ``"support_force_split"``).
 
-    The same numbers as the sensor's own ``left_force`` and ``right_force`` ports, at one
-    Python call per evaluation instead of three: what the closed loop reads.
+    The same numbers as the sensor's own ``<fixture>_force`` ports, at one Python call per
+    evaluation instead of n_cells + 1: what the closed loop reads.
     """
-    split = builder.AddNamedSystem("support_force_split", Demultiplexer([2, 2]))
+    split = builder.AddNamedSystem("support_force_split", Demultiplexer([2] * n_cells))
     builder.Connect(force.GetOutputPort("forces"), split.get_input_port(0))
     return split
 

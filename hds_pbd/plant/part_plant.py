@@ -53,6 +53,13 @@ class TaskPlantModel:
         z of the task plane in world, m.
     start_pose
         (x m, y m, θ rad, δ m) of the part frame in the task frame at t = 0.
+    grasp_point, grasp_yaw
+        Where the robot's tool point holds the part, in the part frame (m), and the turn
+        of the tool's y axis from the part's x axis (rad).
+    finger_gap
+        The gripper's clear distance between the fingers when holding the part, m.
+    robot_base
+        ((x m, y m), yaw rad) of the robot base in world, on the table.
     """
 
     name: str
@@ -65,6 +72,10 @@ class TaskPlantModel:
     yaw: float
     plane_height: float
     start_pose: tuple[float, float, float, float]
+    grasp_point: tuple[float, float] = (0.0, 0.0)
+    grasp_yaw: float = 0.0
+    finger_gap: float = 0.030
+    robot_base: tuple[tuple[float, float], float] = ((0.0, -0.50), 1.5707963267948966)
 
     @property
     def task_frame(self) -> tuple[float, float, float]:
@@ -96,6 +107,11 @@ def spindle_plant_model(dims: TaskDimensions = DIMENSIONS) -> TaskPlantModel:
         yaw=0.0,
         plane_height=dims.layout.spindle_height,
         start_pose=(float(start[0]), float(start[1]), float(start[2]), float(start[3])),
+        finger_gap=float(dims.scorbot.finger_gap),
+        robot_base=(
+            (float(dims.layout.robot_base_xy[0]), float(dims.layout.robot_base_xy[1])),
+            float(dims.layout.robot_base_yaw),
+        ),
     )
 
 
@@ -119,4 +135,11 @@ def task_plant_model(task: AssemblyTask, models: str | Path) -> TaskPlantModel:
         yaw=float(ws.yaw),
         plane_height=float(ws.plane_height),
         start_pose=tuple(float(v) for v in task.start),  # type: ignore[arg-type]
+        grasp_point=(float(task.grasp.point[0]), float(task.grasp.point[1])),
+        grasp_yaw=float(task.grasp.yaw),
+        finger_gap=float(task.grasp.finger_gap),
+        robot_base=(
+            (float(ws.robot_base_xy[0]), float(ws.robot_base_xy[1])),
+            float(ws.robot_base_yaw),
+        ),
     )
