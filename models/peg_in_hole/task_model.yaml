@@ -84,7 +84,10 @@ workspace:
   robot_base: {xy: [0.0, -0.50], yaw: 1.5707963267948966}
 
 grasp:
-  point: [-0.015, 0.0]    # held 15 mm behind the centre, clear of the hole
+  # Held 22 mm behind the centre: the fingers (20 mm wide along the peg, 8 mm thick, from
+  # 20 mm below the task plane to above the block) clear the block's front face by 2 mm
+  # with the tip on the hole's bottom (at 15 mm they would stand 5 mm inside the block).
+  point: [-0.022, 0.0]
   yaw: 0.0
   finger_gap: 0.020
 
