@@ -15,11 +15,14 @@ from pydrake.multibody.tree import FixedOffsetFrame, SpatialInertia
 from hds_pbd.plant.dimensions import DIMENSIONS, TaskDimensions
 from hds_pbd.plant.kinematics import X_TOOL_SPINDLE, world_from_base
 from hds_pbd.plant.model_files import MODEL_GENERATORS, MODEL_URLS, MakeParser
+from hds_pbd.plant.part_plant import TaskPlantModel
+from hds_pbd.plant.scorbot_task import part_in_tool, task_dimensions
 
 __all__ = [
     "CONTROLLER_ARM",
     "MakeScorbotControllerPlant",
     "effort_limits",
+    "part_payload_inertia",
     "spindle_payload_inertia",
 ]
 
@@ -47,8 +50,47 @@ def spindle_payload_inertia(dims: TaskDimensions = DIMENSIONS) -> SpatialInertia
     return total
 
 
-def MakeScorbotControllerPlant(dims: TaskDimensions = DIMENSIONS) -> MultibodyPlant:
+def part_payload_inertia(model: TaskPlantModel) -> SpatialInertia:
+    """A task's part (with its compliant element at δ = 0) as one rigid body, about the part
+    frame's origin, in the part frame: read from the part's own model file."""
+    scratch = MultibodyPlant(time_step=0.0)
+    parser = MakeParser(scratch)
+    kind, value = model.sources[0]
+    if kind == "url":
+        parser.AddModels(url=value)
+    elif kind == "file":
+        parser.AddModels(value)
+    else:
+        parser.AddModelsFromString(value, "sdf")
+    body = scratch.GetBodyByName(model.part_body)
+    bodies = [body]
+    if model.slider is not None:
+        bodies.append(scratch.GetJointByName(model.slider).child_body())
+    scratch.Finalize()
+    context = scratch.CreateDefaultContext()
+    total = None
+    for b in bodies:
+        X_PB = scratch.CalcRelativeTransform(context, body.body_frame(), b.body_frame())
+        M_BBo_B = b.CalcSpatialInertiaInBodyFrame(context)
+        M_BPo_P = M_BBo_B.ReExpress(X_PB.rotation()).Shift(-X_PB.translation())
+        total = M_BPo_P if total is None else total + M_BPo_P
+    return total
+
+
+def MakeScorbotControllerPlant(
+    dims: TaskDimensions = DIMENSIONS, task: TaskPlantModel | None = None
+) -> MultibodyPlant:
     """A continuous, contact-free plant of the arm holding the spindle, finalized.
+
+    Parameters
+    ----------
+    dims
+        The arm (and the spindle, the payload by default).
+    task
+        A task's plant model: its part is the payload, held at its grasp
+        (:func:`~hds_pbd.plant.scorbot_task.part_in_tool`), and ``dims``' layout is the
+        task's (:func:`~hds_pbd.plant.scorbot_task.task_dimensions`); frame ``spindle``
+        is then the part frame. Default: the spindle.
 
     Returns
     -------
@@ -56,6 +98,8 @@ def MakeScorbotControllerPlant(dims: TaskDimensions = DIMENSIONS) -> MultibodyPl
         5 positions, 5 velocities (the Scorbot's joints, base to roll); bodies of the arm
         plus ``spindle_payload``; frame ``spindle`` = the spindle frame S.
     """
+    if task is not None:
+        dims = task_dimensions(task, dims)
     plant = MultibodyPlant(time_step=0.0)
     parser = MakeParser(plant)
     if dims == DIMENSIONS:
@@ -68,8 +112,13 @@ def MakeScorbotControllerPlant(dims: TaskDimensions = DIMENSIONS) -> MultibodyPl
         RigidTransform(world_from_base(dims)),
     )
     tool = plant.GetFrameByName("tool", arm)
-    X_TS = RigidTransform(X_TOOL_SPINDLE)
-    payload = plant.AddRigidBody("spindle_payload", arm, spindle_payload_inertia(dims))
+    if task is None:
+        X_TS = RigidTransform(X_TOOL_SPINDLE)
+        inertia = spindle_payload_inertia(dims)
+    else:
+        X_TS = RigidTransform(part_in_tool(task))
+        inertia = part_payload_inertia(task)
+    payload = plant.AddRigidBody("spindle_payload", arm, inertia)
     plant.WeldFrames(tool, payload.body_frame(), X_TS)
     plant.AddFrame(FixedOffsetFrame("spindle", payload.body_frame(), RigidTransform()))
     plant.Finalize()

@@ -44,6 +44,8 @@ from hds_pbd.control.controller_plant import MakeScorbotControllerPlant, effort_
 from hds_pbd.control.hybrid import TASK_TWIST, HybridGains, HybridLaw
 from hds_pbd.plant.dimensions import DIMENSIONS, TaskDimensions
 from hds_pbd.plant.kinematics import solve_spindle_ik
+from hds_pbd.plant.part_plant import TaskPlantModel
+from hds_pbd.plant.scorbot_task import solve_part_ik, task_dimensions
 from hds_pbd.systems.periods import CONTROLLER_PERIOD_S
 from hds_pbd.systems.timing import timed_update
 
@@ -73,7 +75,8 @@ class HybridForceVelocityController(LeafSystem):
         The arm's (q rad, q̇ rad/s), base to roll.
     left_force, right_force (input, vector (2,) each)
         Force of the spindle on each support, world (x, y), N. The measured task force F is
-        their sum (the contact force on the spindle is −F).
+        their sum (the contact force on the spindle is −F). For a ``task``: one port
+        ``<fixture>_force`` per load cell of ``task.load_cells`` instead.
     command (input, abstract :class:`~hds_pbd.control.command.TaskCommand`)
         u(t): selection and set-points.
     joint_torques (output, vector (5,))
@@ -103,6 +106,9 @@ class HybridForceVelocityController(LeafSystem):
         Height of the spindle axis to hold, m; default the task plane.
     dims : TaskDimensions
         The arm and spindle the controller models.
+    task : TaskPlantModel, optional
+        Another task's part as the payload, held at its grasp; its load cells' ports;
+        the task plane's height and the robot base from it. Default: the spindle.
 
     Attributes
     ----------
@@ -118,6 +124,7 @@ class HybridForceVelocityController(LeafSystem):
         period: float = CONTROLLER_PERIOD_S,
         z_ref: float | None = None,
         dims: TaskDimensions = DIMENSIONS,
+        task: TaskPlantModel | None = None,
     ) -> None:
         super().__init__()
         self.compute_time_s = 0.0
@@ -125,10 +132,12 @@ class HybridForceVelocityController(LeafSystem):
             raise ValueError(f"period must be > 0, got {period!r}")
         self._gains = gains if gains is not None else HybridGains()
         self._period = float(period)
+        if task is not None:
+            dims = task_dimensions(task, dims)
         self._z_ref = float(dims.layout.spindle_height if z_ref is None else z_ref)
         # The controller's model of the arm. Its context is a scratch pad: every update
         # overwrites q and q̇ before reading anything, so no simulation state lives here.
-        self._plant = MakeScorbotControllerPlant(dims)
+        self._plant = MakeScorbotControllerPlant(dims, task)
         self._plant_context = self._plant.CreateDefaultContext()
         self._frame_S = self._plant.GetFrameByName("spindle")
         self._world = self._plant.world_frame()
@@ -136,11 +145,13 @@ class HybridForceVelocityController(LeafSystem):
         self._limits = effort_limits(self._plant)
         self._law = HybridLaw(self._gains, self._limits, self._z_ref, self._period)
         self._dims = dims
-        self._start_pose = tuple(dims.start_pose)
+        self._task = task
+        self._start_pose = tuple(dims.start_pose if task is None else task.start_pose)
 
         self._state = self.DeclareVectorInputPort("scorbot_state", 10)
-        self._left = self.DeclareVectorInputPort("left_force", 2)
-        self._right = self.DeclareVectorInputPort("right_force", 2)
+        cells = ("left", "right") if task is None else task.load_cells
+        self._cells = [self.DeclareVectorInputPort(f"{c}_force", 2) for c in cells]
+        self._left, self._right = (self._cells + [None, None])[:2]
         self._command = self.DeclareAbstractInputPort("command", AbstractValue.Make(TaskCommand()))
         self._tau_index = self.DeclareDiscreteState(5)
         self._int_index = self.DeclareDiscreteState(6)
@@ -182,7 +193,10 @@ class HybridForceVelocityController(LeafSystem):
         """
         if q is None:
             pose = self._start_pose
-            q = solve_spindle_ik(pose[0], pose[1], pose[2], self._dims)
+            if self._task is None:
+                q = solve_spindle_ik(pose[0], pose[1], pose[2], self._dims)
+            else:
+                q = solve_part_ik(self._task, np.asarray(pose), self._dims)
         J, _ = self._kinematics(np.asarray(q, dtype=float))
         g = self._gains
         k_v = g.arrays.k_v
@@ -208,7 +222,12 @@ class HybridForceVelocityController(LeafSystem):
 
     def _step(self, context: Context, discrete_state: DiscreteValues) -> EventStatus:
         x = self._state.Eval(context)
-        force = self._left.Eval(context) + self._right.Eval(context)
+        if len(self._cells) == 2:
+            force = self._left.Eval(context) + self._right.Eval(context)
+        else:
+            force = self._cells[0].Eval(context)
+            for port in self._cells[1:]:
+                force = force + port.Eval(context)
         # One float test (a sum is finite only if every term is, barring overflow), on Python
         # floats: a NumPy reduction costs ~10x more here.
         if not math.isfinite(sum(x.tolist()) + sum(force.tolist())):

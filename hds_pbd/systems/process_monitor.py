@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -63,7 +64,8 @@ class ProcessMonitor(LeafSystem):
     spindle_pose (input, vector (4,))
         Sensed (x m, y m, θ rad, δ m).
     left_force, right_force (input, vector (2,) each)
-        Sensed world (x, y) force on each support, N.
+        Sensed world (x, y) force on each support, N. For other ``load_cells``: one port
+        ``<fixture>_force`` per load cell instead, in the task frame's axes.
     formation (output, abstract ``str``)
         The current formation's id.
     events (output, abstract ``tuple[(t, from, to), ...]``)
@@ -81,10 +83,16 @@ class ProcessMonitor(LeafSystem):
         :func:`hds_pbd.contact.monitors.make_monitor`.
     period_s
         Sensor rate, seconds (default :data:`~hds_pbd.systems.periods.HDS_PERIOD_S`).
+    load_cells
+        The task's load cells, in the order the monitor reads their forces
+        (``TaskGeometry.load_cells``; default the spindle's ``("left", "right")``).
     """
 
     def __init__(
-        self, monitor: ContactMonitor | None = None, period_s: float = HDS_PERIOD_S
+        self,
+        monitor: ContactMonitor | None = None,
+        period_s: float = HDS_PERIOD_S,
+        load_cells: Sequence[str] = ("left", "right"),
     ) -> None:
         super().__init__()
         self.compute_time_s = 0.0  # wall time in updates, s (diagnostics, not state)
@@ -95,9 +103,9 @@ class ProcessMonitor(LeafSystem):
 
             monitor = make_monitor(DEFAULT_MONITOR)
         self._monitor = monitor
+        cells = _check_cells(load_cells)
         self._pose = self.DeclareVectorInputPort("spindle_pose", 4)
-        self._left = self.DeclareVectorInputPort("left_force", 2)
-        self._right = self.DeclareVectorInputPort("right_force", 2)
+        self._cells = [self.DeclareVectorInputPort(f"{c}_force", 2) for c in cells]
         initial = ProcessMonitorState(monitor=self._monitor.initial_state())
         self._index = self.DeclareAbstractState(AbstractValue.Make(initial))
         ticket = {self.abstract_state_ticket(self._index)}
@@ -128,7 +136,7 @@ class ProcessMonitor(LeafSystem):
 
     def _step(self, context: Context, state: State) -> EventStatus:
         held: ProcessMonitorState = context.get_abstract_state(self._index).get_value()
-        forces = np.concatenate([self._left.Eval(context), self._right.Eval(context)])
+        forces = np.concatenate([port.Eval(context) for port in self._cells])
         t = context.get_time()
         new = self._monitor.step(held.monitor, t, self._pose.Eval(context), forces)
         if new == held.monitor:
@@ -175,11 +183,14 @@ class GroundTruthFormation(LeafSystem):
     Parameters
     ----------
     plant
-        The plant with bodies ``left_support`` and ``right_support``.
+        The plant with a body ``<fixture>_support`` per load cell.
     labeller
-        Geometry-to-formation labelling (default tolerance 0.5 mm).
+        Geometry-to-formation labelling (default the spindle's, tolerance 0.5 mm); for
+        another task ``FormationLabeller(catalogue, geometry)``.
     min_force
         A support carries contact when its contact forces sum to more than this, N.
+    load_cells
+        The fixtures on load cells (default the spindle's ``("left", "right")``).
     """
 
     def __init__(
@@ -187,14 +198,16 @@ class GroundTruthFormation(LeafSystem):
         plant: MultibodyPlant,
         labeller: FormationLabeller | None = None,
         min_force: float = 0.05,
+        load_cells: Sequence[str] = ("left", "right"),
     ) -> None:
         from pydrake.multibody.plant import ContactResults  # loaded with a plant anyway
 
         super().__init__()
         self._labeller = labeller or FormationLabeller()
         self._min_force = float(min_force)
+        self._cells = _check_cells(load_cells)
         self._side_of_body = {
-            int(plant.GetBodyByName(f"{side}_support").index()): side for side in ("left", "right")
+            int(plant.GetBodyByName(f"{side}_support").index()): side for side in self._cells
         }
         self._side_of_geometry = {}
         for index, side in self._side_of_body.items():
@@ -209,7 +222,7 @@ class GroundTruthFormation(LeafSystem):
 
     def loaded_sides(self, results: ContactResults) -> list[str]:
         """The supports whose contact forces sum to more than ``min_force``."""
-        total = {"left": np.zeros(3), "right": np.zeros(3)}
+        total = {side: np.zeros(3) for side in self._cells}
         for i in range(results.num_hydroelastic_contacts()):
             info = results.hydroelastic_contact_info(i)
             surface = info.contact_surface()
@@ -223,7 +236,7 @@ class GroundTruthFormation(LeafSystem):
                 side = self._side_of_body.get(int(b))
                 if side is not None:
                     total[side] += info.contact_force()
-        return [s for s in ("left", "right") if np.linalg.norm(total[s]) > self._min_force]
+        return [s for s in self._cells if np.linalg.norm(total[s]) > self._min_force]
 
     def formation(self, true_pose: np.ndarray, results: ContactResults) -> str:
         """The formation in force at ``true_pose`` (4,) with these contact results: what the
@@ -232,3 +245,11 @@ class GroundTruthFormation(LeafSystem):
 
     def _calc(self, context: Context, output: AbstractValue) -> None:
         output.set_value(self.formation(self._pose.Eval(context), self._contacts.Eval(context)))
+
+
+def _check_cells(load_cells: Sequence[str]) -> tuple[str, ...]:
+    """The load cells as a tuple of distinct, non-empty names (``ValueError`` otherwise)."""
+    cells = tuple(str(c) for c in load_cells)
+    if not cells or len(set(cells)) != len(cells) or not all(cells):
+        raise ValueError(f"load_cells must be distinct non-empty names, got {load_cells!r}")
+    return cells
