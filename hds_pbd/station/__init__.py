@@ -11,6 +11,9 @@ hybrid_control
     force-velocity control, with its command source.
 execution
     ``MakeExecutionDiagram``: the closed HDS loop (monitor, planner, DEC, controller).
+task_station
+    ``MakeTaskStationDiagram``: the Scorbot holding a built task's part, its sensors,
+    controller and Process Monitor per load cell (``load_task_station(DIR)``).
 meshcat
     Whether Meshcat's local server is allowed; a run recorded as a replay page.
 scenario
@@ -35,6 +38,10 @@ _HOME = {
     "ExecutionHandles": "execution",
     "MakeExecutionDiagram": "execution",
     "SensorFault": "execution",
+    "MakeTaskStationDiagram": "task_station",
+    "TaskStation": "task_station",
+    "TaskStationHandles": "task_station",
+    "load_task_station": "task_station",
     "EXECUTION_SCENARIOS": "scenario",
     "Scenario": "scenario",
     "load_scenario": "scenario",

@@ -17,10 +17,12 @@ from hds_pbd.plant.builders import (
     AddSpindleSensors,
     AddSpindleVisualization,
     AddSupportForceSplit,
+    MakeScorbotPartPlant,
     MakeScorbotSpindlePlant,
 )
 from hds_pbd.plant.config import PlantScenario
 from hds_pbd.plant.dimensions import DIMENSIONS, TaskDimensions
+from hds_pbd.plant.part_plant import TaskPlantModel
 from hds_pbd.systems.hybrid_controller import HybridForceVelocityController, TaskCommandSchedule
 from hds_pbd.systems.periods import CONTROLLER_PERIOD_S
 
@@ -63,6 +65,7 @@ def MakeHybridControlDiagram(
     plant_dims: TaskDimensions | None = None,
     pose_bias: Sequence[float] | None = None,
     intersample_damping: bool | None = None,
+    task: TaskPlantModel | None = None,
 ) -> Diagram:
     """Plant (Scorbot holding the spindle) + sensors + hybrid force-velocity controller.
 
@@ -98,6 +101,12 @@ def MakeHybridControlDiagram(
         Added to the sensed spindle pose (x m, y m, θ rad, δ m): a position sensor whose
         frame is off the supports' (with the robot's base moved by the opposite amount,
         the supports are displaced relative to sensor and robot).
+    task : TaskPlantModel, optional
+        Another task's part and fixtures (``read_task_directory(DIR).plant_model()``):
+        the Scorbot holds its part (:func:`~hds_pbd.plant.builders.MakeScorbotPartPlant`),
+        the sensors read its part and load cells, the force outputs are
+        ``sensors.<fixture>_force`` per load cell. ``dims`` and ``plant_dims`` then give
+        the arm only. Default: the spindle.
 
     Returns
     -------
@@ -118,25 +127,28 @@ def MakeHybridControlDiagram(
         )
     if intersample_damping is None:
         intersample_damping = period > 1.5 * scenario.plant_config.time_step
-    controller = HybridForceVelocityController(gains, period=period, dims=dims)
+    controller = HybridForceVelocityController(gains, period=period, dims=dims, task=task)
     if intersample_damping:
         scenario = intersample_damped(scenario, controller.intersample_damping())
     else:
         scenario = torque_controlled(scenario)
     builder = DiagramBuilder()
-    plant, scene_graph = MakeScorbotSpindlePlant(scenario, builder, plant_dims or dims)
+    if task is None:
+        plant, scene_graph = MakeScorbotSpindlePlant(scenario, builder, plant_dims or dims)
+    else:
+        plant, scene_graph = MakeScorbotPartPlant(scenario, builder, task, plant_dims or dims)
     arm = plant.GetModelInstanceByName(ARM_INSTANCE)
-    pose, force = AddSpindleSensors(scenario, builder, plant)
+    pose, force = AddSpindleSensors(scenario, builder, plant, task)
+    cells = ("left", "right") if task is None else task.load_cells
     builder.AddNamedSystem("controller", controller)
     if intersample_damping:
         builder.Connect(
             controller.GetOutputPort("desired_state"), plant.get_desired_state_input_port(arm)
         )
     builder.Connect(plant.get_state_output_port(arm), controller.GetInputPort("scorbot_state"))
-    split = AddSupportForceSplit(builder, force)
-    left, right = split.get_output_port(0), split.get_output_port(1)
-    builder.Connect(left, controller.GetInputPort("left_force"))
-    builder.Connect(right, controller.GetInputPort("right_force"))
+    split = AddSupportForceSplit(builder, force, len(cells))
+    for k, cell in enumerate(cells):
+        builder.Connect(split.get_output_port(k), controller.GetInputPort(f"{cell}_force"))
     builder.Connect(controller.GetOutputPort("joint_torques"), plant.get_actuation_input_port(arm))
     if command is None:
         builder.ExportInput(controller.GetInputPort("command"), "controller.command")
@@ -156,8 +168,8 @@ def MakeHybridControlDiagram(
         builder.Connect(offset.get_output_port(), adder.get_input_port(1))
         measured = adder.get_output_port()
     builder.ExportOutput(measured, "sensors.spindle_pose")
-    builder.ExportOutput(left, "sensors.left_force")
-    builder.ExportOutput(right, "sensors.right_force")
+    for k, cell in enumerate(cells):
+        builder.ExportOutput(split.get_output_port(k), f"sensors.{cell}_force")
     builder.ExportOutput(pose.GetOutputPort("true_pose"), "truth.spindle_pose")
     builder.ExportOutput(controller.GetOutputPort("joint_torques"), "controller.joint_torques")
     builder.ExportOutput(controller.GetOutputPort("task_velocity"), "controller.task_velocity")

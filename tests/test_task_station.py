@@ -1,0 +1,135 @@
+"""The Scorbot station of a built task other than the spindle: the peg in hole held by the
+arm, its sensors, the Process Monitor and the ground truth per load cell."""
+
+import dataclasses as dc
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+
+from hds_pbd.contact.formations import NO_CONTACT_ID
+from hds_pbd.contact.task_build import build_task
+from hds_pbd.control.command import TaskCommand
+from hds_pbd.plant.config import load_plant_scenario
+from hds_pbd.station.task_station import MakeTaskStationDiagram, load_task_station
+from hds_pbd.task_model import bundled_task_model_path
+
+PEG = bundled_task_model_path("peg_in_hole")
+
+
+@pytest.fixture(scope="module")
+def peg(tmp_path_factory):
+    """The peg's task station, built with 2 seed poses per primitive (about 2 s)."""
+    directory = tmp_path_factory.mktemp("peg")
+    build_task(PEG, directory, n_seeds=2, seed=0)
+    return load_task_station(directory)
+
+
+def _run(peg, velocity, until, after_touch=None):
+    """Simulate the peg's station under a constant task velocity (m/s, m/s, rad/s); sample
+    every 10 ms until ``until`` s, or ``after_touch`` s after the block's load cell first
+    reads more than 1 N."""
+    scenario = load_plant_scenario("scorbot_weld")
+    diagram, handles = MakeTaskStationDiagram(scenario, peg, TaskCommand(velocity=velocity))
+    simulator = Simulator(diagram)
+    context = simulator.get_mutable_context()
+    samples = []
+    touched = None
+    for t in np.arange(0.01, until + 1e-9, 0.01):
+        simulator.AdvanceTo(t)
+        results = diagram.GetOutputPort("plant.contact_results").Eval(context)
+        true_pose = diagram.GetOutputPort("truth.spindle_pose").Eval(context)
+        sample = {
+            "t": t,
+            "pose": diagram.GetOutputPort("sensors.spindle_pose").Eval(context).copy(),
+            "true_pose": true_pose.copy(),
+            "force": diagram.GetOutputPort("sensors.block_force").Eval(context).copy(),
+            "contacts": results.num_hydroelastic_contacts() + results.num_point_pair_contacts(),
+            "monitor": diagram.GetOutputPort("monitor.formation").Eval(context),
+            "truth": handles.truth.formation(true_pose, results),
+            "loaded": handles.truth.loaded_sides(results),
+        }
+        samples.append(sample)
+        if touched is None and np.linalg.norm(sample["force"]) > 1.0:
+            touched = t
+        if after_touch is not None and touched is not None and t >= touched + after_touch:
+            break
+    return samples, handles
+
+
+def test_the_peg_station_has_the_blocks_load_cell_ports(peg):
+    assert peg.load_cells == ("block",)
+    scenario = load_plant_scenario("scorbot_weld")
+    diagram, handles = MakeTaskStationDiagram(scenario, peg)
+    outputs = {diagram.get_output_port(i).get_name() for i in range(diagram.num_output_ports())}
+    assert {"sensors.spindle_pose", "sensors.block_force", "monitor.formation"} <= outputs
+    assert "sensors.left_force" not in outputs
+    monitor_inputs = [
+        handles.monitor.get_input_port(i).get_name()
+        for i in range(handles.monitor.num_input_ports())
+    ]
+    assert monitor_inputs == ["spindle_pose", "block_force"]
+    assert diagram.GetInputPort("controller.command").get_name() == "controller.command"
+
+
+def test_the_arm_holds_the_peg_at_its_start_pose_clear_of_the_block(peg):
+    samples, _ = _run(peg, (0.0, 0.0, 0.0), 0.5)
+    start = np.array(peg.plant_model.start_pose)
+    assert all(s["contacts"] == 0 for s in samples)
+    # The scenario's load-cell noise (σ = 0.05 N) only.
+    assert max(np.abs(s["force"]).max() for s in samples) < 0.3
+    last = samples[-1]
+    # The arm's hold: the true pose within 0.1 mm, 1 mrad of the start; the sensed pose
+    # (the part's pose through the arm's kinematics, plus the scenario's noise) near it.
+    np.testing.assert_allclose(last["true_pose"][:2], start[:2], atol=1e-4)
+    assert abs(last["true_pose"][2] - start[2]) < 1e-3 and last["true_pose"][3] == 0.0
+    np.testing.assert_allclose(last["pose"][:2], start[:2], atol=3e-3)
+    assert {s["monitor"] for s in samples} == {NO_CONTACT_ID}
+    assert {s["truth"] for s in samples} == {NO_CONTACT_ID}
+
+
+def test_the_peg_pushed_in_along_y_meets_the_block(peg):
+    # From 15 mm in front at 20 mm/s: the tip's corner 13 mm right of the hole's centre line
+    # meets the block about 0.75 s in; stop once its load cell reads a clear push.
+    samples, _ = _run(peg, (0.0, 0.02, 0.0), 1.4, after_touch=0.1)
+    touching = [s for s in samples if np.linalg.norm(s["force"]) > 1.0]
+    assert touching, [np.round(s["force"], 3) for s in samples[-5:]]
+    last = samples[-1]
+    assert last["contacts"] >= 1 and last["loaded"] == ["block"]
+    assert last["truth"] != NO_CONTACT_ID and last["monitor"] == last["truth"]
+    assert 0.6 < touching[0]["t"] < 1.0, touching[0]["t"]
+    # Before the touch both read no contact.
+    before = [s for s in samples if s["t"] < touching[0]["t"] - 0.05]
+    assert {s["truth"] for s in before} == {s["monitor"] for s in before} == {NO_CONTACT_ID}
+
+
+def test_a_task_station_refuses_a_plant_scenario_without_the_arm(peg):
+    with pytest.raises(ValueError, match="scorbot"):
+        MakeTaskStationDiagram(dc.replace(load_plant_scenario("free_spindle_exact")), peg)
+
+
+def test_the_fingers_clear_the_block_with_the_peg_seated(peg):
+    # The grasp point 22 mm behind the peg's centre: with the tip on the hole's bottom the
+    # fingers stand 2 mm in front of the block (at 15 mm they were 5 mm inside it).
+    from pydrake.systems.framework import DiagramBuilder
+
+    from hds_pbd.plant.builders import MakeScorbotPartPlant
+
+    goal = list(peg.geometry.task.goal.pose)
+    scenario = dc.replace(load_plant_scenario("scorbot_weld"), initial_pose=goal)
+    builder = DiagramBuilder()
+    plant, scene_graph = MakeScorbotPartPlant(scenario, builder, peg.plant_model)
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    plant_context = plant.GetMyContextFromRoot(context)
+    X_WP = plant.EvalBodyPoseInWorld(plant_context, plant.GetBodyByName("peg_body"))
+    np.testing.assert_allclose(X_WP.translation(), [goal[0], goal[1], 0.10], atol=1e-12)
+    query = scene_graph.get_query_output_port().Eval(scene_graph.GetMyContextFromRoot(context))
+    gripper = plant.GetBodyByName("link5", plant.GetModelInstanceByName("scorbot_er7"))
+    block = plant.GetBodyByName("block_support")
+    distances = [
+        query.ComputeSignedDistancePairClosestPoints(a, b).distance
+        for a in plant.GetCollisionGeometriesForBody(gripper)
+        for b in plant.GetCollisionGeometriesForBody(block)
+    ]
+    assert min(distances) == pytest.approx(0.002, abs=1e-6)
