@@ -133,3 +133,50 @@ def test_the_fingers_clear_the_block_with_the_peg_seated(peg):
         for b in plant.GetCollisionGeometriesForBody(block)
     ]
     assert min(distances) == pytest.approx(0.002, abs=1e-6)
+
+
+@pytest.mark.parametrize(
+    ("origin", "yaw", "grasp_yaw"), [((0.0, 0.0), 0.0, 0.0), ((0.02, 0.05), 0.3, -0.4)]
+)
+def test_the_part_ik_puts_the_held_part_at_its_task_frame_pose(peg, origin, yaw, grasp_yaw):
+    import math
+
+    from hds_pbd.plant.kinematics import scorbot_fk, world_from_base
+    from hds_pbd.plant.scorbot_task import part_in_tool, solve_part_ik, task_dimensions
+
+    model = dc.replace(peg.plant_model, origin=origin, yaw=yaw, grasp_yaw=grasp_yaw)
+    dims = task_dimensions(model)
+    assert dims.scorbot.finger_gap == 0.020 and dims.layout.spindle_height == 0.10
+    pose = np.array([0.004, -0.03, 1.4, 0.0])
+    q = solve_part_ik(model, pose, dims)
+    X_WP = world_from_base(dims) @ scorbot_fk(q, dims) @ part_in_tool(model)
+    c, s = math.cos(yaw), math.sin(yaw)
+    p_W = np.array(origin) + [c * pose[0] - s * pose[1], s * pose[0] + c * pose[1]]
+    np.testing.assert_allclose(X_WP[:2, 3], p_W, atol=1e-12)
+    assert X_WP[2, 3] == pytest.approx(0.10, abs=1e-12)
+    assert math.atan2(X_WP[1, 0], X_WP[0, 0]) == pytest.approx(pose[2] + yaw, abs=1e-12)
+    np.testing.assert_allclose(X_WP[:3, 2], [0.0, 0.0, 1.0], atol=1e-12)  # level, z up
+
+
+def test_the_monitor_and_the_truth_name_their_load_cells():
+    from hds_pbd.systems.process_monitor import ProcessMonitor
+
+    monitor = ProcessMonitor(load_cells=("block",))
+    names = [monitor.get_input_port(i).get_name() for i in range(monitor.num_input_ports())]
+    assert names == ["spindle_pose", "block_force"]
+    spindle = ProcessMonitor()
+    names = [spindle.get_input_port(i).get_name() for i in range(spindle.num_input_ports())]
+    assert names == ["spindle_pose", "left_force", "right_force"]
+    with pytest.raises(ValueError, match="distinct non-empty"):
+        ProcessMonitor(load_cells=("block", "block"))
+
+
+def test_the_controller_refuses_a_turned_task_frame(peg):
+    from hds_pbd.systems.hybrid_controller import HybridForceVelocityController
+
+    turned = dc.replace(peg.plant_model, yaw=0.3)
+    with pytest.raises(ValueError, match=r"workspace.yaw = 0.3: the controller needs"):
+        HybridForceVelocityController(task=turned)
+    controller = HybridForceVelocityController(task=peg.plant_model)
+    names = [controller.get_input_port(i).get_name() for i in range(controller.num_input_ports())]
+    assert names == ["scorbot_state", "block_force", "command"]

@@ -133,6 +133,13 @@ class HybridForceVelocityController(LeafSystem):
         self._gains = gains if gains is not None else HybridGains()
         self._period = float(period)
         if task is not None:
+            if float(task.yaw) != 0.0:
+                # The law works in world axes; the load cells read in the task frame's.
+                raise ValueError(
+                    f"HybridForceVelocityController: task {task.name!r} has workspace.yaw = "
+                    f"{task.yaw!r}: the controller needs a task frame with the world's axes "
+                    "(workspace.yaw = 0)"
+                )
             dims = task_dimensions(task, dims)
         self._z_ref = float(dims.layout.spindle_height if z_ref is None else z_ref)
         # The controller's model of the arm. Its context is a scratch pad: every update
