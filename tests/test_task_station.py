@@ -180,3 +180,58 @@ def test_the_controller_refuses_a_turned_task_frame(peg):
     controller = HybridForceVelocityController(task=peg.plant_model)
     names = [controller.get_input_port(i).get_name() for i in range(controller.num_input_ports())]
     assert names == ["scorbot_state", "block_force", "command"]
+
+
+def _peg_scenario(**overrides):
+    from hds_pbd.station.scenario import load_scenario
+
+    return load_scenario("default", **{"monitor": "geometric", "localise": False, **overrides})
+
+
+def test_the_execution_diagram_takes_a_task_directory(peg):
+    # The loop on the peg with a stand-in plan (no contact -> seated, no demonstrated
+    # commands): it builds, the monitor and the truth read the block's load cell, and for
+    # 0.1 s the peg stays clear of the block.
+    import networkx as nx
+
+    from hds_pbd.planner import Planner
+    from hds_pbd.station.execution import MakeExecutionDiagram
+
+    graph = nx.DiGraph()
+    graph.add_edge(NO_CONTACT_ID, "1", cost=1.0)
+    diagram, handles = MakeExecutionDiagram(
+        _peg_scenario(), Planner(graph, "1"), {}, task=peg.directory
+    )
+    assert handles.logger is None
+    robot_outputs = {
+        handles.robot.get_output_port(i).get_name() for i in range(handles.robot.num_output_ports())
+    }
+    assert "sensors.block_force" in robot_outputs and "sensors.left_force" not in robot_outputs
+    simulator = Simulator(diagram)
+    simulator.AdvanceTo(0.1)
+    context = simulator.get_context()
+    robot = handles.robot.GetMyContextFromRoot(context)
+    true_pose = handles.robot.GetOutputPort("truth.spindle_pose").Eval(robot)
+    results = handles.robot.GetOutputPort("plant.contact_results").Eval(robot)
+    np.testing.assert_allclose(true_pose[:2], peg.plant_model.start_pose[:2], atol=2e-3)
+    assert handles.truth.formation(true_pose, results) == NO_CONTACT_ID
+    monitor = handles.monitor.GetMyContextFromRoot(context)
+    assert handles.monitor.GetOutputPort("formation").Eval(monitor) == NO_CONTACT_ID
+
+
+def test_the_execution_diagram_refuses_the_spindles_own_options_for_a_task(peg):
+    import networkx as nx
+
+    from hds_pbd.planner import Planner
+    from hds_pbd.station.execution import MakeExecutionDiagram
+    from hds_pbd.station.perturbations import Perturbation
+
+    graph = nx.DiGraph()
+    graph.add_edge(NO_CONTACT_ID, "1", cost=1.0)
+    planner = Planner(graph, "1")
+    with pytest.raises(ValueError, match="support localiser is the spindle's"):
+        MakeExecutionDiagram(_peg_scenario(localise=True), planner, {}, task=peg)
+    with pytest.raises(ValueError, match=r"perturbation spring_scale = 1.2 perturbs"):
+        MakeExecutionDiagram(
+            _peg_scenario(), planner, {}, task=peg, perturbation=Perturbation(spring_scale=1.2)
+        )

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses as dc
 from collections.abc import Mapping
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -22,6 +23,7 @@ from pydrake.systems.framework import BasicVector, Context, Diagram, DiagramBuil
 
 from hds_pbd.contact.formations import FormationCatalogue, load_spindle_catalogue
 from hds_pbd.contact.geometry import spindle_task_model
+from hds_pbd.contact.labelling import FormationLabeller
 from hds_pbd.contact.localisation import SupportOffsetEstimator
 from hds_pbd.contact.monitor_api import ContactMonitor
 from hds_pbd.contact.monitors import make_monitor
@@ -31,6 +33,7 @@ from hds_pbd.plant.dimensions import DIMENSIONS
 from hds_pbd.station.hybrid_control import MakeHybridControlDiagram
 from hds_pbd.station.perturbations import Perturbation, perturbed_dimensions
 from hds_pbd.station.scenario import Scenario
+from hds_pbd.station.task_station import TaskStation, load_task_station
 from hds_pbd.systems.discrete_event_controller import DiscreteEventController
 from hds_pbd.systems.event_log import ContactEventLogger
 from hds_pbd.systems.event_path_planner import EventPathPlanner
@@ -53,6 +56,7 @@ class ExecutionHandles:
     ``formation`` method on the robot's ``truth.spindle_pose`` and ``plant.contact_results``):
     scoring only, and a Python system in the diagram would cost the simulator every step."""
     logger: Any
+    """The ``event_log`` (``None`` for another task than the spindle)."""
     pose_source: Any = None
     """The system whose output 0 (or ``sensors.spindle_pose``) is the sensed pose."""
     localiser: Any = None
@@ -94,6 +98,7 @@ def MakeExecutionDiagram(
     meshcat: Meshcat | None = None,
     monitor: ContactMonitor | None = None,
     contact_gaps: Mapping[tuple[str, str], float] | None = None,
+    task: str | Path | TaskStation | None = None,
 ) -> tuple[Diagram, ExecutionHandles]:
     """The closed HDS loop on the Scorbot, as one Diagram.
 
@@ -118,6 +123,15 @@ def MakeExecutionDiagram(
         With ``scenario.process_monitor.localise``: the gaps the demonstrations showed at
         each formation's loaded contacts (:attr:`hds_pbd.execution.Learned.gaps`); default
         none (every contact expected at the localiser's default gap).
+    task
+        A built task's directory (or :func:`~hds_pbd.station.task_station.load_task_station`
+        of it) instead of the spindle: the Scorbot holds its part at its start pose, the
+        monitor (default: the scenario's kind on the task's geometry and catalogue) and
+        the controller read one force per load cell, the catalogue and the ground truth are
+        the task's. Refused with the support localiser (the spindle's) and with a
+        perturbation of the spindle's world (``spring_scale``, ``friction_scale``,
+        ``support_offset``). The diagram then has no ``event_log`` (its rows hold the
+        spindle's two load cells; the monitor's ``events`` output holds the events).
 
     Returns
     -------
@@ -127,7 +141,14 @@ def MakeExecutionDiagram(
         labeller (scoring only) is outside the diagram.
     """
     p = perturbation or Perturbation()
+    station = None
+    if task is not None:
+        station = task if isinstance(task, TaskStation) else load_task_station(task)
+        _check_task_run(scenario, p, station)
+        catalogue = catalogue or station.catalogue
     catalogue = catalogue or load_spindle_catalogue()
+    model = station.plant_model if station is not None else None
+    cells = model.load_cells if model is not None else ("left", "right")
     plant_scenario = load_plant_scenario(scenario.plant)
     nominal = plant_scenario.sensors
     sensors = dc.replace(
@@ -141,7 +162,7 @@ def MakeExecutionDiagram(
     plant_scenario = dc.replace(
         plant_scenario,
         sensors=sensors,
-        initial_pose=list(DIMENSIONS.start_pose),
+        initial_pose=list(DIMENSIONS.start_pose if model is None else model.start_pose),
         grasp=dc.replace(plant_scenario.grasp, offset=[float(v) for v in p.grasp_offset]),
     )
     periods = scenario.periods
@@ -150,16 +171,25 @@ def MakeExecutionDiagram(
         plant_scenario,
         None,
         period=periods.controller_period_s,
-        plant_dims=perturbed_dimensions(p),
+        plant_dims=perturbed_dimensions(p) if model is None else None,
         pose_bias=(*p.support_offset, 0.0, 0.0) if any(p.support_offset) else None,
         meshcat=meshcat,
+        task=model,
     )
     robot = builder.AddNamedSystem("robot", robot_diagram)
     noise = {"pose_std": list(sensors.pose_std), "force_std": float(sensors.force_std)}
     kind = scenario.process_monitor.monitor
-    algorithm = monitor if monitor is not None else make_monitor(kind, noise)
+    if monitor is not None:
+        algorithm = monitor
+    elif station is not None:
+        algorithm = make_monitor(
+            kind, noise, geometry=station.geometry, catalogue=station.catalogue
+        )
+    else:
+        algorithm = make_monitor(kind, noise)
     monitor = builder.AddNamedSystem(
-        "monitor", ProcessMonitor(algorithm, period_s=periods.monitor_period_s)
+        "monitor",
+        ProcessMonitor(algorithm, period_s=periods.monitor_period_s, load_cells=cells),
     )
     pose = robot.GetOutputPort("sensors.spindle_pose")
     pose_source = robot
@@ -168,8 +198,7 @@ def MakeExecutionDiagram(
         builder.Connect(pose, fault.get_input_port())
         pose = fault.get_output_port()
         pose_source = fault
-    left = robot.GetOutputPort("sensors.left_force")
-    right = robot.GetOutputPort("sensors.right_force")
+    forces = [robot.GetOutputPort(f"sensors.{cell}_force") for cell in cells]
     sensed_pose = pose
     localiser = None
     if scenario.process_monitor.localise:
@@ -183,13 +212,13 @@ def MakeExecutionDiagram(
             ),
         )
         builder.Connect(pose, localiser.GetInputPort("spindle_pose"))
-        builder.Connect(left, localiser.GetInputPort("left_force"))
-        builder.Connect(right, localiser.GetInputPort("right_force"))
+        builder.Connect(forces[0], localiser.GetInputPort("left_force"))
+        builder.Connect(forces[1], localiser.GetInputPort("right_force"))
         builder.Connect(monitor.GetOutputPort("formation"), localiser.GetInputPort("formation"))
         pose = localiser.GetOutputPort("corrected_pose")
     builder.Connect(pose, monitor.GetInputPort("spindle_pose"))
-    builder.Connect(left, monitor.GetInputPort("left_force"))
-    builder.Connect(right, monitor.GetInputPort("right_force"))
+    for cell, port in zip(cells, forces, strict=True):
+        builder.Connect(port, monitor.GetInputPort(f"{cell}_force"))
     epp = builder.AddNamedSystem(
         "planner",
         EventPathPlanner(
@@ -212,7 +241,7 @@ def MakeExecutionDiagram(
             undemonstrated=scenario.controller.undemonstrated,
             reach_m=scenario.controller.reach_m,
             compression_gain=scenario.controller.compression_gain,
-            compression_direction=_compression_direction(),
+            compression_direction=_compression_direction(station),
         ),
     )
     builder.Connect(dec.GetOutputPort("stalls"), epp.GetInputPort("stalls"))
@@ -223,15 +252,24 @@ def MakeExecutionDiagram(
     # Scoring only: the formation in force from the simulator's privileged state. Kept out of
     # the diagram (the run labels the plant's outputs with it): every Python system in a
     # diagram costs the simulator a call at every step, whether or not it is read.
-    truth = GroundTruthFormation(robot_diagram.GetSubsystemByName("plant"))
-    labels = {f.id: f.label for f in catalogue.formations}
-    logger = builder.AddNamedSystem(
-        "event_log", ContactEventLogger(period_s=periods.monitor_period_s, labels=labels)
-    )
-    builder.Connect(monitor.GetOutputPort("formation"), logger.GetInputPort("formation"))
-    builder.Connect(sensed_pose, logger.GetInputPort("spindle_pose"))
-    builder.Connect(left, logger.GetInputPort("left_force"))
-    builder.Connect(right, logger.GetInputPort("right_force"))
+    if station is None:
+        truth = GroundTruthFormation(robot_diagram.GetSubsystemByName("plant"))
+    else:
+        truth = GroundTruthFormation(
+            robot_diagram.GetSubsystemByName("plant"),
+            FormationLabeller(station.catalogue, station.geometry),
+            load_cells=cells,
+        )
+    logger = None
+    if station is None:
+        labels = {f.id: f.label for f in catalogue.formations}
+        logger = builder.AddNamedSystem(
+            "event_log", ContactEventLogger(period_s=periods.monitor_period_s, labels=labels)
+        )
+        builder.Connect(monitor.GetOutputPort("formation"), logger.GetInputPort("formation"))
+        builder.Connect(sensed_pose, logger.GetInputPort("spindle_pose"))
+        builder.Connect(forces[0], logger.GetInputPort("left_force"))
+        builder.Connect(forces[1], logger.GetInputPort("right_force"))
     diagram = builder.Build()
     diagram.set_name("execution")
     return diagram, ExecutionHandles(
@@ -239,7 +277,31 @@ def MakeExecutionDiagram(
     )
 
 
-def _compression_direction() -> tuple[float, float]:
-    """The direction (part frame) in which the spindle's cap vertices move as δ grows."""
-    compliance = spindle_task_model().part.compliance
+def _compression_direction(station: TaskStation | None = None) -> tuple[float, float]:
+    """The direction (part frame) in which the compliant element's vertices move as δ grows
+    (the spindle's cap by default; (1, 0) for a rigid part, where δ stays 0)."""
+    task = spindle_task_model() if station is None else station.geometry.task
+    compliance = task.part.compliance
     return tuple(compliance.direction) if compliance is not None else (1.0, 0.0)
+
+
+def _check_task_run(scenario: Scenario, p: Perturbation, station: TaskStation) -> None:
+    """Refuse what a run of another task than the spindle does not support yet."""
+    name = station.plant_model.name
+    if scenario.process_monitor.localise:
+        raise ValueError(
+            f"task {name!r} ({station.directory}): the support localiser is the spindle's; "
+            "run with process_monitor.localise = false"
+        )
+    moved = {
+        "spring_scale": p.spring_scale != 1.0,
+        "friction_scale": p.friction_scale != 1.0,
+        "support_offset": any(p.support_offset),
+    }
+    for key, on in moved.items():
+        if on:
+            raise ValueError(
+                f"task {name!r} ({station.directory}): perturbation {key} = "
+                f"{getattr(p, key)!r} perturbs the spindle's world only; leave it at its "
+                "default for another task"
+            )
