@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses as dc
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -26,7 +27,32 @@ from hds_pbd.plant.part_plant import TaskPlantModel
 from hds_pbd.systems.hybrid_controller import HybridForceVelocityController, TaskCommandSchedule
 from hds_pbd.systems.periods import CONTROLLER_PERIOD_S
 
-__all__ = ["MakeHybridControlDiagram", "intersample_damped", "torque_controlled"]
+__all__ = [
+    "MakeHybridControlDiagram",
+    "connect_command",
+    "intersample_damped",
+    "torque_controlled",
+]
+
+
+def connect_command(
+    builder: DiagramBuilder,
+    command: TaskCommand | Sequence[tuple[float, TaskCommand]] | None,
+    port: Any,
+) -> None:
+    """Feed a controller's ``command`` input ``port``: exported as the diagram's
+    ``controller.command`` input when ``command`` is ``None``, else from a constant
+    :class:`TaskCommand` or a schedule of ``(time s, command)`` pairs (a subsystem named
+    ``command``)."""
+    if command is None:
+        builder.ExportInput(port, "controller.command")
+        return
+    if isinstance(command, TaskCommand):
+        source = ConstantValueSource(AbstractValue.Make(command))
+    else:
+        source = TaskCommandSchedule(command)
+    builder.AddNamedSystem("command", source)
+    builder.Connect(source.get_output_port(0), port)
 
 
 def torque_controlled(scenario: PlantScenario) -> PlantScenario:
@@ -150,15 +176,7 @@ def MakeHybridControlDiagram(
     for k, cell in enumerate(cells):
         builder.Connect(split.get_output_port(k), controller.GetInputPort(f"{cell}_force"))
     builder.Connect(controller.GetOutputPort("joint_torques"), plant.get_actuation_input_port(arm))
-    if command is None:
-        builder.ExportInput(controller.GetInputPort("command"), "controller.command")
-    else:
-        if isinstance(command, TaskCommand):
-            source = ConstantValueSource(AbstractValue.Make(command))
-        else:
-            source = TaskCommandSchedule(command)
-        builder.AddNamedSystem("command", source)
-        builder.Connect(source.get_output_port(0), controller.GetInputPort("command"))
+    connect_command(builder, command, controller.GetInputPort("command"))
     measured = pose.GetOutputPort("spindle_pose")
     if pose_bias is not None:
         bias = np.asarray(pose_bias, float).reshape(4)

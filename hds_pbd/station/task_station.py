@@ -20,9 +20,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import ConstantValueSource
 
 from hds_pbd.contact.formations import FormationCatalogue
 from hds_pbd.contact.geometry import TaskGeometry
@@ -34,8 +32,7 @@ from hds_pbd.contact.task_contact import load_task_contact
 from hds_pbd.control.command import TaskCommand
 from hds_pbd.plant.config import PlantScenario
 from hds_pbd.plant.part_plant import TaskPlantModel
-from hds_pbd.station.hybrid_control import MakeHybridControlDiagram
-from hds_pbd.systems.hybrid_controller import TaskCommandSchedule
+from hds_pbd.station.hybrid_control import MakeHybridControlDiagram, connect_command
 from hds_pbd.systems.periods import HDS_PERIOD_S
 from hds_pbd.systems.process_monitor import GroundTruthFormation, ProcessMonitor
 
@@ -165,15 +162,7 @@ def MakeTaskStationDiagram(
         builder.Connect(
             robot.GetOutputPort(f"sensors.{cell}_force"), pm.GetInputPort(f"{cell}_force")
         )
-    if command is None:
-        builder.ExportInput(robot.GetInputPort("controller.command"), "controller.command")
-    else:
-        if isinstance(command, TaskCommand):
-            source = ConstantValueSource(AbstractValue.Make(command))
-        else:
-            source = TaskCommandSchedule(command)
-        builder.AddNamedSystem("command", source)
-        builder.Connect(source.get_output_port(0), robot.GetInputPort("controller.command"))
+    connect_command(builder, command, robot.GetInputPort("controller.command"))
     builder.ExportOutput(pm.GetOutputPort("formation"), "monitor.formation")
     for i in range(robot_diagram.num_output_ports()):
         name = robot_diagram.get_output_port(i).get_name()
