@@ -131,3 +131,42 @@ def test_frame_of_no_rows_and_of_bad_rows():
     assert event_log_frame([tuple_row])["label"].tolist() == ["a-7"]
     with pytest.raises(ValueError, match="row 0 has 3 fields, need 12"):
         event_log_frame([(1.0, "2", "21")])
+
+
+def test_a_task_logger_has_one_force_input_per_load_cell_and_names_its_columns(tmp_path):
+    from hds_pbd.systems.event_log import TaskEventRow, event_log_columns
+
+    builder = DiagramBuilder()
+    replay = builder.AddNamedSystem("replay", ContactStateReplay([0.0, 0.05], ["2", "7"]))
+    logger = builder.AddNamedSystem(
+        "log", ContactEventLogger(0.01, labels={"7": "b-wall"}, load_cells=("block",))
+    )
+    pose = builder.AddNamedSystem("pose", ConstantVectorSource(POSE))
+    block = builder.AddNamedSystem("block", ConstantVectorSource([0.5, -3.0]))
+    builder.Connect(replay.GetOutputPort("formation"), logger.GetInputPort("formation"))
+    builder.Connect(pose.get_output_port(), logger.GetInputPort("spindle_pose"))
+    builder.Connect(block.get_output_port(), logger.GetInputPort("block_force"))
+    simulator = Simulator(builder.Build())
+    simulator.Initialize()
+    simulator.AdvanceTo(0.1)
+    assert logger.num_input_ports() == 3 and logger.load_cells == ("block",)
+    (row,) = logger.GetOutputPort("events").Eval(
+        logger.GetMyContextFromRoot(simulator.get_context())
+    )
+    assert isinstance(row, TaskEventRow)
+    assert (row.source, row.target, row.label) == ("2", "7", "b-wall")
+    assert row.time == pytest.approx(0.05) and row.forces == (0.5, -3.0)
+    columns = event_log_columns(("block",))
+    assert columns[-2:] == ("f_block_x", "f_block_y") and len(columns) == 10
+    path = tmp_path / "events.csv"
+    write_event_log([row], path)
+    back = read_event_log(path)
+    assert list(back.columns) == list(columns)
+    assert back["to"].tolist() == ["7"] and back["f_block_y"].tolist() == [-3.0]
+    assert event_log_columns(None) == EVENT_LOG_COLUMNS == event_log_columns(("left", "right"))
+
+
+@pytest.mark.parametrize("cells", [(), ("a", "a")])
+def test_a_logger_refuses_bad_load_cells(cells):
+    with pytest.raises(ValueError, match="load_cells"):
+        ContactEventLogger(0.01, labels={}, load_cells=cells)

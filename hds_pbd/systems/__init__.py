@@ -27,6 +27,8 @@ _HOME = {
     "ContactEventLogger": "event_log",
     "EventLogState": "event_log",
     "EventRow": "event_log",
+    "TaskEventRow": "event_log",
+    "event_log_columns": "event_log",
     "event_log_frame": "event_log",
     "read_event_log": "event_log",
     "spindle_labels": "event_log",

@@ -19,7 +19,7 @@ import pandas as pd
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import Context, EventStatus, LeafSystem, State
 
-from hds_pbd.recording import FORCE_COLUMNS, POSE_COLUMNS
+from hds_pbd.recording import FORCE_COLUMNS, POSE_COLUMNS, SPINDLE_LOAD_CELLS, force_columns
 from hds_pbd.systems.periods import HDS_PERIOD_S
 
 EVENT_LOG_COLUMNS = (
@@ -30,7 +30,17 @@ EVENT_LOG_COLUMNS = (
     *POSE_COLUMNS,
     *FORCE_COLUMNS,
 )
-"""Columns of the event log CSV and DataFrame (time s, pose m/rad, forces N)."""
+"""Columns of the event log CSV and DataFrame (time s, pose m/rad, forces N) of the spindle
+(its ``left`` and ``right`` load cells)."""
+
+
+def event_log_columns(load_cells: Sequence[str] | None = None) -> tuple[str, ...]:
+    """The event log's columns for these load cells: :data:`EVENT_LOG_COLUMNS` for the
+    spindle's (``None`` or ``("left", "right")``), else the forces as a recording of the
+    task names them (``f_<cell>_x, f_<cell>_y`` per load cell,
+    :func:`~hds_pbd.recording.force_columns`)."""
+    return ("time", "from", "to", "label", *POSE_COLUMNS, *force_columns(load_cells))
+
 
 _TEXT_COLUMNS = ("from", "to", "label")
 
@@ -74,6 +84,40 @@ class EventRow(NamedTuple):
     fr_y: float
 
 
+class TaskEventRow(NamedTuple):
+    """One event of the log of a task whose load cells are not the spindle's.
+
+    Attributes
+    ----------
+    time, source, target, label
+        As :class:`EventRow`'s.
+    x, y, theta, delta
+        Sensed part pose at the event (task frame): m, m, rad, m.
+    forces
+        Sensed force on each load cell at the event, (x, y) per cell in the order of
+        ``load_cells``, N; shape (2 * len(load_cells),).
+    load_cells
+        The load cells, in the order of ``forces``.
+    """
+
+    time: float
+    source: str
+    target: str
+    label: str
+    x: float
+    y: float
+    theta: float
+    delta: float
+    forces: tuple[float, ...]
+    load_cells: tuple[str, ...]
+
+
+def _flat(row: EventRow | TaskEventRow | Sequence[object]) -> tuple[object, ...]:
+    if isinstance(row, TaskEventRow):
+        return (*row[:8], *row.forces)
+    return tuple(row)
+
+
 @dataclass(frozen=True)
 class EventLogState:
     """The abstract state of :class:`ContactEventLogger`.
@@ -87,7 +131,7 @@ class EventLogState:
     """
 
     current: str = ""
-    rows: tuple[EventRow, ...] = ()
+    rows: tuple[EventRow | TaskEventRow, ...] = ()
 
     def __copy__(self) -> EventLogState:
         return self
@@ -111,6 +155,9 @@ class ContactEventLogger(LeafSystem):
         output_ports:
         - events
 
+    (The force inputs are one ``<cell>_force`` per load cell: ``left_force`` and
+    ``right_force`` for the spindle's, the default.)
+
     At initialization the formation on the input is taken as the current one (no row); at
     each periodic update (and at each forced unrestricted update) a formation different
     from the current one appends an :class:`EventRow` and becomes current.
@@ -122,10 +169,12 @@ class ContactEventLogger(LeafSystem):
         ``formation``.
     spindle_pose (input, vector, shape (4,))
         Sensed spindle pose: x m, y m, theta rad, delta m.
-    left_force, right_force (input, vector, shape (2,) each)
-        Sensed world (x, y) force on each support, N.
+    <cell>_force (input, vector, shape (2,) each)
+        Sensed world (x, y) force on each load cell's fixture, N (``left_force``,
+        ``right_force`` for the spindle).
     events (output, abstract ``tuple[EventRow, ...]``)
-        Every event logged so far.
+        Every event logged so far: :class:`EventRow` values for the spindle's load cells,
+        :class:`TaskEventRow` values for others.
 
     State
     -----
@@ -140,19 +189,29 @@ class ContactEventLogger(LeafSystem):
         Formation id -> human-readable label, for the ``label`` column; an id without an
         entry is its own label. Default: the spindle task's labels
         (:func:`spindle_labels`); ``{}`` for bare ids.
+    load_cells
+        The fixtures on load cells, one force input each, in order (default the
+        spindle's ``("left", "right")``); unique names, at least one.
     """
 
     def __init__(
-        self, period_s: float = HDS_PERIOD_S, labels: Mapping[str, str] | None = None
+        self,
+        period_s: float = HDS_PERIOD_S,
+        labels: Mapping[str, str] | None = None,
+        load_cells: Sequence[str] = SPINDLE_LOAD_CELLS,
     ) -> None:
         super().__init__()
         if not (isinstance(period_s, int | float) and np.isfinite(period_s) and period_s > 0):
             raise ValueError(f"period_s must be finite and > 0, got {period_s!r}")
+        cells = tuple(str(c) for c in load_cells)
+        if not cells or len(set(cells)) != len(cells):
+            raise ValueError(f"load_cells must be unique names, at least one; got {cells!r}")
+        self._cells = cells
+        self._spindle = cells == tuple(SPINDLE_LOAD_CELLS)
         self._labels = dict(spindle_labels() if labels is None else labels)
         self._formation = self.DeclareAbstractInputPort("formation", AbstractValue.Make(""))
         self._pose = self.DeclareVectorInputPort("spindle_pose", 4)
-        self._left = self.DeclareVectorInputPort("left_force", 2)
-        self._right = self.DeclareVectorInputPort("right_force", 2)
+        self._forces = [self.DeclareVectorInputPort(f"{c}_force", 2) for c in cells]
         self._log_index = self.DeclareAbstractState(AbstractValue.Make(EventLogState()))
         self.DeclareAbstractOutputPort(
             "events",
@@ -163,6 +222,11 @@ class ContactEventLogger(LeafSystem):
         self.DeclareInitializationUnrestrictedUpdateEvent(self._initialize)
         self.DeclarePeriodicUnrestrictedUpdateEvent(period_s, 0.0, self._update)
         self.DeclareForcedUnrestrictedUpdateEvent(self._update)
+
+    @property
+    def load_cells(self) -> tuple[str, ...]:
+        """The load cells, in the order of the force inputs and of the rows' forces."""
+        return self._cells
 
     def label(self, formation: str) -> str:
         """The human-readable label of ``formation`` (the id itself without an entry)."""
@@ -182,15 +246,13 @@ class ContactEventLogger(LeafSystem):
         if formation == held.current:
             return EventStatus.DidNothing()
         pose = [float(v) for v in self._pose.Eval(context)]
-        forces = [float(v) for v in (*self._left.Eval(context), *self._right.Eval(context))]
-        row = EventRow(
-            float(context.get_time()),
-            held.current,
-            formation,
-            self.label(formation),
-            *pose,
-            *forces,
-        )
+        forces = [float(v) for port in self._forces for v in port.Eval(context)]
+        head = (float(context.get_time()), held.current, formation, self.label(formation))
+        row: EventRow | TaskEventRow
+        if self._spindle:
+            row = EventRow(*head, *pose, *forces)
+        else:
+            row = TaskEventRow(*head, *pose, tuple(forces), self._cells)
         state.get_mutable_abstract_state(self._log_index).set_value(
             EventLogState(current=formation, rows=(*held.rows, row))
         )
@@ -200,41 +262,59 @@ class ContactEventLogger(LeafSystem):
         output.set_value(self._held(context).rows)
 
 
-def event_log_frame(rows: Sequence[EventRow | Sequence[object]]) -> pd.DataFrame:
+def event_log_frame(
+    rows: Sequence[EventRow | TaskEventRow | Sequence[object]],
+    load_cells: Sequence[str] | None = None,
+) -> pd.DataFrame:
     """The event log as a DataFrame.
 
     Parameters
     ----------
     rows
-        :class:`EventRow` values (or 12-tuples in the same order).
+        :class:`EventRow` values (or 12-tuples in the same order), or
+        :class:`TaskEventRow` values.
+    load_cells
+        The load cells of the rows' forces (default: the first :class:`TaskEventRow`'s,
+        else the spindle's).
 
     Returns
     -------
     pandas.DataFrame
-        Columns :data:`EVENT_LOG_COLUMNS`; ``from``, ``to``, ``label`` as text, the others
-        float64; shape (len(rows), 12).
+        Columns :func:`event_log_columns` (:data:`EVENT_LOG_COLUMNS` for the spindle);
+        ``from``, ``to``, ``label`` as text, the others float64; shape
+        (len(rows), 8 + 2 per load cell).
 
     Raises
     ------
     ValueError
-        On a row without 12 fields.
+        On a row whose field count is not the columns'.
     """
+    if load_cells is None:
+        task_rows = [r for r in rows if isinstance(r, TaskEventRow)]
+        load_cells = task_rows[0].load_cells if task_rows else None
+    columns = event_log_columns(load_cells)
+    rows = [_flat(r) for r in rows]
     for k, row in enumerate(rows):
-        if len(row) != len(EVENT_LOG_COLUMNS):
-            raise ValueError(f"row {k} has {len(row)} fields, need {len(EVENT_LOG_COLUMNS)}")
+        if len(row) != len(columns):
+            raise ValueError(f"row {k} has {len(row)} fields, need {len(columns)}")
     data = {
         name: (
             pd.Series([str(r[i]) for r in rows], dtype=object)
             if name in _TEXT_COLUMNS
             else pd.Series([float(r[i]) for r in rows], dtype=np.float64)
         )
-        for i, name in enumerate(EVENT_LOG_COLUMNS)
+        for i, name in enumerate(columns)
     }
-    return pd.DataFrame(data, columns=list(EVENT_LOG_COLUMNS))
+    return pd.DataFrame(data, columns=list(columns))
 
 
-def write_event_log(rows: Sequence[EventRow | Sequence[object]], path: str | Path) -> None:
-    """Write the event log as CSV (header :data:`EVENT_LOG_COLUMNS`, one line per event).
+def write_event_log(
+    rows: Sequence[EventRow | TaskEventRow | Sequence[object]],
+    path: str | Path,
+    load_cells: Sequence[str] | None = None,
+) -> None:
+    """Write the event log as CSV (header :func:`event_log_columns`, one line per event;
+    ``load_cells`` as :func:`event_log_frame`'s).
 
     Read it back with :func:`read_event_log`, or ``pandas.read_csv`` (which parses numeric
     formation ids as numbers unless told ``dtype=str`` for ``from``, ``to``, ``label``).
@@ -242,7 +322,7 @@ def write_event_log(rows: Sequence[EventRow | Sequence[object]], path: str | Pat
     from hds_pbd.safeio import atomic_write
 
     with atomic_write(path, newline="") as f:
-        event_log_frame(rows).to_csv(f, index=False)
+        event_log_frame(rows, load_cells).to_csv(f, index=False)
 
 
 def read_event_log(path: str | Path) -> pd.DataFrame:
