@@ -15,12 +15,14 @@ from pydrake.geometry import (
     CollisionFilterDeclaration,
     MeshcatVisualizer,
     MeshcatVisualizerParams,
+    ProximityProperties,
     Role,
+    RoleAssign,
     SceneGraph,
 )
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.meshcat import ContactVisualizer, ContactVisualizerParams
-from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant
+from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction, MultibodyPlant
 from pydrake.multibody.tree import (
     FixedOffsetFrame,
     JointActuatorIndex,
@@ -84,22 +86,47 @@ def _add_model(parser, key: str, dims: TaskDimensions) -> list:
     return parser.AddModelsFromString(MODEL_GENERATORS[key](dims), "sdf")
 
 
-def _add_task_models(plant: MultibodyPlant, model: TaskPlantModel) -> None:
-    """Parse the part and fixtures of ``model`` into ``plant``; add the element's spring."""
+def _add_task_models(plant: MultibodyPlant, scene_graph: SceneGraph, model: TaskPlantModel) -> None:
+    """Parse the part and fixtures of ``model`` into ``plant``; add the element's spring;
+    scale their friction by ``model.friction_scale``."""
     parser = MakeParser(plant)
+    instances = []
     for kind, value in model.sources:
         if kind == "url":
-            parser.AddModels(url=value)
+            instances += parser.AddModels(url=value)
         elif kind == "file":
-            parser.AddModels(value)
+            instances += parser.AddModels(value)
         elif kind == "sdf":
-            parser.AddModelsFromString(value, "sdf")
+            instances += parser.AddModelsFromString(value, "sdf")
         else:
             raise ValueError(f"a model source is 'url', 'file' or 'sdf', got {kind!r}")
+    if model.friction_scale != 1.0:
+        _scale_friction(plant, scene_graph, instances, model.friction_scale)
     if model.slider is not None and model.spring is not None:
         stiffness, preload = model.spring
         slider = plant.GetJointByName(model.slider)
         plant.AddForceElement(PrismaticSpring(slider, -preload, stiffness))
+
+
+def _scale_friction(
+    plant: MultibodyPlant, scene_graph: SceneGraph, instances: list, scale: float
+) -> None:
+    """Multiply the Coulomb friction of every collision geometry of ``instances`` by
+    ``scale`` (their proximity properties replaced in the plant's SceneGraph, before the
+    plant is finalized; the contact solver reads friction from there)."""
+    inspector = scene_graph.model_inspector()
+    source = plant.get_source_id()
+    for instance in instances:
+        for index in plant.GetBodyIndices(instance):
+            for gid in plant.GetCollisionGeometriesForBody(plant.get_body(index)):
+                props = ProximityProperties(inspector.GetProximityProperties(gid))
+                mu = props.GetProperty("material", "coulomb_friction")
+                props.UpdateProperty(
+                    "material",
+                    "coulomb_friction",
+                    CoulombFriction(mu.static_friction() * scale, mu.dynamic_friction() * scale),
+                )
+                scene_graph.AssignRole(source, gid, props, RoleAssign.kReplace)
 
 
 def _add_drive_trains(
@@ -237,7 +264,7 @@ def MakeScorbotPartPlant(
         (arm,) = parser.AddModelsFromString(text, "sdf")
     else:
         (arm,) = _add_model(parser, "scorbot", dims)
-    _add_task_models(plant, model)
+    _add_task_models(plant, scene_graph, model)
     flex_joints = _add_drive_trains(plant, arm, drive, dims) if drive.enabled else []
     X_W0 = RigidTransform(world_from_base(dims))
     plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("pedestal", arm), X_W0)
@@ -354,7 +381,7 @@ def MakeFreePartPlant(
     """
     _check_kind(scenario, "free_spindle")
     plant, scene_graph = AddMultibodyPlant(scenario.plant_config, builder)
-    _add_task_models(plant, model)
+    _add_task_models(plant, scene_graph, model)
     hand = plant.AddModelInstance(HAND_INSTANCE)
     h = scenario.hand
     inertia = SpatialInertia.SolidSphereWithMass(h.carriage_mass, 0.01)

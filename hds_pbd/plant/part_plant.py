@@ -60,6 +60,9 @@ class TaskPlantModel:
         The gripper's clear distance between the fingers when holding the part, m.
     robot_base
         ((x m, y m), yaw rad) of the robot base in world, on the table.
+    friction_scale
+        A factor on every Coulomb friction coefficient of the part and the fixtures, 1
+        (a perturbation of the task's world; 1 for the model as written).
     """
 
     name: str
@@ -76,6 +79,7 @@ class TaskPlantModel:
     grasp_yaw: float = 0.0
     finger_gap: float = 0.030
     robot_base: tuple[tuple[float, float], float] = ((0.0, -0.50), 1.5707963267948966)
+    friction_scale: float = 1.0
 
     @property
     def task_frame(self) -> tuple[float, float, float]:

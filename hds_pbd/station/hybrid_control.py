@@ -92,6 +92,7 @@ def MakeHybridControlDiagram(
     pose_bias: Sequence[float] | None = None,
     intersample_damping: bool | None = None,
     task: TaskPlantModel | None = None,
+    plant_task: TaskPlantModel | None = None,
 ) -> Diagram:
     """Plant (Scorbot holding the spindle) + sensors + hybrid force-velocity controller.
 
@@ -133,6 +134,10 @@ def MakeHybridControlDiagram(
         the sensors read its part and load cells, the force outputs are
         ``sensors.<fixture>_force`` per load cell. ``dims`` and ``plant_dims`` then give
         the arm only. Default: the spindle.
+    plant_task : TaskPlantModel, optional
+        With ``task``: the task's world as simulated, when it differs from the model the
+        controller assumes (:func:`~hds_pbd.station.perturbations.perturbed_task_model`:
+        friction, spring, robot placement); default ``task``.
 
     Returns
     -------
@@ -162,9 +167,10 @@ def MakeHybridControlDiagram(
     if task is None:
         plant, scene_graph = MakeScorbotSpindlePlant(scenario, builder, plant_dims or dims)
     else:
-        plant, scene_graph = MakeScorbotPartPlant(scenario, builder, task, plant_dims or dims)
+        world = plant_task or task
+        plant, scene_graph = MakeScorbotPartPlant(scenario, builder, world, plant_dims or dims)
     arm = plant.GetModelInstanceByName(ARM_INSTANCE)
-    pose, force = AddSpindleSensors(scenario, builder, plant, task)
+    pose, force = AddSpindleSensors(scenario, builder, plant, plant_task or task)
     cells = ("left", "right") if task is None else task.load_cells
     builder.AddNamedSystem("controller", controller)
     if intersample_damping:

@@ -16,6 +16,7 @@ planar keys); that form is refused with the text to write instead.
 """
 
 import dataclasses as dc
+import math
 import typing
 from importlib import resources
 from pathlib import Path
@@ -36,6 +37,7 @@ from pydrake.common.schema import (
 from hds_pbd.errors import InputError
 from hds_pbd.limits import check_noise, check_range
 from hds_pbd.plant.dimensions import DIMENSIONS, TaskDimensions
+from hds_pbd.plant.part_plant import TaskPlantModel
 from hds_pbd.safeio import compose_yaml, read_text
 from hds_pbd.typed_yaml import load_typed
 
@@ -47,6 +49,7 @@ __all__ = [
     "load_perturbation_distribution",
     "perturbation_file",
     "perturbed_dimensions",
+    "perturbed_task_model",
     "refuse_old_form",
     "sample_perturbation",
 ]
@@ -115,6 +118,42 @@ def perturbed_dimensions(p: Perturbation) -> TaskDimensions:
         d.layout, robot_base_xy=(bx - p.support_offset[0], by - p.support_offset[1])
     )
     return dc.replace(d, spindle=spindle, supports=supports, layout=layout)
+
+
+def perturbed_task_model(model: TaskPlantModel, p: Perturbation) -> TaskPlantModel:
+    """A built task's plant under ``p``, as :func:`perturbed_dimensions` is the spindle's:
+    the compliant element's spring stiffness (if any) and every friction coefficient
+    scaled, the fixtures moved by ``support_offset`` (task frame) relative to the robot and
+    the sensor frame (the robot base moved the other way; the run biases the sensed pose
+    by the offset).
+
+    Parameters
+    ----------
+    model
+        The task's plant (:meth:`~hds_pbd.contact.task_build.TaskDirectory.plant_model`).
+    p
+        The perturbation.
+
+    Returns
+    -------
+    TaskPlantModel
+        ``model`` itself when ``p`` moves none of these.
+    """
+    if p.spring_scale == 1.0 and p.friction_scale == 1.0 and not any(p.support_offset):
+        return model
+    spring = model.spring
+    if spring is not None:
+        spring = (spring[0] * p.spring_scale, spring[1])
+    c, s = math.cos(model.yaw), math.sin(model.yaw)
+    ox, oy = (float(v) for v in p.support_offset)
+    (bx, by), base_yaw = model.robot_base
+    base = ((bx - (c * ox - s * oy), by - (s * ox + c * oy)), base_yaw)
+    return dc.replace(
+        model,
+        spring=spring,
+        friction_scale=model.friction_scale * p.friction_scale,
+        robot_base=base,
+    )
 
 
 ScalarDistribution = typing.Union[float, Deterministic, Uniform]  # noqa: UP007 (a schema)
