@@ -47,7 +47,7 @@ from hds_pbd.learning import (
     without_loops,
 )
 from hds_pbd.planner import NoPathError, Planner
-from hds_pbd.recording import FORCE_COLUMNS, POSE_COLUMNS
+from hds_pbd.recording import POSE_COLUMNS, SPINDLE_LOAD_CELLS, force_columns
 from hds_pbd.safeio import atomic_write
 from hds_pbd.station.meshcat import meshcat_allowed, save_meshcat_recording, start_meshcat_recording
 from hds_pbd.tolerances import COST_SLACK, TIME_SLACK_S
@@ -211,6 +211,7 @@ def execute(
     monitor: ContactMonitor | None = None,
     progress: Callable[[float, str], None] | None = None,
     contact_gaps: Mapping[tuple[str, str], float] | None = None,
+    task: str | Path | None = None,
 ) -> ExecutionResult:
     """Run the closed loop once, to success or failure; never raises on a failed run.
 
@@ -230,6 +231,13 @@ def execute(
         Called with (simulated time s, formation label) about once a simulated second.
     contact_gaps
         The demonstrations' contact gaps for the support localiser (:attr:`Learned.gaps`).
+    task
+        A built task's directory (``hds-pbd task build``) instead of the spindle: the
+        station of :func:`~hds_pbd.station.execution.MakeExecutionDiagram` with ``task``;
+        the monitor (default: the scenario's kind on the task,
+        :func:`~hds_pbd.contact.task_contact.make_task_monitor`) reads one force per load
+        cell, and the timeline and the event log name them as its recordings do
+        (``f_<cell>_x``, ``f_<cell>_y``).
     """
     import pandas as pd
     from pydrake.systems.analysis import Simulator, SimulatorStatus
@@ -239,6 +247,19 @@ def execute(
     from hds_pbd.station.scenario import load_scenario
 
     scenario = scenario or load_scenario()
+    station = None
+    cells: tuple[str, ...] = SPINDLE_LOAD_CELLS
+    if task is not None:
+        from hds_pbd.contact.task_contact import TaskContact, make_task_monitor
+        from hds_pbd.station.task_station import load_task_station
+
+        station = load_task_station(task)
+        cells = station.load_cells
+        catalogue = catalogue or station.catalogue
+        if monitor is None:
+            noise = _sensed_noise(scenario, perturbation)
+            contact = TaskContact(station.geometry, station.catalogue)
+            monitor = make_task_monitor(scenario.process_monitor.monitor, noise, contact)
     catalogue = catalogue or load_spindle_catalogue()
     labels = {f.id: f.label for f in catalogue.formations}
     wall0 = time.perf_counter()
@@ -251,10 +272,11 @@ def execute(
         meshcat=meshcat,
         monitor=monitor,
         contact_gaps=contact_gaps,
+        task=station,
     )
     sim = Simulator(diagram)
     root = sim.get_context()
-    watch = _RunWatch(diagram, h, planner, scenario.run, labels, progress)
+    watch = _RunWatch(diagram, h, planner, scenario.run, labels, progress, cells)
     sim.set_monitor(watch)
     pc = h.planner.GetMyContextFromRoot(root)
     mc = h.monitor.GetMyContextFromRoot(root)
@@ -284,7 +306,7 @@ def execute(
     t_end = rows[-1][0] if rows else 0.0
     timeline = pd.DataFrame(
         rows,
-        columns=["t", "formation", "truth", *POSE_COLUMNS, *FORCE_COLUMNS],
+        columns=["t", "formation", "truth", *POSE_COLUMNS, *force_columns(cells)],
     )
     ctrl = h.robot.GetSubsystemByName("controller")
     compute = {
@@ -299,9 +321,8 @@ def execute(
         support_offset = [
             float(v) for v in h.localiser.estimate(h.localiser.GetMyContextFromRoot(root)).offset
         ]
-    lc = h.logger.GetMyContextFromRoot(root)
     try:
-        log = list(h.logger.GetOutputPort("events").Eval(lc))
+        log = list(h.logger.GetOutputPort("events").Eval(h.logger.GetMyContextFromRoot(root)))
     except Exception:
         log = []
     replans = int(h.planner.GetOutputPort("replans").Eval(pc)[0]) if initial_plan else 0
@@ -325,6 +346,19 @@ def execute(
         restarts=restarts,
         monitor_agreement=monitor_agreement(timeline),
     )
+
+
+def _sensed_noise(scenario: Scenario, perturbation: Perturbation | None) -> dict[str, Any]:
+    """The sensors' noise of a run (the plant scenario's, as the perturbation sets it): what
+    the loop's monitor expects, as :func:`~hds_pbd.station.execution.MakeExecutionDiagram`
+    gives it."""
+    from hds_pbd.plant.config import load_plant_scenario
+
+    nominal = load_plant_scenario(scenario.plant).sensors
+    p = perturbation
+    pose_std = p.pose_std if p is not None and p.pose_std is not None else nominal.pose_std
+    force_std = p.force_std if p is not None and p.force_std is not None else nominal.force_std
+    return {"pose_std": [float(v) for v in pose_std], "force_std": float(force_std)}
 
 
 def monitor_agreement(timeline: Any) -> float:
@@ -367,8 +401,10 @@ class _RunWatch:
         run: RunConfig,
         labels: Mapping[str, str],
         progress: Callable[[float, str], None] | None,
+        load_cells: tuple[str, ...] = SPINDLE_LOAD_CELLS,
     ) -> None:
         self.diagram, self.h, self.planner, self.run = diagram, handles, planner, run
+        self.force_ports = [f"sensors.{cell}_force" for cell in load_cells]
         self.labels, self.progress = labels, progress
         self.check_at: float | None = None
         self.rows: list[tuple] = []
@@ -416,17 +452,16 @@ class _RunWatch:
         else:
             source = h.pose_source
             pose = np.asarray(source.get_output_port().Eval(source.GetMyContextFromRoot(root)))
-        fl = np.asarray(h.robot.GetOutputPort("sensors.left_force").Eval(rc))
-        fr = np.asarray(h.robot.GetOutputPort("sensors.right_force").Eval(rc))
+        forces = [np.asarray(h.robot.GetOutputPort(p).Eval(rc)) for p in self.force_ports]
         form = h.monitor.GetOutputPort("formation").Eval(mc)
         truth = h.truth.formation(
             h.robot.GetOutputPort("truth.spindle_pose").Eval(rc),
             h.robot.GetOutputPort("plant.contact_results").Eval(rc),
         )
-        self.rows.append((t, form, truth, *pose, *fl, *fr))
-        if not (np.all(np.isfinite(pose)) and np.all(np.isfinite(fl)) and np.all(np.isfinite(fr))):
+        self.rows.append((t, form, truth, *pose, *(v for f in forces for v in f)))
+        if not (np.all(np.isfinite(pose)) and all(np.all(np.isfinite(f)) for f in forces)):
             return "sensor fault"
-        self.max_force = max(self.max_force, float(np.hypot(*fl)), float(np.hypot(*fr)))
+        self.max_force = max(self.max_force, *(float(np.hypot(*f)) for f in forces))
         if self.max_force > run.max_force_n:
             return "excessive force"
         goal = self.planner.goal
@@ -489,7 +524,10 @@ class TrialSpec:
     recordings : tuple of str or None
         Demonstration recordings (default: the bundled six).
     task : str or None
-        The task model (default: the spindle task).
+        The planner's task model (default: the spindle task), or a built task's directory
+        (``hds-pbd task build``): the trial then runs that task's station, its monitor
+        (unless ``config`` sets ``monitor``) and no support localiser; ``recordings``
+        must then be the task's.
     scenario : str
         The execution scenario of the bundled ``execution.yaml``.
     config : tuple of (str, value) pairs
@@ -560,7 +598,16 @@ def run_trial(spec: TrialSpec | Mapping[str, Any]) -> dict[str, Any]:
 
     if not isinstance(spec, TrialSpec):
         spec = TrialSpec.from_dict(spec)
-    scenario = load_scenario(spec.scenario, **dict(spec.config))
+    config = dict(spec.config)
+    task_dir = spec.task if spec.task is not None and Path(spec.task).is_dir() else None
+    if task_dir is not None:
+        from hds_pbd.contact.task_contact import load_task_contact, monitor_kind
+
+        # Another task than the spindle: its own monitor unless one is set, and no support
+        # localiser (the spindle's).
+        config.setdefault("monitor", monitor_kind(None, load_task_contact(task_dir)))
+        config.setdefault("localise", False)
+    scenario = load_scenario(spec.scenario, **config)
     demo_monitor = spec.demo_monitor or scenario.process_monitor.monitor
     if demo_monitor not in MONITOR_KINDS:
         raise InputError(
@@ -597,6 +644,7 @@ def run_trial(spec: TrialSpec | Mapping[str, Any]) -> dict[str, Any]:
         perturbation=perturbation,
         meshcat=meshcat,
         contact_gaps=learned.gaps,
+        task=task_dir,
     )
     row = {
         "path_name": spec.path_name,
@@ -619,7 +667,10 @@ def write_run_logs(result: ExecutionResult, log_dir: str | Path) -> Path:
 
     out = Path(log_dir)
     out.mkdir(parents=True, exist_ok=True)
-    write_event_log(result.event_log, out / "events.csv")
+    # The load cells as the timeline names their forces (f_<cell>_x; the spindle's fl_x).
+    columns = [str(c) for c in getattr(result.timeline, "columns", ())]
+    cells = tuple(c[2:-2] for c in columns if c.startswith("f_") and c.endswith("_x")) or None
+    write_event_log(result.event_log, out / "events.csv", cells)
     with atomic_write(out / "timeline.csv", newline="") as f:
         result.timeline.to_csv(f, index=False, float_format="%.6g")
     return out

@@ -10,7 +10,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from hds_pbd.contact.monitor_api import DEFAULT_MONITOR
+from hds_pbd.errors import InputError
 from hds_pbd.planner import Planner
 
 
@@ -56,20 +56,60 @@ def learn_from_recordings(
     recordings: Sequence[str | Path] | None = None,
     *,
     task: str | Path | None = None,
-    monitor: str = DEFAULT_MONITOR,
+    monitor: str | None = None,
     speed_scale: float = 0.5,
 ) -> Learned:
-    """Interpret recordings (default the bundled six) into paths and per-event commands."""
+    """Interpret recordings into state paths and per-event commands.
+
+    Parameters
+    ----------
+    recordings
+        Recording files (default the bundled six of the spindle).
+    task
+        The planner's task YAML (default the spindle's), or a built task's directory
+        (``hds-pbd task build``): the recordings are then of that task (they must be
+        given), read by its monitor, and the commands come from its geometry and
+        catalogue.
+    monitor
+        The monitor that reads the recordings (``None``: the task's default,
+        :func:`~hds_pbd.contact.task_contact.monitor_kind`).
+    speed_scale
+        Multiplies the demonstrated speeds.
+
+    Raises
+    ------
+    InputError
+        On a task directory without recordings, or as
+        :func:`~hds_pbd.contact.task_contact.load_task_contact` and
+        :func:`~hds_pbd.recording.load_recording`.
+    """
     from hds_pbd.contact.formations import load_spindle_catalogue, spindle_task_path
     from hds_pbd.contact.localisation import demonstrated_gaps
     from hds_pbd.contact.monitor_api import run_monitor
-    from hds_pbd.contact.monitors import make_monitor
+    from hds_pbd.contact.task_build import read_task_directory
+    from hds_pbd.contact.task_contact import (
+        check_recording_task,
+        load_task_contact,
+        make_task_monitor,
+        monitor_kind,
+    )
     from hds_pbd.control.synthesis import synthesise_commands
     from hds_pbd.demonstrator import load_default_demonstrations
     from hds_pbd.interpreter import demonstrations_from_visits, interpret
     from hds_pbd.recording import load_recording
     from hds_pbd.task import load_task
 
+    contact = None
+    if task is not None and Path(task).is_dir():
+        contact = load_task_contact(task)
+        if recordings is None:
+            raise InputError(
+                "a task directory's demonstrations must be given (the bundled ones are "
+                "the spindle's)",
+                field="recordings",
+                value=str(task),
+            )
+        task = read_task_directory(task).files["task"]
     if recordings is None:
         recs = load_default_demonstrations()
         names = [Path(r.source).stem if r.source else f"demo{i + 1}" for i, r in enumerate(recs)]
@@ -77,20 +117,35 @@ def learn_from_recordings(
         recs = [load_recording(p) for p in recordings]
         names = [Path(p).stem for p in recordings]
     task_model = load_task(str(task or spindle_task_path()))
+    kind = monitor_kind(monitor, contact)
+    half_length = None if contact is None else contact.geometry.half_length
     monitors: dict[str, Any] = {}
     labels, paths = [], []
     for name, rec in zip(names, recs):
+        check_recording_task(rec, contact)
         noise = rec.header.get("noise")
         key = repr(noise)
         if key not in monitors:
-            monitors[key] = make_monitor(monitor, noise)
+            monitors[key] = make_task_monitor(kind, noise, contact)
         labels.append(run_monitor(monitors[key], rec.times, rec.poses, rec.forces))
-        paths.append((name, interpret(rec, monitors[key])))
+        if half_length is None:
+            paths.append((name, interpret(rec, monitors[key])))
+        else:
+            paths.append((name, interpret(rec, monitors[key], half_length=half_length)))
     demos = demonstrations_from_visits(paths, task_model)
-    commands = synthesise_commands(
-        recs, load_spindle_catalogue(), labels=labels, speed_scale=speed_scale
-    )
-    gaps = demonstrated_gaps(recs, labels, load_spindle_catalogue())
+    if contact is None:
+        catalogue = load_spindle_catalogue()
+        commands = synthesise_commands(recs, catalogue, labels=labels, speed_scale=speed_scale)
+        gaps = demonstrated_gaps(recs, labels, catalogue)
+    else:
+        commands = synthesise_commands(
+            recs,
+            contact.catalogue,
+            labels=labels,
+            geometry=contact.geometry,
+            speed_scale=speed_scale,
+        )
+        gaps = {}  # the support localiser's, which is the spindle's
     return Learned(recs, labels, demos, commands, task_model, gaps)
 
 

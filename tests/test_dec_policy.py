@@ -74,6 +74,8 @@ def test_the_policy_imports_no_drake():
         ("compression_gain", math.inf, "finite and >= 0"),
         ("compression_direction", (1.0, 1.0), "a unit vector (x, y)"),
         ("compression_direction", "x", "a unit vector (x, y)"),
+        ("goal_press", -0.5, "finite and >= 0"),
+        ("goal_press", math.nan, "finite and >= 0"),
     ],
 )
 def test_parameters_are_checked_once_naming_the_parameter_and_value(name, value, rule):

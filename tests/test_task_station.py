@@ -2,6 +2,7 @@
 arm, its sensors, the Process Monitor and the ground truth per load cell."""
 
 import dataclasses as dc
+import math
 
 import numpy as np
 import pytest
@@ -202,7 +203,10 @@ def test_the_execution_diagram_takes_a_task_directory(peg):
     diagram, handles = MakeExecutionDiagram(
         _peg_scenario(), Planner(graph, "1"), {}, task=peg.directory
     )
-    assert handles.logger is None
+    logger_inputs = [
+        handles.logger.get_input_port(i).get_name() for i in range(handles.logger.num_input_ports())
+    ]
+    assert logger_inputs == ["formation", "spindle_pose", "block_force"]
     robot_outputs = {
         handles.robot.get_output_port(i).get_name() for i in range(handles.robot.num_output_ports())
     }
@@ -219,19 +223,67 @@ def test_the_execution_diagram_takes_a_task_directory(peg):
     assert handles.monitor.GetOutputPort("formation").Eval(monitor) == NO_CONTACT_ID
 
 
-def test_the_execution_diagram_refuses_the_spindles_own_options_for_a_task(peg):
+def test_the_execution_diagram_refuses_the_support_localiser_for_a_task(peg):
     import networkx as nx
 
     from hds_pbd.planner import Planner
     from hds_pbd.station.execution import MakeExecutionDiagram
-    from hds_pbd.station.perturbations import Perturbation
 
     graph = nx.DiGraph()
     graph.add_edge(NO_CONTACT_ID, "1", cost=1.0)
     planner = Planner(graph, "1")
     with pytest.raises(ValueError, match="support localiser is the spindle's"):
         MakeExecutionDiagram(_peg_scenario(localise=True), planner, {}, task=peg)
-    with pytest.raises(ValueError, match=r"perturbation spring_scale = 1.2 perturbs"):
-        MakeExecutionDiagram(
-            _peg_scenario(), planner, {}, task=peg, perturbation=Perturbation(spring_scale=1.2)
-        )
+
+
+def test_a_perturbation_moves_the_tasks_world_not_the_controllers_model(peg):
+    from pydrake.systems.framework import DiagramBuilder
+
+    from hds_pbd.plant.builders import MakeScorbotPartPlant
+    from hds_pbd.station.perturbations import Perturbation, perturbed_task_model
+
+    model = peg.plant_model
+    assert perturbed_task_model(model, Perturbation()) is model
+    p = Perturbation(friction_scale=1.5, spring_scale=1.2, support_offset=(0.002, -0.001))
+    moved = perturbed_task_model(model, p)
+    assert moved.spring is None and model.spring is None  # the peg is rigid
+    assert moved.friction_scale == 1.5 and model.friction_scale == 1.0
+    (bx, by), yaw = model.robot_base
+    # The task frame is not turned: the base moves by minus the offset, as it is.
+    assert moved.robot_base == ((bx - 0.002, by + 0.001), yaw)
+    frictions = {}
+    for name, m in (("nominal", model), ("moved", moved)):
+        builder = DiagramBuilder()
+        scenario = load_plant_scenario("scorbot_weld")
+        plant, scene_graph = MakeScorbotPartPlant(scenario, builder, m)
+        inspector = scene_graph.model_inspector()
+        body = plant.GetBodyByName(m.part_body)
+        (gid, *_) = plant.GetCollisionGeometriesForBody(body)
+        mu = inspector.GetProximityProperties(gid).GetProperty("material", "coulomb_friction")
+        frictions[name] = (mu.static_friction(), mu.dynamic_friction())
+    assert frictions["nominal"] == pytest.approx((0.3, 0.3))
+    assert frictions["moved"] == pytest.approx((0.45, 0.45))
+
+
+def test_a_rigid_part_is_held_pressed_into_the_goal_formation(peg):
+    # The peg's goal, both tip corners on the hole's bottom: the contacts push the block
+    # along +y, so the frame turns by 90 degrees and its x axis presses 2 N along it.
+    from hds_pbd.control.dec_policy import RELEASE, DecParams, DecPolicy, DecState
+    from hds_pbd.control.synthesis import press_command
+    from hds_pbd.station.execution import RIGID_GOAL_PRESS_N, _goal_press
+
+    goal = peg.catalogue.by_id("1")
+    assert goal.primitives == ("b-bottom", "c-bottom")
+    command = press_command(peg.catalogue, "1", 2.0, geometry=peg.geometry)
+    assert command.selection == (0, 1, 1)
+    assert command.frame_yaw == pytest.approx(math.pi / 2)
+    np.testing.assert_allclose(command.force, (2.0, 0.0, 0.0), atol=1e-9)
+    np.testing.assert_allclose(command.velocity, (0.0, 0.0, 0.0), atol=0)
+    assert _goal_press(peg) == RIGID_GOAL_PRESS_N == 2.0
+    assert _goal_press(None) == 0.0  # the spindle's spring settles it: let go
+    params = DecParams(period_s=0.01, goal_press=2.0)
+    policy = DecPolicy({}, peg.catalogue, params, geometry=peg.geometry)
+    held = policy.step(DecState(), 0.0, "1", ("1",), None)
+    assert held.command == command and held.command is not RELEASE
+    released = DecPolicy({}, peg.catalogue, DecParams(period_s=0.01), geometry=peg.geometry)
+    assert released.step(DecState(), 0.0, "1", ("1",), None).command is RELEASE

@@ -30,6 +30,7 @@ from hds_pbd.control.synthesis import (
     followed_velocity_command,
     geometric_command,
     local_geometric_command,
+    press_command,
 )
 
 __all__ = ["HEADWAY_POINTS", "HOLD", "RELEASE", "TRAIL_MAX", "DecParams", "DecPolicy", "DecState"]
@@ -85,6 +86,7 @@ _RULES = (
     ("home_hold_s", _non_negative, ">= 0"),
     ("compression_gain", lambda v: math.isfinite(v) and v >= 0, "finite and >= 0"),
     ("compression_direction", _unit_pair, "a unit vector (x, y)"),
+    ("goal_press", lambda v: math.isfinite(v) and v >= 0, "finite and >= 0"),
 )
 
 
@@ -151,6 +153,12 @@ class DecParams:
         The unit direction (x, y) in the part frame in which the compliant element's
         vertices move as δ grows; the push that compresses it is along minus that,
         turned by the part's yaw.
+    goal_press
+        What the robot does in the goal formation: 0, let go (:data:`RELEASE`: the
+        spindle's spring and its contacts settle it); > 0, press this hard (N) along the
+        goal formation's contact normals at its witness pose, the other axes held at
+        rest (:func:`~hds_pbd.control.synthesis.press_command`): a rigid part let go
+        floats off its seat, and its contacts, whose forces the monitor reads, open.
 
     Raises
     ------
@@ -171,6 +179,7 @@ class DecParams:
     home_hold_s: float = 0.2
     compression_gain: float = 0.0
     compression_direction: tuple[float, float] = (1.0, 0.0)
+    goal_press: float = 0.0
 
     def __post_init__(self) -> None:
         for name, ok, rule in _RULES:
@@ -306,7 +315,11 @@ class DecPolicy:
         The checked parameters.
     follower
         How to steer along the demonstrated trajectories (default
-        :class:`~hds_pbd.control.synthesis.PathFollower` ()).
+        :class:`~hds_pbd.control.synthesis.PathFollower` (), with ``geometry`` its
+        part's half-length).
+    geometry
+        The task's contact geometry, whose constraint normals make the undemonstrated
+        events' commands (default the spindle's).
     """
 
     def __init__(
@@ -315,15 +328,24 @@ class DecPolicy:
         catalogue: FormationCatalogue,
         params: DecParams,
         follower: PathFollower | None = None,
+        geometry: TaskGeometry | None = None,
     ) -> None:
         self._commands = dict(commands)
         self._catalogue = catalogue
         self._params = params
-        self._follower = follower or PathFollower()
+        if follower is None:
+            follower = (
+                PathFollower()
+                if geometry is None
+                else PathFollower(half_length=geometry.half_length)
+            )
+        self._follower = follower
         self._alpha = params.alpha
         self._yaw_weight = self._follower.half_length
         self._fallback: dict[tuple[str, str], EventCommand] = {}
-        self._geometry = TaskGeometry() if params.local else None
+        self._task_geometry = geometry
+        self._goal: dict[str, TaskCommand] = {}
+        self._geometry = (geometry or TaskGeometry()) if params.local else None
 
     @property
     def params(self) -> DecParams:
@@ -349,8 +371,20 @@ class DecPolicy:
             return stored
         key = (source, target)
         if key not in self._fallback:  # a pure function of the key: a cache, not state
-            self._fallback[key] = geometric_command(self._catalogue, source, target)
+            self._fallback[key] = geometric_command(
+                self._catalogue, source, target, geometry=self._task_geometry
+            )
         return self._fallback[key]
+
+    def _goal_command(self, goal: str) -> TaskCommand:
+        """The command in the goal formation (:attr:`DecParams.goal_press`; memoised)."""
+        if self._params.goal_press == 0:
+            return RELEASE
+        if goal not in self._goal:  # a pure function of the goal: a cache, not state
+            self._goal[goal] = press_command(
+                self._catalogue, goal, self._params.goal_press, geometry=self._task_geometry
+            )
+        return self._goal[goal]
 
     def step(
         self,
@@ -393,7 +427,7 @@ class DecPolicy:
             home_since = held.home_since if not math.isnan(held.home_since) else t
         trail = self._trail(held, home, current, smoothed, t - home_since, point)
         if len(path) == 1 and path[0] == current:
-            value = DecState(command=RELEASE, stalls=held.stalls)
+            value = DecState(command=self._goal_command(current), stalls=held.stalls)
         elif len(path) < 2:
             value = DecState(stalls=held.stalls)
         elif path[0] != current:

@@ -193,7 +193,8 @@ def synthesise_commands(
             if b - a < 2:
                 continue
             k0 = a + int((b - a) * (1.0 - tail_fraction))
-            force = rec.forces[a:b, :2].mean(0) + rec.forces[a:b, 2:].mean(0)
+            # The force on the fixtures: every load cell's (x, y), summed.
+            force = rec.forces[a:b].reshape(b - a, -1, 2).mean(0).sum(0)
             acc = sums.setdefault(
                 (src, dst),
                 {"v": [], "w": [], "f": [], "t": [], "aim": [], "d": [], "s": [], "q": []},
@@ -520,6 +521,48 @@ def geometric_command(
         approach=(float(direction[0]), float(direction[1])),
         speed=float(speed),
     )
+
+
+def press_command(
+    catalogue: FormationCatalogue,
+    formation: str,
+    press: float,
+    *,
+    geometry: TaskGeometry | None = None,
+) -> TaskCommand:
+    """Hold a formation's contacts closed: press ``press`` N along its contact normals.
+
+    The normals are those of the formation's primitives at its witness pose
+    (:func:`contact_normals`); the axes they span are force-controlled at ``press`` N
+    along their mean (the push on the fixtures), the others and the yaw held at rest
+    (:func:`constraint_frame`). A formation without contacts gets every axis at rest.
+
+    Parameters
+    ----------
+    catalogue
+        The formations.
+    formation
+        The formation's id.
+    press
+        The push, N; >= 0.
+    geometry
+        The task's contact geometry (default the spindle's).
+
+    Returns
+    -------
+    TaskCommand
+        In the frame of the main contact normal.
+    """
+    g = geometry or TaskGeometry()
+    f = catalogue.by_id(formation)
+    normals = contact_normals(g, np.array(f.witness), f.primitives)
+    yaw, fixed = constraint_frame(normals)
+    if normals.size:
+        mean = normals.mean(0)
+        force = mean / max(float(np.linalg.norm(mean)), 1e-9) * float(press)
+    else:
+        force = np.zeros(2)
+    return _command(yaw, fixed, np.zeros(2), 0.0, force)
 
 
 def local_geometric_command(

@@ -31,7 +31,11 @@ from hds_pbd.planner import Planner
 from hds_pbd.plant.config import load_plant_scenario
 from hds_pbd.plant.dimensions import DIMENSIONS
 from hds_pbd.station.hybrid_control import MakeHybridControlDiagram
-from hds_pbd.station.perturbations import Perturbation, perturbed_dimensions
+from hds_pbd.station.perturbations import (
+    Perturbation,
+    perturbed_dimensions,
+    perturbed_task_model,
+)
 from hds_pbd.station.scenario import Scenario
 from hds_pbd.station.task_station import TaskStation, load_task_station
 from hds_pbd.systems.discrete_event_controller import DiscreteEventController
@@ -56,7 +60,7 @@ class ExecutionHandles:
     ``formation`` method on the robot's ``truth.spindle_pose`` and ``plant.contact_results``):
     scoring only, and a Python system in the diagram would cost the simulator every step."""
     logger: Any
-    """The ``event_log`` (``None`` for another task than the spindle)."""
+    """The ``event_log`` (:class:`~hds_pbd.systems.event_log.ContactEventLogger`)."""
     pose_source: Any = None
     """The system whose output 0 (or ``sensors.spindle_pose``) is the sensed pose."""
     localiser: Any = None
@@ -128,10 +132,12 @@ def MakeExecutionDiagram(
         of it) instead of the spindle: the Scorbot holds its part at its start pose, the
         monitor (default: the scenario's kind on the task's geometry and catalogue) and
         the controller read one force per load cell, the catalogue and the ground truth are
-        the task's. Refused with the support localiser (the spindle's) and with a
-        perturbation of the spindle's world (``spring_scale``, ``friction_scale``,
-        ``support_offset``). The diagram then has no ``event_log`` (its rows hold the
-        spindle's two load cells; the monitor's ``events`` output holds the events).
+        the task's, the perturbation moves the task's world
+        (:func:`~hds_pbd.station.perturbations.perturbed_task_model`), and in the goal
+        formation a rigid part is held pressed into its contacts
+        (:data:`RIGID_GOAL_PRESS_N`). Refused with the support localiser (the spindle's).
+        The ``event_log`` then has one force input per load cell and logs
+        :class:`~hds_pbd.systems.event_log.TaskEventRow` rows.
 
     Returns
     -------
@@ -144,7 +150,7 @@ def MakeExecutionDiagram(
     station = None
     if task is not None:
         station = task if isinstance(task, TaskStation) else load_task_station(task)
-        _check_task_run(scenario, p, station)
+        _check_task_run(scenario, station)
         catalogue = catalogue or station.catalogue
     catalogue = catalogue or load_spindle_catalogue()
     model = station.plant_model if station is not None else None
@@ -175,6 +181,7 @@ def MakeExecutionDiagram(
         pose_bias=(*p.support_offset, 0.0, 0.0) if any(p.support_offset) else None,
         meshcat=meshcat,
         task=model,
+        plant_task=perturbed_task_model(model, p) if model is not None else None,
     )
     robot = builder.AddNamedSystem("robot", robot_diagram)
     noise = {"pose_std": list(sensors.pose_std), "force_std": float(sensors.force_std)}
@@ -242,6 +249,8 @@ def MakeExecutionDiagram(
             reach_m=scenario.controller.reach_m,
             compression_gain=scenario.controller.compression_gain,
             compression_direction=_compression_direction(station),
+            goal_press=_goal_press(station),
+            geometry=station.geometry if station is not None else None,
         ),
     )
     builder.Connect(dec.GetOutputPort("stalls"), epp.GetInputPort("stalls"))
@@ -260,21 +269,34 @@ def MakeExecutionDiagram(
             FormationLabeller(station.catalogue, station.geometry),
             load_cells=cells,
         )
-    logger = None
-    if station is None:
-        labels = {f.id: f.label for f in catalogue.formations}
-        logger = builder.AddNamedSystem(
-            "event_log", ContactEventLogger(period_s=periods.monitor_period_s, labels=labels)
-        )
-        builder.Connect(monitor.GetOutputPort("formation"), logger.GetInputPort("formation"))
-        builder.Connect(sensed_pose, logger.GetInputPort("spindle_pose"))
-        builder.Connect(forces[0], logger.GetInputPort("left_force"))
-        builder.Connect(forces[1], logger.GetInputPort("right_force"))
+    labels = {f.id: f.label for f in catalogue.formations}
+    logger = builder.AddNamedSystem(
+        "event_log",
+        ContactEventLogger(period_s=periods.monitor_period_s, labels=labels, load_cells=cells),
+    )
+    builder.Connect(monitor.GetOutputPort("formation"), logger.GetInputPort("formation"))
+    builder.Connect(sensed_pose, logger.GetInputPort("spindle_pose"))
+    for cell, port in zip(cells, forces, strict=True):
+        builder.Connect(port, logger.GetInputPort(f"{cell}_force"))
     diagram = builder.Build()
     diagram.set_name("execution")
     return diagram, ExecutionHandles(
         robot, monitor, epp, dec, truth, logger, pose_source, localiser
     )
+
+
+RIGID_GOAL_PRESS_N = 2.0
+"""How hard the robot holds a rigid part (one without a compliant element) into the goal
+formation's contacts, N: let go, as the spindle is, it floats off its seat and the contacts
+the monitor reads open (:attr:`~hds_pbd.control.dec_policy.DecParams.goal_press`)."""
+
+
+def _goal_press(station: TaskStation | None) -> float:
+    """The DEC's push in the goal formation: 0 (let go) for a part with a compliant element
+    (the spindle's spring settles it), :data:`RIGID_GOAL_PRESS_N` for a rigid part."""
+    if station is None or station.geometry.task.part.compliance is not None:
+        return 0.0
+    return RIGID_GOAL_PRESS_N
 
 
 def _compression_direction(station: TaskStation | None = None) -> tuple[float, float]:
@@ -285,23 +307,10 @@ def _compression_direction(station: TaskStation | None = None) -> tuple[float, f
     return tuple(compliance.direction) if compliance is not None else (1.0, 0.0)
 
 
-def _check_task_run(scenario: Scenario, p: Perturbation, station: TaskStation) -> None:
-    """Refuse what a run of another task than the spindle does not support yet."""
-    name = station.plant_model.name
+def _check_task_run(scenario: Scenario, station: TaskStation) -> None:
+    """Refuse what a run of another task than the spindle does not support."""
     if scenario.process_monitor.localise:
         raise ValueError(
-            f"task {name!r} ({station.directory}): the support localiser is the spindle's; "
-            "run with process_monitor.localise = false"
+            f"task {station.plant_model.name!r} ({station.directory}): the support "
+            "localiser is the spindle's; run with process_monitor.localise = false"
         )
-    moved = {
-        "spring_scale": p.spring_scale != 1.0,
-        "friction_scale": p.friction_scale != 1.0,
-        "support_offset": any(p.support_offset),
-    }
-    for key, on in moved.items():
-        if on:
-            raise ValueError(
-                f"task {name!r} ({station.directory}): perturbation {key} = "
-                f"{getattr(p, key)!r} perturbs the spindle's world only; leave it at its "
-                "default for another task"
-            )

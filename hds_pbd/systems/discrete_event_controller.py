@@ -14,6 +14,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, Context, EventStatus, LeafSystem, State
 
 from hds_pbd.contact.formations import FormationCatalogue
+from hds_pbd.contact.geometry import TaskGeometry
 from hds_pbd.control.dec_policy import HEADWAY_POINTS, HOLD, RELEASE, DecParams, DecPolicy, DecState
 from hds_pbd.control.synthesis import EventCommand, PathFollower
 from hds_pbd.systems.periods import HDS_PERIOD_S
@@ -96,6 +97,13 @@ class DiscreteEventController(LeafSystem):
         How much harder to push where the part's compliant element is compressed less
         than the demonstrator had it (N/m; 0: never), and the element's direction in the
         part frame: the same.
+    goal_press
+        What the robot does in the goal formation (0: let go; > 0: press this hard, N,
+        along its contact normals): the same.
+    geometry
+        The task's contact geometry (default the spindle's): the constraint normals of
+        the undemonstrated events' commands and the follower's yaw weight (its part's
+        half-length), as :class:`~hds_pbd.control.dec_policy.DecPolicy`'s.
 
     Attributes
     ----------
@@ -123,6 +131,8 @@ class DiscreteEventController(LeafSystem):
         home_hold_s: float = 0.2,
         compression_gain: float = 0.0,
         compression_direction: tuple[float, float] = (1.0, 0.0),
+        goal_press: float = 0.0,
+        geometry: TaskGeometry | None = None,
     ) -> None:
         super().__init__()
         params = DecParams(
@@ -139,8 +149,9 @@ class DiscreteEventController(LeafSystem):
             home_hold_s=home_hold_s,
             compression_gain=compression_gain,
             compression_direction=compression_direction,
+            goal_press=goal_press,
         )
-        self._policy = DecPolicy(commands, catalogue, params, follower)
+        self._policy = DecPolicy(commands, catalogue, params, follower, geometry)
         self.compute_time_s = 0.0
         self._formation = self.DeclareAbstractInputPort("formation", AbstractValue.Make(""))
         self._path = self.DeclareAbstractInputPort("event_path", AbstractValue.Make(()))
