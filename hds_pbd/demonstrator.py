@@ -47,7 +47,6 @@ free-spindle diagram and the recording writer); their names stay importable from
 from __future__ import annotations
 
 import dataclasses as dc
-import hashlib
 import math
 import sys
 import time
@@ -74,6 +73,7 @@ from hds_pbd.demonstration.plans import (
     parse_strategy,
 )
 from hds_pbd.demonstration.signatures import head_in_rebate, strategy_signature, truth_signature
+from hds_pbd.demonstration.task_setting import TaskSetting, load_task_setting
 from hds_pbd.demonstration.waypoints import (
     Sketch,
     check_fixtures,
@@ -139,54 +139,6 @@ class _Run:
     wall_s: float
 
 
-@dc.dataclass(frozen=True)
-class _TaskSetting:
-    """What a demonstration of a built task (``task=DIR``) is made of."""
-
-    directory: str
-    name: str
-    plant: Any  # hds_pbd.plant.part_plant.TaskPlantModel
-    contact: Any  # hds_pbd.contact.task_contact.TaskContact
-    start: tuple[float, float, float, float]
-    noise: dict[str, Any]
-    header: dict[str, Any]
-
-    @property
-    def load_cells(self) -> tuple[str, ...]:
-        return tuple(self.contact.geometry.load_cells)
-
-
-def _task_setting(directory: str | Path) -> _TaskSetting:
-    from hds_pbd.contact.task_build import read_task_directory
-    from hds_pbd.contact.task_contact import load_task_contact
-
-    found = read_task_directory(directory)
-    contact = load_task_contact(directory)
-    task = contact.geometry.task
-    sensors = task.sensors
-    if abs(sensors.period - SENSOR_PERIOD_S) > 1e-12:
-        raise InputError(
-            f"the simulated demonstrator samples its sensors every {SENSOR_PERIOD_S:g} s",
-            source=str(found.model),
-            field="sensors.period",
-            value=sensors.period,
-        )
-    start = tuple(float(v) for v in task.start)
-    return _TaskSetting(
-        directory=str(directory),
-        name=task.name,
-        plant=found.plant_model(),
-        contact=contact,
-        start=start,  # type: ignore[arg-type]
-        noise={"pose_std": [float(v) for v in sensors.pose_std], "force_std": sensors.force_std},
-        header={
-            "model_sha256": hashlib.sha256(Path(found.model).read_bytes()).hexdigest(),
-            "start_pose": list(start),
-            "goal_pose": [float(v) for v in task.goal.pose],
-        },
-    )
-
-
 def _simulate(
     plan: Sequence[Segment],
     style: Style,
@@ -195,17 +147,13 @@ def _simulate(
     noise: dict[str, Any] | None,
     seed: int,
     progress: Callable[[str], None] | None = None,
-    setting: _TaskSetting | None = None,
+    setting: TaskSetting | None = None,
 ) -> _Run:
     from pydrake.systems.analysis import Simulator
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.systems.primitives import LogVectorOutput
 
-    from hds_pbd.demonstration.free_spindle import (
-        AddFreePart,
-        AddFreeSpindle,
-        hand_velocity_indices,
-    )
+    from hds_pbd.demonstration.free_spindle import AddFreePart, AddFreeSpindle
     from hds_pbd.plant import load_plant_scenario
     from hds_pbd.plant.dimensions import DIMENSIONS
 
@@ -223,10 +171,9 @@ def _simulate(
 
     builder = DiagramBuilder()
     if setting is None:
-        free, cells, slider = AddFreeSpindle(scenario, builder), ("left", "right"), None
+        free, cells = AddFreeSpindle(scenario, builder), ("left", "right")
     else:
-        free = AddFreePart(scenario, builder, setting.plant)
-        cells, slider = setting.load_cells, setting.plant.slider
+        free, cells = AddFreePart(scenario, builder, setting.plant), setting.load_cells
     plant = free.plant
     hand = builder.AddNamedSystem(
         "human_hand",
@@ -264,25 +211,9 @@ def _simulate(
     context = simulator.get_context()
     data = {k: v.FindLog(context) for k, v in logs.items()}
     times = data["pose"].sample_times()
-    state = data["state"].data().T
-    # The load cells' logs in order, between the pose's and the true pose's.
-    keys = list(data)
-    sensed = keys[1 : keys.index("true_pose")]
-    true = keys[keys.index("true_pose") + 1 : keys.index("state")]
-    if setting is None:
-        velocities = state[:, hand_velocity_indices(plant)]
-    else:
-        velocities = state[:, hand_velocity_indices(plant, slider)]
-        if slider is None:  # a rigid part: vdelta is 0
-            velocities = np.hstack([velocities, np.zeros((len(times), 1))])
+    samples = free.session_samples(times, {k: v.data().T for k, v in data.items()})
     return _Run(
-        times=times,
-        poses=data["pose"].data().T,
-        forces=np.hstack([data[k].data().T for k in sensed]),
-        true_poses=data["true_pose"].data().T,
-        true_forces=np.hstack([data[k].data().T for k in true]),
-        velocities=velocities,
-        wrench=data["act"].data().T,
+        **{f.name: getattr(samples, f.name) for f in dc.fields(samples)},
         segment=data["segment"].data()[0],
         wall_s=wall,
     )
@@ -355,7 +286,7 @@ def demonstrate(
     """
     if (strategy is None) == (waypoints is None):
         raise InputError("give a strategy or a sketch (waypoints), not both", field="strategy")
-    setting = None if task is None else _task_setting(task)
+    setting = None if task is None else load_task_setting(task)
     task_name = TASK_NAME if setting is None else setting.name
     if waypoints is not None:
         sketch = waypoints if isinstance(waypoints, Sketch) else load_waypoints(waypoints)
@@ -440,7 +371,7 @@ def _to_recording(
     style: Style,
     plan: Sequence[Segment],
     step: int,
-    setting: _TaskSetting | None = None,
+    setting: TaskSetting | None = None,
 ) -> Recording:
     from hds_pbd.demonstration.writer import SessionSamples, session_recording
     from hds_pbd.plant import load_plant_scenario

@@ -11,8 +11,10 @@ spindle by default, or that of any built task (:func:`AddFreePart` with a
 from __future__ import annotations
 
 import dataclasses as dc
-from typing import Any
+from collections.abc import Mapping
+from typing import TYPE_CHECKING, Any
 
+import numpy as np
 from pydrake.systems.framework import DiagramBuilder, OutputPort
 
 from hds_pbd.plant.builders import HAND_INSTANCE, AddSpindleSensors, MakeFreePartPlant
@@ -20,12 +22,17 @@ from hds_pbd.plant.config import PlantScenario
 from hds_pbd.plant.part_plant import TaskPlantModel, spindle_plant_model
 from hds_pbd.plant.sensors import SupportForceSensor
 
+if TYPE_CHECKING:
+    from hds_pbd.demonstration.writer import SessionSamples
+
 __all__ = [
     "HAND_VELOCITY_JOINTS",
     "FreeSpindle",
     "AddFreePart",
     "AddFreeSpindle",
     "hand_velocity_indices",
+    "logged_names",
+    "session_samples",
 ]
 
 HAND_VELOCITY_JOINTS = ("hand_x", "hand_y", "hand_theta", "spindle_cap_slider")
@@ -48,23 +55,80 @@ class FreeSpindle:
     """The task's plant model (``None``: the spindle's)."""
 
     def logged_ports(self) -> dict[str, OutputPort]:
-        """The signals a recording is made of, by log name, in recording order: ``pose``,
-        ``fl``, ``fr`` (sensed), ``true_pose``, ``tfl``, ``tfr`` (true), ``state`` (the
-        plant's) and ``act`` (the hand's net actuation). For a task whose load cells are
-        not the spindle's ``left`` and ``right``, ``f_<fixture>`` and ``tf_<fixture>``
-        take the place of ``fl``, ``fr``, ``tfl`` and ``tfr``."""
+        """The signals a recording is made of, by log name (:func:`logged_names`), in
+        recording order: ``pose``, ``fl``, ``fr`` (sensed), ``true_pose``, ``tfl``, ``tfr``
+        (true), ``state`` (the plant's) and ``act`` (the hand's net actuation). For a task
+        whose load cells are not the spindle's ``left`` and ``right``, ``f_<fixture>`` and
+        ``tf_<fixture>`` take the place of ``fl``, ``fr``, ``tfl`` and ``tfr``."""
         cells = self.model.load_cells if self.model is not None else ("left", "right")
-        keys = {"left": "fl", "right": "fr"} if cells == ("left", "right") else {}
-        out = {"pose": self.pose_sensor.GetOutputPort("spindle_pose")}
-        for name in cells:
-            out[keys.get(name, f"f_{name}")] = self.force_sensor.GetOutputPort(f"{name}_force")
-        out["true_pose"] = self.pose_sensor.GetOutputPort("true_pose")
-        for name in cells:
-            key = "t" + keys.get(name, f"f_{name}")
-            out[key] = self.truth_force.GetOutputPort(f"{name}_force")
-        out["state"] = self.plant.get_state_output_port()
-        out["act"] = self.plant.get_net_actuation_output_port(self.hand)
-        return out
+        ports = [self.pose_sensor.GetOutputPort("spindle_pose")]
+        ports += [self.force_sensor.GetOutputPort(f"{name}_force") for name in cells]
+        ports.append(self.pose_sensor.GetOutputPort("true_pose"))
+        ports += [self.truth_force.GetOutputPort(f"{name}_force") for name in cells]
+        ports += [
+            self.plant.get_state_output_port(),
+            self.plant.get_net_actuation_output_port(self.hand),
+        ]
+        return dict(zip(logged_names(cells), ports, strict=True))
+
+    def session_samples(self, times: np.ndarray, logs: Mapping[str, np.ndarray]) -> SessionSamples:
+        """:func:`session_samples` of this plant and model."""
+        model = self.model if self.model is not None else spindle_plant_model()
+        return session_samples(self.plant, model, times, logs)
+
+
+def logged_names(load_cells: tuple[str, ...]) -> tuple[str, ...]:
+    """The log names of :meth:`FreeSpindle.logged_ports` for these load cells, in order."""
+    keys = {"left": "fl", "right": "fr"} if tuple(load_cells) == ("left", "right") else {}
+    forces = [keys.get(name, f"f_{name}") for name in load_cells]
+    return ("pose", *forces, "true_pose", *(f"t{k}" for k in forces), "state", "act")
+
+
+def session_samples(
+    plant: Any, model: TaskPlantModel, times: np.ndarray, logs: Mapping[str, np.ndarray]
+) -> SessionSamples:
+    """A free-part session's logged signals as the recording writer's samples.
+
+    Parameters
+    ----------
+    plant
+        The free-part plant (for where the velocities are in its state).
+    model
+        Its task plant model (the load cells, the compliant element's joint).
+    times : numpy.ndarray, shape (n,)
+        The sample times, s.
+    logs
+        Each of :func:`logged_names`' signals by its name, one row a sample, shape
+        (≥ n, size); rows past ``n`` are dropped.
+
+    Returns
+    -------
+    SessionSamples
+        The load cells' forces in the model's order; the velocities those of the hand's
+        joints and of the compliant element (0 for a rigid part).
+    """
+    from hds_pbd.demonstration.writer import SessionSamples
+
+    n = len(times)
+    names = logged_names(model.load_cells)
+    sensed = names[1 : names.index("true_pose")]
+    true = names[names.index("true_pose") + 1 : names.index("state")]
+
+    def rows(name: str) -> np.ndarray:
+        return np.asarray(logs[name])[:n]
+
+    velocities = rows("state")[:, hand_velocity_indices(plant, model.slider)]
+    if model.slider is None:  # a rigid part: vdelta is 0
+        velocities = np.hstack([velocities, np.zeros((n, 1))])
+    return SessionSamples(
+        times=np.asarray(times),
+        poses=rows("pose"),
+        forces=np.hstack([rows(k) for k in sensed]),
+        true_poses=rows("true_pose"),
+        true_forces=np.hstack([rows(k) for k in true]),
+        velocities=velocities,
+        wrench=rows("act"),
+    )
 
 
 def AddFreePart(
