@@ -1,5 +1,5 @@
-"""Teleoperation: a person demonstrates the spindle insertion in Meshcat, recorded like
-``hds-pbd demonstrate``.
+"""Teleoperation: a person demonstrates the spindle insertion, or any built task, in
+Meshcat, recorded like ``hds-pbd demonstrate``.
 
 The plant is the demonstrator's (``free_spindle``: the spindle on x, y, θ joints driven by
 a "hand", SAP's implicit PD toward a desired state, hydroelastic contact at 1 ms). Instead
@@ -62,6 +62,23 @@ from) except ``segment``, plus the set-point ``cmd_x, cmd_y, cmd_theta`` (m, m, 
 its rate ``cmd_vx, cmd_vy, cmd_vtheta``; the header has ``"strategy": "teleoperation"``
 and the ``device``.
 
+Any built task
+--------------
+With ``task=DIR`` (a directory ``hds-pbd task build`` wrote; ``--task DIR`` of
+``scripts/teleoperate.py``) the session is on that task's free part, read once by
+:func:`~hds_pbd.demonstration.task_setting.load_task_setting` as ``hds-pbd demonstrate
+--task DIR`` reads it: the part at the model's start pose, the model's sensor noise (the
+scenario's hand, physics and seed), its load cells, and the truth labelled with its
+catalogue, so that "seated" is its goal formation. The set-point's limits come from the
+task (:func:`task_limits`): the leash a quarter of the part's width in the plane (the peg:
+5 mm, pressing with about 10 N) and in θ the lead whose torque makes that force at the
+part's radius (the peg: 0.0063 rad); the workspace box the task's region, its open sides
+closed one part diameter beyond the fixtures. The recording has the format of ``hds-pbd
+demonstrate --task DIR`` (``f_<cell>_x, f_<cell>_y`` columns, ``load_cells`` and
+``task_model`` in the header) with the set-point columns in place of ``segment``, so that
+``hds-pbd monitor`` and ``hds-pbd learn`` read it with ``--task DIR``. The spindle's
+sessions are as before (their limits :class:`TeleopLimits`' defaults).
+
 The devices and the command source live in :mod:`hds_pbd.demonstration` (``devices``,
 ``command_source``), the free-spindle diagram and the recording writer beside them; their
 names stay importable from here.
@@ -69,6 +86,7 @@ names stay importable from here.
 
 from __future__ import annotations
 
+import copy
 import dataclasses as dc
 import math
 import time
@@ -105,7 +123,9 @@ from hds_pbd.demonstration.devices import (
     TeleopLimits,
     load_teleop_script,
     parse_teleop_script,
+    task_limits,
 )
+from hds_pbd.demonstration.task_setting import TaskSetting, load_task_setting
 from hds_pbd.demonstration.writer import LOADED_FORCE, TASK_NAME
 from hds_pbd.demonstrator import DEFAULT_RECORD_PERIOD
 from hds_pbd.plant.config import PlantScenario, load_plant_scenario
@@ -131,15 +151,28 @@ __all__ = [
     "parse_teleop_script",
     "run_teleop",
     "session_text",
+    "task_limits",
 ]
 
 
-def _scenario(scenario: PlantScenario | str) -> PlantScenario:
+def _scenario(scenario: PlantScenario | str, setting: TaskSetting | None = None) -> PlantScenario:
+    """The session's plant scenario; with a task, a copy with its start pose and noise."""
     sc = load_plant_scenario(scenario) if isinstance(scenario, str) else scenario
     if sc.kind != "free_spindle":
         raise ValueError(f"teleoperation needs a free_spindle plant scenario, got kind {sc.kind!r}")
+    if setting is not None:
+        sc = copy.deepcopy(sc)
+        sc.initial_pose = list(setting.start)
+        sc.sensors.pose_std = list(setting.noise["pose_std"])
+        sc.sensors.force_std = float(setting.noise["force_std"])
     sc.validate()
     return sc
+
+
+def _setting(task: TaskSetting | str | Path | None) -> TaskSetting | None:
+    if task is None or isinstance(task, TaskSetting):
+        return task
+    return load_task_setting(task)
 
 
 def MakeTeleopDiagram(
@@ -150,8 +183,9 @@ def MakeTeleopDiagram(
     limits: TeleopLimits | None = None,
     poll_period: float = DEFAULT_POLL_PERIOD,
     record_period: float = DEFAULT_RECORD_PERIOD,
+    task: TaskSetting | str | Path | None = None,
 ) -> Diagram:
-    """The free-spindle plant with the hand following a :class:`TeleopCommandSource`.
+    """The free-part plant with the hand following a :class:`TeleopCommandSource`.
 
     Parameters
     ----------
@@ -162,11 +196,17 @@ def MakeTeleopDiagram(
     meshcat : pydrake.geometry.Meshcat, optional
         Draws the scene, the contact forces and the set-point (an orange bar).
     limits
-        The set-point's :class:`TeleopLimits`.
+        The set-point's :class:`TeleopLimits`; default: its defaults for the spindle,
+        :func:`task_limits` (from the task's geometry and the hand's gains) for a ``task``.
     poll_period
         Input polling period, s.
     record_period
         Period of the loggers, s (a multiple of the sensor period).
+    task
+        A task directory (``hds-pbd task build``) or its
+        :class:`~hds_pbd.demonstration.task_setting.TaskSetting`: its free part at its start
+        pose, its sensor noise (the scenario's seed), its load cells, and the truth labelled
+        with its catalogue. ``None``: the spindle.
 
     Returns
     -------
@@ -176,23 +216,44 @@ def MakeTeleopDiagram(
         (:class:`~hds_pbd.systems.GroundTruthFormation`), ``teleop``
         (:class:`TeleopCommandSource`) and loggers ``log_<signal>``. Output ports
         ``teleop.desired_state``, ``teleop.finished``, ``truth.formation`` (abstract str),
-        ``sensors.spindle_pose``, ``sensors.left_force``,
-        ``sensors.right_force``.
+        ``sensors.spindle_pose`` (the part's pose) and ``sensors.<cell>_force`` per load
+        cell (the spindle's ``sensors.left_force``, ``sensors.right_force``).
+
+    Raises
+    ------
+    InputError
+        When ``task`` is no built task directory.
     """
-    from hds_pbd.demonstration.free_spindle import AddFreeSpindle
+    from hds_pbd.contact.labelling import FormationLabeller
+    from hds_pbd.demonstration.free_spindle import AddFreePart, AddFreeSpindle
     from hds_pbd.plant import AddSpindleVisualization
     from hds_pbd.plant.builders import initial_task_pose
     from hds_pbd.plant.dimensions import DIMENSIONS
     from hds_pbd.systems import GroundTruthFormation
 
-    sc = _scenario(scenario)
+    setting = _setting(task)
+    sc = _scenario(scenario, setting)
     builder = DiagramBuilder()
-    free = AddFreeSpindle(sc, builder)
+    if setting is None:
+        free = AddFreeSpindle(sc, builder)
+        truth_system = GroundTruthFormation(free.plant, min_force=LOADED_FORCE)
+        marker_size = (DIMENSIONS.layout.spindle_height, DIMENSIONS.spindle.free_length)
+    else:
+        free = AddFreePart(sc, builder, setting.plant)
+        contact = setting.contact
+        truth_system = GroundTruthFormation(
+            free.plant,
+            FormationLabeller(contact.catalogue, contact.geometry),
+            min_force=LOADED_FORCE,
+            load_cells=setting.load_cells,
+        )
+        xs = [v.xy[0] for v in contact.geometry.task.part.vertices]
+        marker_size = (setting.plant.plane_height, max(xs) - min(xs))
+        if limits is None:
+            limits = task_limits(contact.geometry.task, sc.hand.kp)
     plant, scene_graph = free.plant, free.scene_graph
     pose_sensor, force_sensor = free.pose_sensor, free.force_sensor
-    truth = builder.AddNamedSystem(
-        "ground_truth", GroundTruthFormation(plant, min_force=LOADED_FORCE)
-    )
+    truth = builder.AddNamedSystem("ground_truth", truth_system)
     builder.Connect(pose_sensor.GetOutputPort("true_pose"), truth.GetInputPort("true_pose"))
     builder.Connect(plant.get_contact_results_output_port(), truth.GetInputPort("contact_results"))
     start = initial_task_pose(sc)
@@ -207,18 +268,16 @@ def MakeTeleopDiagram(
     builder.ExportOutput(teleop.GetOutputPort("finished"), "teleop.finished")
     builder.ExportOutput(truth.GetOutputPort("formation"), "truth.formation")
     builder.ExportOutput(pose_sensor.GetOutputPort("spindle_pose"), "sensors.spindle_pose")
-    builder.ExportOutput(force_sensor.GetOutputPort("left_force"), "sensors.left_force")
-    builder.ExportOutput(force_sensor.GetOutputPort("right_force"), "sensors.right_force")
+    for cell in free.model.load_cells:
+        builder.ExportOutput(force_sensor.GetOutputPort(f"{cell}_force"), f"sensors.{cell}_force")
     logged = {**free.logged_ports(), "cmd": teleop.GetOutputPort("desired_state")}
     for name, port in logged.items():
         LogVectorOutput(port, builder, record_period).set_name(f"log_{name}")
     if meshcat is not None:
         AddSpindleVisualization(builder, plant, scene_graph, meshcat)
+        origin, yaw = free.model.origin, free.model.yaw
         marker = builder.AddNamedSystem(
-            "setpoint_marker",
-            SetpointMarker(
-                meshcat, DIMENSIONS.layout.spindle_height, DIMENSIONS.spindle.free_length
-            ),
+            "setpoint_marker", SetpointMarker(meshcat, *marker_size, origin=origin, yaw=yaw)
         )
         builder.Connect(teleop.GetOutputPort("desired_state"), marker.GetInputPort("desired_state"))
     diagram = builder.Build()
@@ -261,6 +320,7 @@ def run_teleop(
     poll_period: float = DEFAULT_POLL_PERIOD,
     record_period: float = DEFAULT_RECORD_PERIOD,
     progress: Callable[[str], None] | None = None,
+    task: TaskSetting | str | Path | None = None,
 ) -> TeleopSession:
     """Run a teleoperation session and record it.
 
@@ -282,6 +342,12 @@ def run_teleop(
         See :func:`MakeTeleopDiagram`.
     progress
         Called with a status line every simulated second.
+    task
+        A task directory (``hds-pbd task build``) to demonstrate instead of the spindle
+        (see :func:`MakeTeleopDiagram`): the session ends seated in its goal formation, and
+        the recording has the format of ``hds-pbd demonstrate --task DIR`` (its load cells'
+        ``f_<cell>_x, f_<cell>_y`` columns, ``load_cells`` and ``task_model`` in the
+        header).
 
     Returns
     -------
@@ -292,10 +358,13 @@ def run_teleop(
     ValueError
         On a non-positive time limit or record period, or a scenario that is not a free
         spindle.
+    InputError
+        When ``task`` is no built task directory.
     """
     if not (math.isfinite(time_limit) and time_limit > 0):
         raise ValueError(f"time_limit must be finite and > 0, got {time_limit!r}")
-    sc = _scenario(scenario)
+    setting = _setting(task)
+    sc = _scenario(scenario, setting)
     ratio = record_period / sc.sensors.period
     if not (math.isfinite(ratio) and ratio >= 1 and abs(ratio - round(ratio)) < WHOLE_RATIO_TOL):
         raise ValueError(
@@ -303,8 +372,16 @@ def run_teleop(
         )
     realtime = device.interactive if realtime is None else bool(realtime)
     diagram = MakeTeleopDiagram(
-        sc, device, meshcat, limits=limits, poll_period=poll_period, record_period=record_period
+        sc,
+        device,
+        meshcat,
+        limits=limits,
+        poll_period=poll_period,
+        record_period=record_period,
+        task=setting,
     )
+    if setting is not None and limits is None:
+        limits = diagram.GetSubsystemByName("teleop").limits
     simulator = Simulator(diagram)
     simulator.set_target_realtime_rate(1.0 if realtime else 0.0)
     simulator.Initialize()
@@ -353,7 +430,7 @@ def run_teleop(
             for k, v in dc.asdict(limits or TeleopLimits()).items()
         },
     }
-    rec = _to_recording(diagram, context, sc, device, session, wall)
+    rec = _to_recording(diagram, context, sc, device, session, wall, setting)
     return TeleopSession(rec, reason, float(context.get_time()), wall)
 
 
@@ -364,13 +441,16 @@ def _to_recording(
     device: InputDevice,
     session: dict[str, Any],
     wall: float,
+    setting: TaskSetting | None = None,
 ) -> Recording:
     """The session's logs as a recording (the demonstrator's columns and rounding)."""
-    from hds_pbd.demonstration.free_spindle import hand_velocity_indices
-    from hds_pbd.demonstration.writer import SessionSamples, number_column, session_recording
+    from hds_pbd.demonstration.free_spindle import logged_names, session_samples
+    from hds_pbd.demonstration.writer import number_column, session_recording
+    from hds_pbd.plant.part_plant import spindle_plant_model
 
+    model = spindle_plant_model() if setting is None else setting.plant
     logs = {}
-    for name in ("pose", "fl", "fr", "true_pose", "tfl", "tfr", "state", "act", "cmd"):
+    for name in (*logged_names(model.load_cells), "cmd"):
         sink = diagram.GetSubsystemByName(f"log_{name}")
         logs[name] = sink.FindLog(context)
     plant = diagram.GetSubsystemByName("plant")
@@ -378,23 +458,12 @@ def _to_recording(
     n = len(times)
     if n < 2:
         raise ValueError(f"the session is too short to record ({n} sample)")
-
-    def data(name: str) -> np.ndarray:
-        return logs[name].data().T[:n]
-
-    samples = SessionSamples(
-        times=times,
-        poses=data("pose"),
-        forces=np.hstack([data("fl"), data("fr")]),
-        true_poses=data("true_pose"),
-        true_forces=np.hstack([data("tfl"), data("tfr")]),
-        velocities=data("state")[:, hand_velocity_indices(plant)],
-        wrench=data("act"),
-    )
-    cmd = data("cmd")
+    data = {name: log.data().T for name, log in logs.items()}
+    samples = session_samples(plant, model, times, data)
+    cmd = data["cmd"][:n]
     s = scenario.sensors
     lead = {
-        "task": TASK_NAME,
+        "task": TASK_NAME if setting is None else setting.name,
         "source": "hds_pbd.teleop (teleoperated, free_spindle plant, hydroelastic)",
         "strategy": "teleoperation",
         "device": device.name,
@@ -418,6 +487,8 @@ def _to_recording(
         columns={name: number_column(cmd[:, k]) for k, name in enumerate(names)},
         units=dict(zip(names, units)),
         tail=tail,
+        contact=None if setting is None else setting.contact,
+        task_header=None if setting is None else setting.header,
     )
 
 

@@ -1,17 +1,21 @@
-"""Demonstrate the spindle insertion yourself, in Meshcat, and record it.
+"""Demonstrate the spindle insertion, or any built task, yourself in Meshcat, and record it.
 
 Usage::
 
     python scripts/teleoperate.py --out build/teleop.csv              # keyboard
     python scripts/teleoperate.py --out build/teleop.csv --gamepad
     python scripts/teleoperate.py --out build/teleop.csv --script session.yaml
+    python scripts/teleoperate.py --out build/peg.csv --task build/peg  # a built task
 
-Open the printed URL. Keyboard: arrows or WASD move the spindle (1 mm a press, held keys
+Open the printed URL. Keyboard: arrows or WASD move the part (1 mm a press, held keys
 repeat), Q / E turn it, = / - change the step, Enter finishes (see ``hds_pbd.teleop``).
 Gamepad: left stick moves, right stick turns, D-pad and bumpers nudge, Start finishes
 (press a button in the Meshcat window first so that the browser sees the gamepad). The
-session also ends 1 s after the spindle is seated, or at ``--time-limit``. The recording has
-the format of ``hds-pbd demonstrate`` (read it with ``hds-pbd monitor REC.csv``).
+session also ends 1 s after the part is seated, or at ``--time-limit``. The recording has
+the format of ``hds-pbd demonstrate`` (read it with ``hds-pbd monitor REC.csv``); with
+``--task DIR`` (a directory ``hds-pbd task build`` wrote), that of ``hds-pbd demonstrate
+--task DIR`` (read it with ``hds-pbd monitor REC.csv --task DIR``, ``hds-pbd learn REC.csv
+--task DIR``).
 """
 
 from __future__ import annotations
@@ -21,8 +25,15 @@ import math
 import sys
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
 
 from hds_pbd.errors import InputError
+
+if TYPE_CHECKING:
+    from hds_pbd.demonstration.task_setting import TaskSetting
+    from hds_pbd.plant.config import PlantScenario
 
 
 def _positive(text: str) -> float:
@@ -71,6 +82,12 @@ def _parser() -> argparse.ArgumentParser:
         default="free_spindle",
         help="a key of the bundled plant.yaml",
     )
+    parser.add_argument(
+        "--task",
+        metavar="DIR",
+        help="a task directory that hds-pbd task build made: its free part at its start "
+        "pose, sensor noise, load cells and goal (default: the bundled spindle)",
+    )
     parser.add_argument("--seed", type=int, default=0, metavar="N", help="sensor noise seed")
     parser.add_argument(
         "--realtime", action="store_true", help="pace a scripted session to the wall clock"
@@ -116,6 +133,7 @@ def _run(args: argparse.Namespace, out: Path) -> int:
     except (RuntimeError, ValueError) as e:
         raise InputError(str(e).splitlines()[0], field="--scenario", value=args.scenario) from None
     scenario.sensors.seed = args.seed
+    setting = _task(args.task) if args.task is not None else None
     script = load_teleop_script(args.script) if args.script else None
 
     meshcat = None
@@ -131,7 +149,7 @@ def _run(args: argparse.Namespace, out: Path) -> int:
                 field="DRAKE_ALLOW_NETWORK",
             )
         meshcat = StartMeshcat()
-        meshcat.SetCameraPose([0.0, -0.42, 0.55], [0.0, -0.02, 0.10])
+        meshcat.SetCameraPose(*_camera(setting, scenario))
         print(f"Meshcat: {meshcat.web_url()}", flush=True)
 
     if script is not None:
@@ -172,6 +190,7 @@ def _run(args: argparse.Namespace, out: Path) -> int:
         realtime=True if args.realtime else None,
         seated_hold=args.seated_hold if args.seated_hold > 0 else None,
         progress=progress if device.interactive else None,
+        task=setting,
     )
     try:
         save_recording(session.recording, out)
@@ -185,6 +204,37 @@ def _run(args: argparse.Namespace, out: Path) -> int:
     if args.html:
         print(f"wrote {args.html}")
     return 0
+
+
+def _task(directory: str) -> TaskSetting:
+    """The built task of ``--task``; an error names the option when not its file."""
+    from hds_pbd.demonstration.task_setting import load_task_setting
+
+    try:
+        return load_task_setting(directory)
+    except InputError as e:
+        if e.source == directory and e.field is None:
+            raise InputError(e.message, source=directory, field="--task") from None
+        raise
+
+
+def _camera(setting: TaskSetting | None, scenario: PlantScenario) -> tuple[list, list]:
+    """Meshcat's camera position and target, m: in front of the task (−y of its frame),
+    looking down at the middle of the set-point's workspace box."""
+    if setting is None:
+        return [0.0, -0.42, 0.55], [0.0, -0.02, 0.10]
+    from hds_pbd.teleop import task_limits
+
+    w = task_limits(setting.contact.geometry.task, scenario.hand.kp).workspace
+    size = max(w[1] - w[0], w[3] - w[2])
+    centre = np.array([(w[0] + w[1]) / 2, (w[2] + w[3]) / 2])
+    model = setting.plant
+    c, s = math.cos(model.yaw), math.sin(model.yaw)
+    turn = np.array([[c, -s], [s, c]])
+    target = np.asarray(model.origin) + turn @ centre
+    eye = target + turn @ np.array([0.0, -1.3 * size])
+    z = model.plane_height
+    return [*map(float, eye), z + 1.5 * size], [*map(float, target), z]
 
 
 if __name__ == "__main__":

@@ -167,7 +167,8 @@ class TeleopCommandSource(LeafSystem):
 
 
 class SetpointMarker(LeafSystem):
-    """Draws the hand's set-point in Meshcat: a thin bar along the spindle axis.
+    """Draws the hand's set-point in Meshcat: a thin bar along the part's x axis (the
+    spindle's axis).
 
     .. pydrake_system::
 
@@ -176,12 +177,37 @@ class SetpointMarker(LeafSystem):
         - desired_state
 
     Stateless: it publishes (periodically and at initialization), it updates nothing.
+
+    Parameters
+    ----------
+    meshcat : pydrake.geometry.Meshcat
+        Where to draw.
+    height
+        z of the task plane in world, m.
+    length
+        The bar's length, m (the part's extent along its x axis).
+    period
+        Publishing period, s.
+    origin, yaw
+        The task frame in world: origin (m) and yaw (rad) in the horizontal plane.
     """
 
-    def __init__(self, meshcat: Any, height: float, length: float, period: float = 1 / 32) -> None:
+    def __init__(
+        self,
+        meshcat: Any,
+        height: float,
+        length: float,
+        period: float = 1 / 32,
+        *,
+        origin: Sequence[float] = (0.0, 0.0),
+        yaw: float = 0.0,
+    ) -> None:
         super().__init__()
         self._meshcat = meshcat
         self._height = float(height)
+        self._X_WT = RigidTransform(
+            RotationMatrix.MakeZRotation(float(yaw)), [float(origin[0]), float(origin[1]), 0.0]
+        )
         self._desired = self.DeclareVectorInputPort("desired_state", 6)
         meshcat.SetObject("teleop/setpoint", Box(length, 0.003, 0.003), Rgba(1.0, 0.5, 0.0, 0.6))
         self.DeclarePeriodicPublishEvent(period, 0.0, self._publish)
@@ -189,6 +215,6 @@ class SetpointMarker(LeafSystem):
 
     def _publish(self, context: Context) -> EventStatus:
         x, y, th = self._desired.Eval(context)[:3]
-        X = RigidTransform(RotationMatrix.MakeZRotation(th), [x, y, self._height])
-        self._meshcat.SetTransform("teleop/setpoint", X, context.get_time())
+        X_TS = RigidTransform(RotationMatrix.MakeZRotation(th), [x, y, self._height])
+        self._meshcat.SetTransform("teleop/setpoint", self._X_WT @ X_TS, context.get_time())
         return EventStatus.Succeeded()

@@ -10,13 +10,16 @@ import dataclasses as dc
 import math
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 import yaml
 
 from hds_pbd.errors import InputError
 from hds_pbd.safeio import compose_yaml, read_text
+
+if TYPE_CHECKING:
+    from hds_pbd.task_model import AssemblyTask
 
 
 @dc.dataclass(frozen=True)
@@ -88,6 +91,72 @@ class TeleopLimits:
             or not all(w[2 * k] < w[2 * k + 1] for k in range(3))
         ):
             raise ValueError(f"TeleopLimits.workspace needs 3 finite (min < max) pairs, got {w!r}")
+
+
+LEAD_WIDTH_FRACTION = 0.25
+"""A task's set-point leads its part in the plane by at most this fraction of the part's
+width (the spindle's default lead, 8 mm, is about a quarter of its 30 mm width)."""
+
+
+def part_extent(task: AssemblyTask) -> tuple[float, float]:
+    """The part's width and radius, m.
+
+    The width is the least, over the part's edges, of the farthest vertex's distance from
+    the edge's line (for the convex outline, its least width); the radius is the farthest
+    vertex's distance from the part frame's origin.
+    """
+    xy = np.array([v.xy for v in task.part.vertices], dtype=float)
+    widths = []
+    for e in task.part.edges:
+        a, b = xy[e.start], xy[e.end]
+        d = b - a
+        normal = np.array([-d[1], d[0]]) / float(np.linalg.norm(d))
+        widths.append(float(np.max(np.abs((xy - a) @ normal))))
+    return min(widths), float(np.max(np.linalg.norm(xy, axis=1)))
+
+
+def task_limits(task: AssemblyTask, kp: Sequence[float]) -> TeleopLimits:
+    """The set-point's limits for a task, from its geometry and the hand's gains.
+
+    Speeds and the step queue are :class:`TeleopLimits`' defaults. The leash: in the
+    plane, :data:`LEAD_WIDTH_FRACTION` of the part's width (:func:`part_extent`), pressing
+    with at most ``kp[0]`` × that; in θ, the lead whose torque at ``kp[2]`` equals that
+    force at the part's radius. The workspace box: the task region's bounds (where the
+    formations are enumerated, so that the truth is defined), each open side closed at the
+    fixtures' extent grown by the part's diameter, widened to hold the start and goal poses
+    with the leash's room beyond them.
+
+    Parameters
+    ----------
+    task
+        The task model (``load_task_contact(DIR).geometry.task``).
+    kp
+        The hand's gains: x, y (N/m), θ (N·m/rad).
+
+    Returns
+    -------
+    TeleopLimits
+    """
+    width, radius = part_extent(task)
+    lead_xy = LEAD_WIDTH_FRACTION * width
+    lead_theta = float(kp[0]) * lead_xy * radius / float(kp[2])
+    fixtures = np.array([v.xy for f in task.fixtures for v in f.vertices], dtype=float)
+    poses = np.array([task.start[:3], task.goal.pose[:3]], dtype=float)
+    box = []
+    for k, (low, high) in enumerate((task.region.x, task.region.y)):
+        low = low if math.isfinite(low) else float(fixtures[:, k].min()) - 2 * radius
+        high = high if math.isfinite(high) else float(fixtures[:, k].max()) + 2 * radius
+        box += [
+            min(low, float(poses[:, k].min()) - lead_xy),
+            max(high, float(poses[:, k].max()) + lead_xy),
+        ]
+    box += [
+        min(task.region.yaw[0], float(poses[:, 2].min()) - lead_theta),
+        max(task.region.yaw[1], float(poses[:, 2].max()) + lead_theta),
+    ]
+    limits = TeleopLimits(lead=(lead_xy, lead_theta), workspace=tuple(box))  # type: ignore[arg-type]
+    limits.validate()
+    return limits
 
 
 def _limit_norm(v: np.ndarray, limit: float) -> np.ndarray:
