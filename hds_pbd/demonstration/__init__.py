@@ -8,6 +8,9 @@ free_spindle
     ``AddFreePart``: the ``free_spindle`` plant of a task (``AddFreeSpindle``: the
     spindle's), its sensors and the true load-cell forces, driven by a hand (a plan, or an
     input device).
+task_setting
+    ``load_task_setting``: a built task directory as a free-part session needs it (its
+    part, start pose, sensor noise, load cells, catalogue), for both kinds of session.
 writer
     ``session_recording``: a session's samples as a recording, the truth labelled from the
     true pose (one writer for both kinds of session); ``relabel``.

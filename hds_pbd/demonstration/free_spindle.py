@@ -5,7 +5,8 @@ PD toward a desired state), its sensors, and a noise-free load-cell sensor for t
 truth; the hand's driver (a plan or an input device) is the caller's. The part is the
 spindle by default, or that of any built task (:func:`AddFreePart` with a
 :class:`~hds_pbd.plant.part_plant.TaskPlantModel`, e.g. ``read_task_directory(DIR)
-.plant_model()``).
+.plant_model()``). :func:`session_samples` turns the logged signals
+(:meth:`FreeSpindle.logged_ports`) into the recording writer's samples.
 """
 
 from __future__ import annotations
