@@ -82,6 +82,18 @@ def test_minimal_model_and_its_defaults():
     inf = math.inf
     assert (task.region.x, task.region.y) == ((-inf, inf), (-inf, inf))
     assert task.region.yaw == (-math.pi, math.pi)
+    assert task.monitor.squeeze == 0.0
+
+
+def test_the_monitor_section_tunes_the_geometric_monitor():
+    task = parse(MINIMAL + "monitor:\n  squeeze: 0.25\n")
+    assert task.monitor.squeeze == 0.25
+    e = error(MINIMAL + "monitor:\n  squeeze: -1\n")
+    assert e.field == "monitor.squeeze" and "must be >= 0" in e.message
+    e = error(MINIMAL + "monitor:\n  occam: 1\n")
+    assert "occam" in str(e)
+    assert load_task_model(bundled_task_model_path("spindle")).monitor.squeeze == 0.0
+    assert load_task_model(bundled_task_model_path("peg_in_hole")).monitor.squeeze > 0
 
 
 def test_spindle_file_names_and_numbers():

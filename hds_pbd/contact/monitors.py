@@ -86,6 +86,15 @@ class GeometricMonitorConfig:
     occam
         Score added per primitive whose cone is apart from its load cell's other contacts
         and that the measured force does not need.
+    squeeze
+        How much a formation that explains a load cell's force only by squeezing the
+        fixture between opposing contacts (a wedge: two of its force directions there more
+        than 90° plus two friction cones apart, at its witness pose) pays for it: this
+        times the force misfit of its best single contact there (0: a wedge explains
+        every force in its cones' hull at no cost). A wedge needs normal forces of about
+        the net force over µ: a rigid part held in a hole with play, pushed on its
+        bottom, is read as sitting on the bottom rather than wedged across the walls
+        (where the sensed pose, off by the fixtures' placement, cannot tell them apart).
     """
 
     position_sigmas: float = 4.0
@@ -101,6 +110,7 @@ class GeometricMonitorConfig:
     margin: float = 0.0
     threshold: float = 20.0
     evidence_cap: float = 12.0
+    squeeze: float = 0.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -275,7 +285,8 @@ class GeometricMonitor:
     noise
         Expected sensor noise.
     config
-        Tuning.
+        Tuning (default :class:`GeometricMonitorConfig` with the task model's
+        ``monitor`` section).
     geometry
         The task geometry (default: the spindle's).
 
@@ -310,7 +321,7 @@ class GeometricMonitor:
             )
         self.catalogue = catalogue or load_spindle_catalogue()
         self.noise = noise or NoiseModel()
-        self.config = config or GeometricMonitorConfig()
+        self.config = config or GeometricMonitorConfig(squeeze=g.task.monitor.squeeze)
         sx, sy, sth, sde = self.noise.pose_std
         lever = g.half_length
         # One distance sigma for every primitive: position, lever arm of θ, compression.
@@ -380,6 +391,8 @@ class GeometricMonitor:
                     occam_member.append(k)
                     occam_angle.append(sel[i])
                     occam_partners.append(others + [others[0]] * (width - len(others)))
+        self._wedges = self._wedge_rows(members, cell, row, n_rows) if self.config.squeeze else {}
+        self._wedge_at: dict[bytes, tuple] = {}
         self._occam_member = np.array(occam_member, dtype=int)
         self._occam_angle = np.array(occam_angle, dtype=int)
         self._occam_partners = np.array(occam_partners, dtype=int).reshape(-1, width)
@@ -425,6 +438,57 @@ class GeometricMonitor:
         )
         self._bounds: dict[float, tuple[np.ndarray, ...]] = {}
         self._sigma_at: dict[float, float] = {}
+
+    def _wedge_rows(
+        self, members: list[list[int]], cell: list[int], row: list[int], n_rows: int
+    ) -> dict[int, list[tuple[int, np.ndarray]]]:
+        """Per member set that wedges a load cell's fixture (:attr:`GeometricMonitorConfig
+        .squeeze`): (load cell, its primitives' rows of the relative-angle table)."""
+        g = self.geometry
+        apart = math.pi / 2 + 2 * self._half_cone
+        out: dict[int, list[tuple[int, np.ndarray]]] = {}
+        k = 0
+        for f in self.catalogue.formations:
+            for _member in f.members or (f.primitives,):
+                rows = members[k]
+                for side in range(len(g.load_cells)):
+                    on = [r for r in rows if cell[r] == side]
+                    if len(on) < 2:
+                        continue
+                    q = np.asarray(f.witness, float)
+                    dirs = [g.force_directions(q, g.primitives[r].label)[0] for r in on]
+                    widest = max(
+                        math.acos(max(-1.0, min(1.0, float(a @ b))))
+                        for i, a in enumerate(dirs)
+                        for b in dirs[i + 1 :]
+                    )
+                    if widest > apart:
+                        at = np.array([side * n_rows + row[r] for r in on], dtype=int)
+                        out.setdefault(k, []).append((side, at))
+                k += 1
+        return out
+
+    def _squeezed(self, feasible: _Feasible, angles: np.ndarray, mags: list[float]) -> Any:
+        """The squeeze misfit of each feasible member set (see
+        :attr:`GeometricMonitorConfig.squeeze`), shape (m,), or ``None`` when none wedges."""
+        key = feasible.members.tobytes()
+        found = self._wedge_at.get(key)
+        if found is None:  # a pure function of the key: kept, not state
+            found = tuple(
+                (pos, side, rows)
+                for pos, k in enumerate(feasible.members.tolist())
+                for side, rows in self._wedges.get(k, ())
+            )
+            self._wedge_at[key] = found
+        if not found:
+            return None
+        extra = np.zeros(len(feasible.members))
+        weight = self.config.squeeze * self._inv_var
+        for pos, side, rows in found:
+            off = (self._relative[rows] @ angles) % (2 * math.pi) - math.pi
+            excess = min(max(float(np.abs(off).min()) - self._half_cone, 0.0), math.pi / 2)
+            extra[pos] += weight * (mags[side] * math.sin(excess)) ** 2
+        return extra
 
     def initial_state(self) -> MonitorState:
         """Start in the task's start formation (no contact)."""
@@ -540,6 +604,10 @@ class GeometricMonitor:
         dist += short2
         np.copyto(dist, mag2, where=feasible.lacks)  # as np.where(has, dist, mag2)
         score = pos + dist.dot(self._inv_var2)
+        if self._wedges:
+            squeezed = self._squeezed(feasible, angles, mags)
+            if squeezed is not None:
+                score = score + squeezed
         if feasible.gaps is None:
             return feasible, score
         # Occam: a primitive whose friction cone is apart from the others' on its load cell,

@@ -16,6 +16,7 @@ from hds_pbd.task_model.model import (
     Goal,
     Grasp,
     Material,
+    MonitorTuning,
     Part,
     Piece,
     Region,
@@ -316,7 +317,7 @@ def _region(r: YamlReader, data: Any) -> Region:
 
 
 TOP_KEYS = ("version", "name", "part", "fixtures", "workspace", "grasp", "start", "goal")
-OPTIONAL_TOP_KEYS = ("description", "sensors", "region")
+OPTIONAL_TOP_KEYS = ("description", "sensors", "region", "monitor")
 
 
 def parse_task_model(text: str, source: str = "<task model>") -> AssemblyTask:
@@ -382,6 +383,8 @@ def parse_task_model(text: str, source: str = "<task model>") -> AssemblyTask:
         force_std=r.number(s.get("force_std", 0.0), "sensors.force_std", minimum=0),
         period=r.number(s.get("period", 0.001), "sensors.period", above=0),
     )
+    m = r.mapping(d.get("monitor", {}), "monitor", (), ("squeeze",))
+    monitor = MonitorTuning(squeeze=r.number(m.get("squeeze", 0.0), "monitor.squeeze", minimum=0))
     return AssemblyTask(
         name=r.name(d["name"], "name"),
         description=r.text(d.get("description", ""), "description").strip(),
@@ -394,6 +397,7 @@ def parse_task_model(text: str, source: str = "<task model>") -> AssemblyTask:
         sensors=sensors,
         region=region,
         source=source,
+        monitor=monitor,
     )
 
 

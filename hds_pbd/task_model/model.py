@@ -320,6 +320,21 @@ class Sensors:
 
 
 @dataclass(frozen=True)
+class MonitorTuning:
+    """How the task's geometric Process Monitor weighs its evidence, where the task needs
+    other than the defaults (:class:`~hds_pbd.contact.monitors.GeometricMonitorConfig`).
+
+    Attributes
+    ----------
+    squeeze
+        :attr:`~hds_pbd.contact.monitors.GeometricMonitorConfig.squeeze`: the cost of
+        explaining a load cell's force by a wedge between opposing contacts, 1 (0: none).
+    """
+
+    squeeze: float = 0.0
+
+
+@dataclass(frozen=True)
 class AssemblyTask:
     """A planar assembly task as its task model file describes it.
 
@@ -343,6 +358,8 @@ class AssemblyTask:
         Where the part may be in a contact formation.
     source
         The file it was read from.
+    monitor
+        The geometric monitor's tuning for this task.
     """
 
     name: str
@@ -356,6 +373,7 @@ class AssemblyTask:
     sensors: Sensors
     region: Region
     source: str
+    monitor: MonitorTuning = MonitorTuning()
 
     @property
     def friction(self) -> float:

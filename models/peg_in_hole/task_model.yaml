@@ -95,6 +95,13 @@ grasp:
 
 start:
   pose: [0.003, -0.045, 1.5707963267948966, 0.0]   # tip 15 mm in front, 3 mm off centre
+# The monitor: a rigid peg in a hole with 0.5 mm of play, pushed on the bottom while the
+# sensed pose is off the block by its unknown placement (millimetres), could as well be
+# wedged across the walls by the sensed pose alone; a wedge needs side forces of about the
+# push over µ, so it pays for explaining a push by squeezing (GeometricMonitorConfig.squeeze).
+monitor:
+  squeeze: 0.1
+
 goal:
   pose: [0.0, 0.010, 1.5707963267948966, 0.0]      # tip on the hole's bottom
   # The hole's play: with the tip on the bottom the peg's centre stays within the 0.5 mm
