@@ -67,3 +67,71 @@ def test_a_trial_on_the_peg_seats_it_and_logs_its_load_cell(peg_run):
     events = pd.read_csv(logs / "events.csv", dtype={"from": str, "to": str})
     assert list(events.columns[-2:]) == ["f_block_x", "f_block_y"]
     assert events["to"].iloc[-1] == SEATED_ID
+
+
+def test_a_push_on_the_bottom_is_read_as_the_bottom_not_a_wedge(peg_run):
+    # A sample of a seated peg whose block sits off the sensor frame (a perturbation): the
+    # sensed tip is 1.6 mm short of the bottom, the load cell reads 12 N along the hole.
+    # Both walls are within the play, so a wedge across them explains the push too, by
+    # squeezing; the peg's model makes that cost (monitor.squeeze), and the goal wins.
+    import dataclasses as dc
+
+    from hds_pbd.contact.monitors import GeometricMonitor
+    from hds_pbd.contact.noise import NoiseModel
+    from hds_pbd.contact.task_contact import load_task_contact
+
+    _, task, _ = peg_run
+    contact = load_task_contact(task)
+    noise = NoiseModel(pose_std=(0.0005, 0.0005, 0.008727, 0.0002), force_std=0.2)
+    pose, force = [0.0003, 0.0084, 1.5832, 0.0], [0.09, 12.17]
+    tuned = GeometricMonitor(contact.catalogue, noise, geometry=contact.geometry)
+    assert tuned.config.squeeze == contact.geometry.task.monitor.squeeze > 0
+    plain = GeometricMonitor(
+        contact.catalogue, noise, dc.replace(tuned.config, squeeze=0.0), contact.geometry
+    )
+    walls = {"wall_left", "wall_right", "lip_left", "lip_right"}
+
+    def wedged(fid):
+        labels = contact.catalogue.by_id(fid).primitives
+        return sum(any(w in label for w in walls) for label in labels) >= 2
+
+    assert wedged(plain.best(pose, force))
+    assert tuned.best(pose, force) == SEATED_ID
+    # A push off the hole's axis is no wedge's to explain: both read the same.
+    assert tuned.scores(pose, [0.0, 0.0]) == plain.scores(pose, [0.0, 0.0])
+
+
+def test_into_the_goal_from_a_contact_a_rigid_part_complies_across_the_hole(peg_run):
+    from hds_pbd.contact.task_contact import load_task_contact
+    from hds_pbd.control.dec_policy import INTO_GOAL_MIN_SPEED, DecParams, DecPolicy, DecState
+
+    _, task, recordings = peg_run
+    contact = load_task_contact(task)
+    learned = learn_from_recordings(recordings, task=task)
+    touching = next(
+        f.id for f in contact.catalogue.formations if f.primitives and f.id != SEATED_ID
+    )
+    pose = [0.0, -0.02, 1.5707963, 0.0]
+    rigid = DecPolicy(
+        learned.commands,
+        contact.catalogue,
+        DecParams(period_s=0.005, goal_press=4.0),
+        geometry=contact.geometry,
+    )
+    held = rigid.step(DecState(), 0.0, touching, (touching, SEATED_ID), pose)
+    c = held.command
+    assert held.compliant and c.selection == (1, 0, 0)
+    assert c.frame_yaw == pytest.approx(1.5707963, abs=1e-6)  # along the hole's axis
+    assert c.velocity[0] >= INTO_GOAL_MIN_SPEED and c.velocity[1:] == (0.0, 0.0)
+    assert c.force == (0.0, 0.0, 0.0)
+    # Off the contact again, on the way in: still compliant (not steered back onto it).
+    again = rigid.step(held, 0.005, NO_CONTACT_ID, (NO_CONTACT_ID, SEATED_ID), pose)
+    assert again.compliant and again.command.selection == (1, 0, 0)
+    # Before any contact, and for a part let go at the goal (the spindle's): steered.
+    fresh = rigid.step(DecState(), 0.0, NO_CONTACT_ID, (NO_CONTACT_ID, SEATED_ID), pose)
+    assert not fresh.compliant and fresh.command.selection == (1, 1, 1)
+    spindle_like = DecPolicy(
+        learned.commands, contact.catalogue, DecParams(period_s=0.005), geometry=contact.geometry
+    )
+    other = spindle_like.step(DecState(), 0.0, touching, (touching, SEATED_ID), pose)
+    assert not other.compliant and other.command.selection != (1, 0, 0)

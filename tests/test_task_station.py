@@ -279,7 +279,7 @@ def test_a_rigid_part_is_held_pressed_into_the_goal_formation(peg):
     assert command.frame_yaw == pytest.approx(math.pi / 2)
     np.testing.assert_allclose(command.force, (2.0, 0.0, 0.0), atol=1e-9)
     np.testing.assert_allclose(command.velocity, (0.0, 0.0, 0.0), atol=0)
-    assert _goal_press(peg) == RIGID_GOAL_PRESS_N == 2.0
+    assert _goal_press(peg) == RIGID_GOAL_PRESS_N == 4.0
     assert _goal_press(None) == 0.0  # the spindle's spring settles it: let go
     params = DecParams(period_s=0.01, goal_press=2.0)
     policy = DecPolicy({}, peg.catalogue, params, geometry=peg.geometry)

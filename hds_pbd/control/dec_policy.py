@@ -33,7 +33,16 @@ from hds_pbd.control.synthesis import (
     press_command,
 )
 
-__all__ = ["HEADWAY_POINTS", "HOLD", "RELEASE", "TRAIL_MAX", "DecParams", "DecPolicy", "DecState"]
+__all__ = [
+    "HEADWAY_POINTS",
+    "HOLD",
+    "INTO_GOAL_MIN_SPEED",
+    "RELEASE",
+    "TRAIL_MAX",
+    "DecParams",
+    "DecPolicy",
+    "DecState",
+]
 
 HEADWAY_POINTS = 2
 """Headway along a demonstrated path counts from this many of its points on (paths hold
@@ -46,6 +55,10 @@ HOLD = TaskCommand()
 RELEASE = TaskCommand(selection=(0, 0, 1))
 """The command at the goal: x and y force-controlled at zero force, yaw held (the gripper
 gives way, as if letting go, so the spring and the contacts settle the spindle)."""
+
+INTO_GOAL_MIN_SPEED = 0.002
+"""The least speed (m/s) along the goal's contact normal of a rigid part pushed into the goal
+from a contact (:attr:`DecParams.goal_press`)."""
 
 TRAIL_MAX = 5000
 """At most this many poses in the trail back home (the oldest are dropped)."""
@@ -159,6 +172,10 @@ class DecParams:
         goal formation's contact normals at its witness pose, the other axes held at
         rest (:func:`~hds_pbd.control.synthesis.press_command`): a rigid part let go
         floats off its seat, and its contacts, whose forces the monitor reads, open.
+        With ``goal_press`` > 0, an event into the goal made from a contact is also made
+        compliant: velocity-controlled along the goal's main contact normal, at zero force
+        across it (a chamfer or a wall met on the way guides the part in, where the
+        sensed pose, off by the fixtures' unknown offset, cannot).
 
     Raises
     ------
@@ -253,6 +270,9 @@ class DecState:
         ``(formation, event, gain)`` once the event's own demonstrated motion stalled in
         that formation: while the robot stays there making that event, its force set-points
         are ``gain`` times the demonstrated ones; ``()`` otherwise.
+    compliant
+        Whether the part has touched anything since it last went back home: events into
+        the goal are then made compliantly (see :attr:`DecParams.goal_press`).
     """
 
     command: TaskCommand = HOLD
@@ -271,6 +291,7 @@ class DecState:
     smoothed: np.ndarray | None = field(default=None, compare=False)
     home_since: float = math.nan
     push: tuple = ()
+    compliant: bool = False
 
     def __copy__(self) -> DecState:
         return self
@@ -544,7 +565,12 @@ class DecPolicy:
         """The fields of the state on a plan that starts at ``current`` (two states or
         more), all but ``home``, ``trail``, ``smoothed`` and ``home_since``."""
         d = self._motion(held, current, path, home, trail, pose, finite)
-        self._steer(d, pose, finite, t)
+        # Into the goal compliantly once the part has touched anything on the way (a part
+        # that bounced off a chamfer is not steered back onto it by a sensed pose that is
+        # off the fixtures'); afresh after a way back home.
+        touched = self._params.goal_press > 0 and d.retrace is None
+        touched = touched and (held.compliant or bool(self._catalogue.by_id(current).primitives))
+        self._steer(d, pose, finite, t, touched and d.acting[1] == path[-1], path[-1])
         # Pushing harder where the event's demonstrated motion stalled.
         d.push = held.push if held.push[:2] == (current, d.acting) else ()
         if d.push and d.steered and d.push[2] != 1.0:
@@ -566,6 +592,7 @@ class DecPolicy:
             stalled_in=stalled_in,
             retrace=d.retrace if d.acting == d.event else None,
             push=d.push if d.push and d.push[1] == d.acting else (),
+            compliant=touched,
         )
 
     def _motion(
@@ -623,8 +650,18 @@ class DecPolicy:
             d.acting, d.follow, d.arrived, d.same = event, FollowState(), math.nan, False
         return d
 
-    def _steer(self, d: _Draft, pose: np.ndarray | None, finite: bool, t: float) -> None:
-        """The acting motion's command, steered along its trajectory from ``pose``."""
+    def _steer(
+        self,
+        d: _Draft,
+        pose: np.ndarray | None,
+        finite: bool,
+        t: float,
+        compliant: bool = False,
+        goal: str = "",
+    ) -> None:
+        """The acting motion's command, steered along its trajectory from ``pose`` (into the
+        goal from a contact, compliant across the goal's normals: see
+        :attr:`DecParams.goal_press`)."""
         stored = d.retrace if d.retrace is not None else self.command_for(*d.acting)
         d.command = stored.command
         if self._params.local and d.retrace is None and d.acting not in self._commands and finite:
@@ -639,12 +676,25 @@ class DecPolicy:
                 d.steered = True
                 v, d.follow = self._follower.steer(stored, pose, d.follow)
                 d.command = followed_velocity_command(stored, *v)
+                if compliant:
+                    d.command = self._into_goal(goal, v)
                 if d.follow.final and d.follow.remaining < self._follower.slow_m:
                     d.arrived = t if math.isnan(d.arrived) else d.arrived
                 else:
                     d.arrived = math.nan
             else:
                 d.command = HOLD
+
+    def _into_goal(self, goal: str, velocity: tuple[float, float, float]) -> TaskCommand:
+        """Into the goal from a contact, compliant: velocity-controlled along the goal's
+        main contact normal (the steered world ``velocity``'s part along it, at least
+        :data:`INTO_GOAL_MIN_SPEED`), force-controlled at zero force across it (a chamfer or
+        a wall the part meets on the way pushes it aside, onto the goal's axis), the yaw
+        rate steered (see :attr:`DecParams.goal_press`)."""
+        yaw = self._goal_command(goal).frame_yaw
+        c, s = math.cos(yaw), math.sin(yaw)
+        along = max(c * velocity[0] + s * velocity[1], INTO_GOAL_MIN_SPEED)
+        return TaskCommand(selection=(1, 0, 0), velocity=(along, 0.0, 0.0), frame_yaw=yaw)
 
     def _compressing(self, d: _Draft, pose: np.ndarray) -> TaskCommand:
         """``d.command`` with its push along the compliant element raised by

@@ -285,10 +285,12 @@ def MakeExecutionDiagram(
     )
 
 
-RIGID_GOAL_PRESS_N = 2.0
+RIGID_GOAL_PRESS_N = 4.0
 """How hard the robot holds a rigid part (one without a compliant element) into the goal
 formation's contacts, N: let go, as the spindle is, it floats off its seat and the contacts
-the monitor reads open (:attr:`~hds_pbd.control.dec_policy.DecParams.goal_press`)."""
+the monitor reads open (:attr:`~hds_pbd.control.dec_policy.DecParams.goal_press`). At 2 N
+the force-controlled push on a rigid seat bounced to zero for a sample now and then, and the
+monitor lost the goal (1 of 10 peg trials on design seeds); 4 N held it (14 of 14)."""
 
 
 def _goal_press(station: TaskStation | None) -> float:
