@@ -80,6 +80,8 @@ __all__ = [
     "run_trial",
     "sample_perturbation",  # noqa: F822
     "save_meshcat_recording",
+    "task_directory",
+    "task_overrides",
     "start_meshcat_recording",
     "without_loops",
     "write_run_logs",
@@ -584,6 +586,30 @@ class TrialSpec:
         )
 
 
+def task_directory(task: str | Path | None) -> str | None:
+    """``task`` when it names a built task's directory (``hds-pbd task build``), else
+    ``None`` (a planner's task YAML, or the spindle's default)."""
+    return str(task) if task is not None and Path(task).is_dir() else None
+
+
+def task_overrides(task_dir: str | Path | None, monitor: str | None = None) -> dict[str, Any]:
+    """The scenario overrides a run of a built task needs: its monitor (``monitor``, else
+    the task's default, :func:`~hds_pbd.contact.task_contact.monitor_kind`) and no support
+    localiser (the spindle's); ``{}`` for the spindle (``task_dir`` ``None``).
+
+    Raises
+    ------
+    InputError
+        As :func:`~hds_pbd.contact.task_contact.monitor_kind` (a monitor the task does not
+        have) and :func:`~hds_pbd.contact.task_contact.load_task_contact`.
+    """
+    if task_dir is None:
+        return {}
+    from hds_pbd.contact.task_contact import load_task_contact, monitor_kind
+
+    return {"monitor": monitor_kind(monitor, load_task_contact(task_dir)), "localise": False}
+
+
 def run_trial(spec: TrialSpec | Mapping[str, Any]) -> dict[str, Any]:
     """One trial; returns a JSON-ready row (a Monte Carlo task).
 
@@ -598,15 +624,8 @@ def run_trial(spec: TrialSpec | Mapping[str, Any]) -> dict[str, Any]:
 
     if not isinstance(spec, TrialSpec):
         spec = TrialSpec.from_dict(spec)
-    config = dict(spec.config)
-    task_dir = spec.task if spec.task is not None and Path(spec.task).is_dir() else None
-    if task_dir is not None:
-        from hds_pbd.contact.task_contact import load_task_contact, monitor_kind
-
-        # Another task than the spindle: its own monitor unless one is set, and no support
-        # localiser (the spindle's).
-        config.setdefault("monitor", monitor_kind(None, load_task_contact(task_dir)))
-        config.setdefault("localise", False)
+    task_dir = task_directory(spec.task)
+    config = {**task_overrides(task_dir, dict(spec.config).get("monitor")), **dict(spec.config)}
     scenario = load_scenario(spec.scenario, **config)
     demo_monitor = spec.demo_monitor or scenario.process_monitor.monitor
     if demo_monitor not in MONITOR_KINDS:

@@ -46,7 +46,7 @@ def _write_logs(log_dir, states):
             t = 0.1 * k
             f.write(f"{t:.1f},{states[k // 10]},0,0,0,{k % 3},0,{k % 5},0\n")
     with open(os.path.join(log_dir, "events.csv"), "w") as f:
-        f.write("t,from,to,label,x,y,theta,delta,fl_x,fl_y,fr_x,fr_y\n")
+        f.write("time,from,to,label,x,y,theta,delta,fl_x,fl_y,fr_x,fr_y\n")
         for k, (a, b) in enumerate(zip(states, states[1:])):
             f.write(f"{k + 1}.0,{a},{b},{a}->{b},0,0,0,0,0,0,0,0\n")
 

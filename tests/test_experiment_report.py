@@ -26,7 +26,7 @@ def _log_dir(path, with_replay=True):
         }
     ).to_csv(path / "timeline.csv", index=False)
     pd.DataFrame(
-        {"t": [2.0, 4.0, 5.5], "from": ["2", "21", "27"], "to": ["21", "27", "1"], "label": "x"}
+        {"time": [2.0, 4.0, 5.5], "from": ["2", "21", "27"], "to": ["21", "27", "1"], "label": "x"}
     ).to_csv(path / "events.csv", index=False)
     if with_replay:
         (path / "replay.html").write_text("<html><body>meshcat</body></html>\n")

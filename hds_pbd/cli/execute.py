@@ -33,10 +33,15 @@ def add_execute_parser(subparsers: Any) -> argparse.ArgumentParser:
         "--demos",
         nargs="+",
         metavar="REC.csv",
-        help="demonstration recordings (default: the six bundled ones)",
+        help="demonstration recordings (default: the six bundled ones of the spindle; "
+        "required with --task DIR)",
     )
     parser.add_argument(
-        "--task", metavar="TASK.yaml", help="task model (default: the spindle task's)"
+        "--task",
+        metavar="TASK.yaml|DIR",
+        help="the planner's task model (default: the spindle task's), or a directory "
+        "that hds-pbd task build made: the run is then of that task, on its station, "
+        "with its monitor",
     )
     parser.add_argument(
         "--disposition",
@@ -93,6 +98,7 @@ def add_execute_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 def run_execute_command(args: argparse.Namespace) -> str:
     """Run ``hds-pbd execute``; returns the text to print."""
+    from hds_pbd.cli.options import planner_task_file
     from hds_pbd.execution import (
         execute,
         learn_from_recordings,
@@ -102,6 +108,8 @@ def run_execute_command(args: argparse.Namespace) -> str:
         sample_perturbation,
         save_meshcat_recording,
         start_meshcat_recording,
+        task_directory,
+        task_overrides,
         write_run_logs,
     )
     from hds_pbd.limits import check_range
@@ -114,7 +122,14 @@ def run_execute_command(args: argparse.Namespace) -> str:
     if args.log_dir is not None:
         check_output_dir(args.log_dir, "--log-dir")
     dist = load_perturbation_distribution(args.perturb) if args.perturb else None
-    overrides: dict[str, Any] = {}
+    task_dir = task_directory(args.task)
+    if task_dir is not None and not args.demos:
+        raise InputError(
+            "a task directory's run learns from its own recordings: give --demos REC.csv ...",
+            field="--task",
+            value=args.task,
+        )
+    overrides: dict[str, Any] = dict(task_overrides(task_dir))
     if args.time_limit is not None:
         if not args.time_limit > 0:
             raise InputError("must be > 0", field="--time-limit", value=args.time_limit)
@@ -132,7 +147,7 @@ def run_execute_command(args: argparse.Namespace) -> str:
         from hds_pbd.contact.formations import spindle_task_path
         from hds_pbd.task import load_task, state_id
 
-        task = load_task(str(args.task or spindle_task_path()))
+        task = load_task(str(planner_task_file(args.task) or spindle_task_path()))
         unknown = [s for s in args.path.split("-") if state_id(s) not in task.states]
         if unknown:
             raise InputError("not a state of the task", field="--path", value=unknown[0])
@@ -163,6 +178,7 @@ def run_execute_command(args: argparse.Namespace) -> str:
         meshcat=meshcat,
         progress=None if args.quiet else progress,
         contact_gaps=learned.gaps,
+        task=task_dir,
     )
     if not args.quiet:
         print(file=sys.stderr)
@@ -182,7 +198,7 @@ def run_execute_command(args: argparse.Namespace) -> str:
         f"realised path  {result.realised_path}",
         f"execution time {result.execution_time:.2f} s (simulated), wall {result.wall_time:.1f} s",
         f"events {result.events}, replans {result.replans}, "
-        f"max support force {result.max_force:.1f} N",
+        f"max fixture force {result.max_force:.1f} N",
         "compute time   "
         + ", ".join(f"{k} {v:.2f} s" for k, v in result.compute.items())
         + f" (total {result.compute_time:.2f} s)",

@@ -82,6 +82,7 @@ _FIXED = (
     "demos",
     "demo_monitor",
     "task",
+    "recordings",
     "cost_model",
     "explore",
     "trial_fn",
@@ -142,9 +143,10 @@ def add_experiment_parser(subparsers: Any) -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--monitor",
-        default=DEFAULT_MONITOR,
+        default=None,
         choices=list(MONITOR_KINDS),
-        help=f"the Process Monitor in the loop (default: {DEFAULT_MONITOR})",
+        help=f"the Process Monitor in the loop (default: {DEFAULT_MONITOR}; with --task DIR, "
+        "the task's)",
     )
     p.add_argument(
         "--demo-monitor",
@@ -153,7 +155,19 @@ def add_experiment_parser(subparsers: Any) -> argparse.ArgumentParser:
         "--demos) and into the per-event commands (default: --monitor's)",
     )
     p.add_argument(
-        "--task", metavar="TASK.yaml", help="the task model (default: the bundled spindle task)"
+        "--task",
+        metavar="TASK.yaml|DIR",
+        help="the planner's task model (default: the bundled spindle task), or a directory "
+        "that hds-pbd task build made: the trials are then of that task, on its station, "
+        "learned from --recordings",
+    )
+    p.add_argument(
+        "--recordings",
+        nargs="+",
+        metavar="REC.csv",
+        help="the demonstration recordings the per-event commands (and, without --demos, "
+        "the state paths) are learned from (default: the six bundled ones of the spindle; "
+        "required with --task DIR)",
     )
     p.add_argument(
         "--perturb",
@@ -271,15 +285,27 @@ def _perturbation_digest(perturb: str | None, scenario: str) -> str:
     return hashlib.sha256(perturbation_file(perturb).read_bytes()).hexdigest()
 
 
-def _default_demos(out: Path, monitor: str = DEFAULT_MONITOR) -> str:
-    """The shipped recordings, learned once by ``monitor`` into ``out/demos.csv``."""
+def _default_demos(
+    out: Path,
+    monitor: str = DEFAULT_MONITOR,
+    recordings: list[str] | None = None,
+    task_dir: str | None = None,
+) -> str:
+    """The recordings (default the shipped ones), learned once by ``monitor`` into
+    ``out/demos.csv`` (with a task directory, as ``hds-pbd learn --task DIR`` does)."""
     demos = out / "demos.csv"
     if not demos.is_file():
         from hds_pbd.demonstrator import default_demonstrations_dir
         from hds_pbd.interpreter import learn
 
-        recordings = sorted(str(p) for p in default_demonstrations_dir().glob("demo*.csv"))
-        learn(recordings, str(demos), monitor=monitor)
+        if recordings is None:
+            recordings = sorted(str(p) for p in default_demonstrations_dir().glob("demo*.csv"))
+        contact = None
+        if task_dir is not None:
+            from hds_pbd.contact.task_contact import load_task_contact
+
+            contact = load_task_contact(task_dir)
+        learn(recordings, str(demos), monitor=monitor, contact=contact)
     return str(demos)
 
 
@@ -361,7 +387,11 @@ def _same_input(stored: Any, now: str, out: Path) -> bool:
 
 
 def _diagram_svg(
-    logs: dict[str, Path], out: Path, trial_fn_name: str
+    logs: dict[str, Path],
+    out: Path,
+    trial_fn_name: str,
+    recordings: list[str] | None = None,
+    task_dir: str | None = None,
 ) -> tuple[Path | None, str | None]:
     """The execution diagram's SVG (one a trial logged, else drawn once here) and, when
     there is none, why.
@@ -383,12 +413,16 @@ def _diagram_svg(
             learn_from_recordings,
             load_scenario,
             make_planner,
+            task_overrides,
         )
         from hds_pbd.render import RenderDiagram
 
-        learned = learn_from_recordings()
+        learned = learn_from_recordings(recordings, task=task_dir)
         diagram, _ = MakeExecutionDiagram(
-            load_scenario(), make_planner(learned, "even"), learned.commands
+            load_scenario(**task_overrides(task_dir)),
+            make_planner(learned, "even"),
+            learned.commands,
+            task=task_dir,
         )
         drawn = RenderDiagram(diagram, svg, max_depth=1)
     except Exception as e:  # noqa: BLE001 (the diagram is a picture, not a result)
@@ -526,21 +560,44 @@ def _run_locked(
     perturb: str | None,
     trial_fn: Callable[[dict], dict],
 ) -> str | tuple[str, int]:
+    from hds_pbd.cli.options import planner_task_file
     from hds_pbd.contact.formations import spindle_task_path
     from hds_pbd.demos import load_demonstrations
+    from hds_pbd.execution import task_directory, task_overrides
     from hds_pbd.experiment.report import write_report
     from hds_pbd.experiment.runner import run_trials
     from hds_pbd.experiment.stats import summarise
     from hds_pbd.task import load_task
 
-    task_path = str(Path(args.task or spindle_task_path()).resolve())
+    task_dir = task_directory(args.task)
+    recordings = getattr(args, "recordings", None)
+    if recordings is not None:
+        for path in recordings:
+            if not Path(path).is_file():
+                raise InputError("no such file", source=path, field="--recordings")
+        recordings = [str(Path(r).resolve()) for r in recordings]
+    monitor = getattr(args, "monitor", None)
+    if task_dir is not None:
+        if recordings is None:
+            raise InputError(
+                "a task directory's trials learn from its own recordings: give "
+                "--recordings REC.csv ...",
+                field="--task",
+                value=args.task,
+            )
+        task_dir = str(Path(task_dir).resolve())
+        monitor = task_overrides(task_dir, monitor)["monitor"]
+        demo_monitor = task_overrides(task_dir, getattr(args, "demo_monitor", None) or monitor)
+        demo_monitor = demo_monitor["monitor"]
+    else:
+        monitor = monitor or DEFAULT_MONITOR
+        demo_monitor = getattr(args, "demo_monitor", None) or monitor
+    task_path = str(Path(planner_task_file(args.task) or spindle_task_path()).resolve())
     task = load_task(task_path)
-    monitor = getattr(args, "monitor", None) or DEFAULT_MONITOR
-    demo_monitor = getattr(args, "demo_monitor", None) or monitor
     demos_path = (
         str(Path(args.demos).resolve())
         if args.demos
-        else str(Path(_default_demos(out, demo_monitor)).resolve())
+        else str(Path(_default_demos(out, demo_monitor, recordings, task_dir)).resolve())
     )
     demos = load_demonstrations(demos_path, task)
     explore = bool(getattr(args, "explore", False))
@@ -569,7 +626,8 @@ def _run_locked(
         "demos": _stored(demos_path, out),
         "monitor": monitor,
         "demo_monitor": demo_monitor,
-        "task": _stored(task_path, out),
+        "task": _stored(task_dir or task_path, out),
+        "recordings": recordings,
         "cost_model": CostModel.parse(args.cost_model).value,
         "explore": explore,
         "trial_fn": args.trial_fn,
@@ -579,7 +637,7 @@ def _run_locked(
         paths,
         trials=trials,
         seed=seed,
-        settings={**settings, "demos": demos_path, "task": task_path},
+        settings={**settings, "demos": demos_path, "task": task_dir or task_path},
         log_root=out / "logs",
         replays=not getattr(args, "no_replays", False),
     )
@@ -631,9 +689,10 @@ def _run_locked(
         f"{settings['cost_model']}, exploration {'on' if explore else 'off'}; "
         f"Process Monitor `{settings['monitor']}` in the loop, "
         f"`{settings['demo_monitor']}` reading the demonstrations. Demonstrations "
-        f"`{demos_path}`; task `{task_path}`.",
+        f"`{demos_path}`; task `{task_dir or task_path}`"
+        + (f"; recordings {', '.join(f'`{r}`' for r in recordings)}." if recordings else "."),
     ]
-    diagram, why_not = _diagram_svg(logs, out, args.trial_fn)
+    diagram, why_not = _diagram_svg(logs, out, args.trial_fn, recordings, task_dir)
     if why_not:
         notes.append(why_not.replace("`", "'"))
     md = write_report(

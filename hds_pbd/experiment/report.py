@@ -250,11 +250,15 @@ def plot_timeline(log_dir: str | Path, out: str | Path, title: str = "") -> Path
     fig, (top, bottom) = plt.subplots(
         2, 1, sharex=True, figsize=(8, 4.8), dpi=130, height_ratios=(3, 2)
     )
-    for col, style in (("fl_x", "-"), ("fl_y", "--"), ("fr_x", "-"), ("fr_y", "--")):
-        if col in tl:
-            colour = "#1f77b4" if col.startswith("fl") else "#d62728"
-            top.plot(tl["t"], tl[col], style, color=colour, lw=1, label=col)
-    top.set_ylabel("support force, N")
+    # The load cells' forces: the spindle's fl_x ... fr_y, another task's f_<cell>_x, _y.
+    forces = [c for c in tl.columns if c[:3] in ("fl_", "fr_") or c.startswith("f_")]
+    cells = list(dict.fromkeys(c[:-2] for c in forces))
+    colours = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b")
+    for col in forces:
+        colour = colours[cells.index(col[:-2]) % len(colours)]
+        style = "-" if col.endswith("_x") else "--"
+        top.plot(tl["t"], tl[col], style, color=colour, lw=1, label=col)
+    top.set_ylabel("load cell force, N")
     top.legend(fontsize=7, ncol=4, loc="upper left")
     if "formation" in tl:
         labels = list(dict.fromkeys(tl["formation"].astype(str)))
@@ -265,7 +269,7 @@ def plot_timeline(log_dir: str | Path, out: str | Path, title: str = "") -> Path
     bottom.set_xlabel("t, s")
     if (log_dir / "events.csv").is_file():
         ev = pd.read_csv(log_dir / "events.csv")
-        times = list(ev.get("t", []))
+        times = list(ev.get("time", []))
         for t in times if len(times) <= 200 else []:  # a chattering run: the steps say it
             for ax in (top, bottom):
                 ax.axvline(float(t), color="0.8", lw=0.6, zorder=0)
@@ -599,7 +603,7 @@ def write_report(
             blocks.append(_Para(f"No `timeline.csv` in `{log_dir}`."))
         if (log_dir / "events.csv").is_file():
             ev = pd.read_csv(log_dir / "events.csv", dtype=str, keep_default_na=False)
-            cols = [c for c in ("t", "from", "to", "label") if c in ev.columns]
+            cols = [c for c in ("time", "from", "to", "label") if c in ev.columns]
             if cols and len(ev):
                 blocks.append(
                     _Table(
