@@ -122,7 +122,8 @@ def test_another_tasks_monitor_needs_its_own_catalogue(peg, tmp_path):
         FormationLabeller(geometry=g)
     with pytest.raises(InputError, match="primitive 'a-3' is not one of the peg_in_hole"):
         make_monitor("geometric", geometry=g, catalogue=load_spindle_catalogue())
-    with pytest.raises(InputError, match="learned monitor is trained on the spindle task only"):
+    # The shipped weights are the spindle's: another task's geometry is refused.
+    with pytest.raises(InputError, match="trained on the spindle task, not 'peg_in_hole'"):
         make_monitor("learned", geometry=g, catalogue=peg.catalogue)
     bad = tmp_path / "formations.json"
     bad.write_text('{"formations": [\n')

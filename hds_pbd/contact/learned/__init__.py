@@ -8,8 +8,9 @@ package is that monitor in plain numpy:
   noise so that a net trained at one noise level reads another sensibly: for each contact
   primitive its signed distance and its contact point's distance from the nearer end of
   the edge (both clipped, in position standard deviations; both linear in 24 features of
-  the pose, so one product gives them); for each support the force components in the
-  sensor's and in the spindle's frame, direction and magnitude; the pose; and, as temporal
+  the pose, so one product gives them); for each load cell of the task (the spindle's two
+  supports, the peg's block) the force components in the sensor's and in the part's frame,
+  direction and magnitude; the pose; and, as temporal
   context, the change of the pose and of the forces since the previous sample (or, with
   ``context_alpha`` < 1, from an exponential average of the samples before:
   :func:`context_reference`).
@@ -21,7 +22,7 @@ package is that monitor in plain numpy:
   formation: poses projected onto its primitives from jittered witnesses (and sunk into
   them by up to 1 mm, as compliant contact does), labelled by the ground-truth labeller,
   forces drawn inside the friction cones of its primitives (0.5-8 N per contact, none on
-  an untouched support), then sensor noise (the previous sample: another noise draw).
+  an untouched load cell), then sensor noise (the previous sample: another noise draw).
   Recorded or simulated demonstrations with a ``truth`` column join the set through
   :func:`recording_training_set`, with augmented copies (fresh sensor noise about the
   recorded true pose, support calibration offsets).

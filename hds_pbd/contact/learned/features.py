@@ -1,6 +1,6 @@
 """Features of sensed samples for the learned monitor, scaled by the expected sensor noise.
 
-:class:`FeatureMap` (per primitive, per support, the pose and the temporal context),
+:class:`FeatureMap` (per primitive, per load cell, the pose and the temporal context),
 :func:`sensor_features` (the sensors' own noise as features), :func:`context_reference`
 (what the context compares a sample with) and the blocks (:func:`block_of`,
 :func:`block_means`) that a monitor reading faster sensors averages samples over.
@@ -49,8 +49,8 @@ class FeatureMap:
         Expected sensor noise; distances are measured in ``sigma_d`` (one position standard
         deviation at a primitive, as in the geometric monitor) and forces in ``sigma_f``.
     context
-        Append the temporal context: the change of the pose and of the support forces since
-        the previous sample.
+        Append the temporal context: the change of the pose and of the load cells' forces
+        since the previous sample.
     sensor
         Append the sensors' noise level (:func:`sensor_features`: 3 values), so that one net
         reads sensors of different noise and rate.
@@ -58,7 +58,13 @@ class FeatureMap:
     Attributes
     ----------
     size
-        Number of features per sample.
+        Number of features per sample: ``2 n_prim + 8 n_cells + 4``, plus
+        ``4 + n_forces`` with :attr:`context` and 3 with :attr:`sensor`.
+    n_prim
+        The task's contact primitives.
+    n_cells, n_forces
+        Its load cells and the sensed force components (``2 n_cells``: x, y of each in
+        the order of :attr:`TaskGeometry.load_cells <hds_pbd.contact.geometry.TaskGeometry>`).
     """
 
     def __init__(
@@ -76,26 +82,26 @@ class FeatureMap:
         self.sigma_d = math.sqrt(sx**2 + sy**2 + (g.half_length * sth) ** 2 + sde**2) + 1e-4
         self.sigma_f = max(noise.force_std, 0.05)
         self.n_prim = n = len(g.primitives)
-        self._shrinking = 2.0 * g.half_length
+        self.n_cells = len(g.load_cells)
+        self.n_forces = 2 * self.n_cells
+        # The length the part's edges that its compliant element shortens have at δ = 0
+        # (the spindle's sides; any length for a rigid part, whose features it only scales).
+        self._shrinking = g._shrinking_length or 2.0 * g.half_length
         # Signed distance, and the contact point's distances from the two ends of its edge,
-        # are all linear in the 24 pose features of :meth:`_pose_features` (the spindle's
-        # sides shrink with δ): one product gives them, in σ_d. The coefficients are solved
-        # from the task geometry at a few poses and checked to be exact.
+        # are all linear in the 24 pose features of :meth:`_pose_features` (the edges the
+        # compliant element moves shrink with δ): one product gives them, in σ_d. The
+        # coefficients are solved from the task geometry at a few poses and checked to be
+        # exact.
         rng = np.random.default_rng(0)
         lo = np.array([-0.15, -0.12, -1.0, 0.0])
         hi = np.array([0.15, 0.06, 1.0, g.cap_travel])
         poses = rng.uniform(lo, hi, (64, 4))
         feats = np.array([self._pose_features(*q) for q in poses])
-        ve = np.array([p.kind == "VE" for p in g.primitives])
-        side = np.array(
-            [p.kind == "EV" and p.edge in (0, 2) for p in g.primitives]  # ab, cd: the sides
-        )
-        ve_len = np.array([g.edges[p.edge].length if p.kind == "VE" else 0.0 for p in g.primitives])
-        fixed_len = np.where(ve, ve_len, 2.0 * g.radius)
+        shrinks, fixed_len = self._edge_lengths(g)
         targets = []
         for q in poses:
             ds, _ = g.distances_stacked(q)
-            length = np.where(side, self._shrinking - q[3], fixed_len)
+            length = np.where(shrinks, self._shrinking - q[3], fixed_len)
             along = ds[1] * length
             targets.append(np.concatenate([ds[0], along, length - along]))
         target = np.array(targets) / self.sigma_d
@@ -114,7 +120,35 @@ class FeatureMap:
         self._delta_scale = tuple(
             1.0 / (2.0 * v) if v > 0 else 1.0 for v in (sx, sy, max(sth, 1e-4), max(sde, 1e-5))
         )
-        self.size = 2 * n + 2 * 8 + 4 + (8 if self.context else 0) + (3 if self.sensor else 0)
+        context_size = 4 + self.n_forces if self.context else 0
+        self.size = 2 * n + 8 * self.n_cells + 4 + context_size + (3 if self.sensor else 0)
+
+    @staticmethod
+    def _edge_lengths(g: TaskGeometry) -> tuple[np.ndarray, np.ndarray]:
+        """Per primitive: whether its edge is one the compliant element shortens (by δ),
+        and its edge's length otherwise, m; shapes (n_primitives,) each.
+
+        A fixture edge (VE) keeps its length; a part edge (EV) between a moved and an
+        unmoved vertex, along the compliance direction, shortens by δ (the spindle's sides
+        ``ab`` and ``cd``); the others keep their length (the spindle's faces: 2 × radius).
+        """
+        local = g._local_vertices
+        head = g._head_mask
+        direction = g._delta_direction
+        n_v = len(local)
+        shrinks, fixed = [], []
+        for p in g.primitives:
+            if p.kind == "VE":
+                shrinks.append(False)
+                fixed.append(g.edges[p.edge].length)
+                continue
+            e, nxt = p.edge, (p.edge + 1) % n_v
+            sigma = local[nxt] - local[e]
+            length = float(np.hypot(*sigma))
+            rate = (head[nxt] - head[e]) * float((sigma / length) @ direction)
+            shrinks.append(rate != 0.0)
+            fixed.append(length)
+        return np.array(shrinks), np.array(fixed)
 
     def transform(
         self,
@@ -129,11 +163,13 @@ class FeatureMap:
         Parameters
         ----------
         poses
-            Sensed spindle poses (x m, y m, θ rad, δ m), shape (n, 4).
+            Sensed part poses (x m, y m, θ rad, δ m), shape (n, 4).
         forces
-            Sensed support forces (left x, left y, right x, right y), N, shape (n, 4).
+            Sensed load cell forces (x, y of each load cell in turn; the spindle's: left x,
+            left y, right x, right y), N, shape (n, :attr:`n_forces`).
         previous_poses, previous_forces
-            The sample before each one (shapes (n, 4)), for the temporal context; ``None``:
+            The sample before each one (shapes (n, 4) and (n, :attr:`n_forces`)), for the
+            temporal context; ``None``:
             the sample itself (no change).
         sensor
             Each sample's :func:`sensor_features`, shape (n, 3) (with :attr:`sensor`;
@@ -146,7 +182,7 @@ class FeatureMap:
             (one code path for training and use).
         """
         q = np.asarray(poses, dtype=float).reshape(-1, 4)
-        f = np.asarray(forces, dtype=float).reshape(-1, 4)
+        f = np.asarray(forces, dtype=float).reshape(-1, self.n_forces)
         qp = q if previous_poses is None else np.asarray(previous_poses, dtype=float)
         fp = f if previous_forces is None else np.asarray(previous_forces, dtype=float)
         if sensor is None:
@@ -173,8 +209,9 @@ class FeatureMap:
 
         Layout: per primitive (each block of ``n_prim``) the signed distance in ``σ_d``
         clipped to [-4, 8], then the distance of the contact point from the edge's nearer
-        end in ``σ_d`` clipped to [-4, 4]; then per support (left, right) the force
-        components in ``10 σ_f``, the same force in the spindle's frame (rotated by -θ), the
+        end in ``σ_d`` clipped to [-4, 4]; then per load cell (the spindle's left, right)
+        the force components in ``10 σ_f``, the same force in the part's frame (rotated by
+        -θ), the
         unit force direction times its presence, the presence ``tanh(|F| / 3σ_f)`` and
         whether ``|F|`` exceeds three noise levels; then the pose (x, y in dm, θ rad,
         δ / cap travel); with :attr:`context`, the change of the pose (in two position
@@ -195,12 +232,11 @@ class FeatureMap:
         np.minimum(np.maximum(ds, self._lo, out=ds), self._hi, out=ds)
         out = np.empty(self.size, dtype=np.float32)
         out[:n2] = ds
-        fl_x, fl_y, fr_x, fr_y = (
-            forces.tolist() if isinstance(forces, np.ndarray) else map(float, forces)
-        )
+        fv = forces.tolist() if isinstance(forces, np.ndarray) else [float(v) for v in forces]
         sig3, inv10 = self._inv_3sigma_f, self._inv_10sigma_f
         tail: list[float] = []
-        for fx, fy in ((fl_x, fl_y), (fr_x, fr_y)):
+        for k in range(0, self.n_forces, 2):
+            fx, fy = fv[k], fv[k + 1]
             mag = math.hypot(fx, fy)
             sat = math.tanh(mag * sig3)
             ratio = sat / max(mag, 1e-9)
@@ -219,21 +255,12 @@ class FeatureMap:
         tail += [x * px, y * py, th * pt, de * pd]
         if self.context:
             if previous_pose is None or previous_forces is None:
-                tail += [0.0] * 8
+                tail += [0.0] * (4 + self.n_forces)
             else:
                 a, b, cc, d = self._delta_scale
                 qx, qy, qt, qd = previous_pose
-                gx, gy, hx, hy = previous_forces
-                tail += [
-                    (x - qx) * a,
-                    (y - qy) * b,
-                    (th - qt) * cc,
-                    (de - qd) * d,
-                    (fl_x - gx) * inv10,
-                    (fl_y - gy) * inv10,
-                    (fr_x - hx) * inv10,
-                    (fr_y - hy) * inv10,
-                ]
+                tail += [(x - qx) * a, (y - qy) * b, (th - qt) * cc, (de - qd) * d]
+                tail += [(v - w) * inv10 for v, w in zip(fv, previous_forces)]
         if self.sensor:
             tail += list(sensor_features(self.noise, 1) if sensor is None else sensor)
         out[n2:] = tail
@@ -251,7 +278,8 @@ class FeatureMap:
         """The 24 pose features the distances are linear in (see :meth:`features_one`).
 
         ``(c, s, x, y, 1, cδ, sδ, xc, yc, xs, ys, δ)`` with c = cos θ, s = sin θ, then the
-        same divided by the length of the spindle's sides (2 × half-length - δ).
+        same divided by the length of the edges the compliant element shortens (the
+        spindle's sides: 2 × half-length - δ).
         """
         if c is None or s is None:
             c, s = math.cos(th), math.sin(th)

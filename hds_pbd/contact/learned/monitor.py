@@ -134,6 +134,10 @@ class LearnedMonitor:
         self.geometry = geometry or TaskGeometry()
         scale_noise = REFERENCE_NOISE if sensor else (feature_noise or self.noise)
         self.features = FeatureMap(self.geometry, scale_noise, context, sensor)
+        # The signals of one sample: the pose and the load cells' forces.
+        self._m = m = 4 + self.features.n_forces
+        self._block_sums = slice(2, 2 + m)
+        self._block_reference = slice(2 + m, 2 + 2 * m)
         self._sensor: dict[int, tuple[float, float, float]] = {}
         if net.weights[0].shape[0] != self.features.size:
             raise ValueError(
@@ -233,7 +237,7 @@ class LearnedMonitor:
         poses
             Shape (n, 4).
         forces
-            Shape (n, 4), N.
+            Shape (n, n_forces), N (x, y per load cell).
         series
             The samples are consecutive (a recording): each one's temporal context is the
             sample before it; otherwise each sample is read on its own (no change).
@@ -249,7 +253,7 @@ class LearnedMonitor:
 
     def _transform(self, poses: np.ndarray, forces: np.ndarray, series: bool) -> np.ndarray:
         q = np.asarray(poses, dtype=float).reshape(-1, 4)
-        f = np.asarray(forces, dtype=float).reshape(-1, 4)
+        f = np.asarray(forces, dtype=float).reshape(-1, self.features.n_forces)
         sensor = np.tile(self._sensor_of(1), (q.shape[0], 1))
         if not series:
             return self.features.transform(q, f, sensor=sensor)
@@ -266,7 +270,7 @@ class LearnedMonitor:
         return out
 
     def best(self, pose: np.ndarray, forces: np.ndarray) -> str:
-        """The winning formation of one sample read on its own (shapes (4,) and (4,))."""
+        """The winning formation of one sample read on its own (shapes (4,) and (n_forces,))."""
         return self.ids[
             int(np.argmax(self.net.logits_one(self.features.features_one(pose, forces))))
         ]
@@ -300,16 +304,17 @@ class LearnedMonitor:
         current
             The recognised formation.
         pose, forces
-            The sample (shapes (4,), N (4,)).
+            The sample (shapes (4,), N (n_forces,): x, y per load cell).
         previous
-            The previous sample's pose and forces (8 values) for the temporal context, or
+            The previous sample's pose and forces (4 + n_forces values, the spindle's 8)
+            for the temporal context, or
             ``()`` for none.
         samples
             How many sensor samples ``pose`` and ``forces`` average (for the sensor
             features).
         """
         sensor = self._sensor_of(samples)
-        if len(previous) == 8:
+        if len(previous) == self._m:
             x = self.features.features_one(pose, forces, previous[:4], previous[4:], sensor)
         else:
             x = self.features.features_one(pose, forces, None, None, sensor)
@@ -339,12 +344,13 @@ class LearnedMonitor:
         """One sample; see :class:`~hds_pbd.contact.monitor_api.ContactMonitor`.
 
         Without blocks, ``state.filtered`` keeps the next sample's temporal context
-        reference (8 values: the sample's pose and forces, or their exponential average,
-        see :func:`context_reference`). With :attr:`block_s`, it keeps the block being
-        read: its number, its sample count, the sums of its 8 signals, then that
-        reference (after the first block); a block is read at its end (the sample at its
-        end time, or the first sample of a later block). ``state.evidence`` counts the
-        candidate's consecutive sure wins (see :class:`LearnedMonitorConfig`).
+        reference (``4 + n_forces`` values, the spindle's 8: the sample's pose and forces,
+        or their exponential average, see :func:`context_reference`). With
+        :attr:`block_s`, it keeps the block being read: its number, its sample count, the
+        sums of its signals, then that reference (after the first block); a block is read
+        at its end (the sample at its end time, or the first sample of a later block).
+        ``state.evidence`` counts the candidate's consecutive sure wins (see
+        :class:`LearnedMonitorConfig`).
 
         The step is pure: the returned state is a new value and ``state`` is left as it
         was. The monitor keeps only constants made once (the net's folded first layer,
@@ -354,7 +360,7 @@ class LearnedMonitor:
         arrays of a sample are allocated afresh (what that costs is measured in
         ``docs/results/monitor.md``).
         """
-        # ``tolist`` gives the 8 values as Python floats at once (``float`` of each
+        # ``tolist`` gives the values as Python floats at once (``float`` of each
         # element, one by one, costs more than the rest of the bookkeeping).
         q = pose.tolist() if isinstance(pose, np.ndarray) else pose
         f = forces.tolist() if isinstance(forces, np.ndarray) else forces
@@ -363,17 +369,18 @@ class LearnedMonitor:
             return self._decide(state, t, sample, 1, state.filtered, ())
         block = block_of(t, self.block_s)
         held = state.filtered
+        sums_at, reference_at = self._block_sums, self._block_reference
         if held and held[0] != block and held[1] > 0:  # a block whose end had no sample
             n = int(held[1])
-            mean = tuple(v / n for v in held[2:10])
-            state = self._decide(state, state.last_t, mean, n, held[10:18], (held[0], 0))
+            mean = tuple(v / n for v in held[sums_at])
+            state = self._decide(state, state.last_t, mean, n, held[reference_at], (held[0], 0))
             held = state.filtered
         if held and held[0] == block:
             n = int(held[1]) + 1
-            sums = tuple(a + b for a, b in zip(held[2:10], sample))
+            sums = tuple(a + b for a, b in zip(held[sums_at], sample))
         else:
             n, sums = 1, sample
-        reference = held[10:18] if len(held) >= 18 else ()
+        reference = held[reference_at] if len(held) >= reference_at.stop else ()
         if t < block * self.block_s - _BLOCK_EPS_S:  # the block goes on
             return MonitorState(
                 state.current,
@@ -404,10 +411,10 @@ class LearnedMonitor:
         current = state.current
         best, gap = self.vote(current, sample[:4], sample[4:], reference, samples)
         alpha = self.context_alpha
-        if alpha != 1.0 and len(reference) == 8:
+        if alpha != 1.0 and len(reference) == self._m:
             keep = 1.0 - alpha
             sample = tuple([keep * r + alpha * v for r, v in zip(reference, sample)])
-        filtered = (*block, *((0.0,) * 8 if block else ()), *sample)
+        filtered = (*block, *((0.0,) * self._m if block else ()), *sample)
         if best == current:
             return MonitorState(current, "", 0, state.since, filtered, t)
         config = self.config
@@ -433,7 +440,8 @@ class LearnedMonitor:
         features hold the temporal context), ``context_alpha`` (its reference, see
         :func:`context_reference`), ``block_s`` and ``sensor`` (see the class),
         ``confirm``, ``margin``, ``neighbours_only``, ``sure_confirm``, ``sure_margin``
-        and ``sources`` (text).
+        ``sources`` (text) and ``task`` (the task model's name, whose geometry the
+        features are made of).
         """
         arrays: dict[str, np.ndarray] = {
             "format_version": np.array(FORMAT_VERSION),
@@ -453,6 +461,7 @@ class LearnedMonitor:
             "block_s": np.array(float(self.block_s)),
             "sensor": np.array(bool(self.features.sensor)),
             "sources": np.array(self.sources, dtype=str),
+            "task": np.array(self.geometry.task.name, dtype=str),
         }
         for k, (w, b) in enumerate(zip(self.net.weights, self.net.biases)):
             arrays[f"w{k}"] = w.astype(np.float32)

@@ -41,15 +41,17 @@ class LabelledSamples:
     poses
         Sensed poses (x m, y m, θ rad, δ m), shape (n, 4).
     forces
-        Sensed support forces, N, shape (n, 4).
+        Sensed load cell forces (x, y of each in turn), N, shape (n, 2 n_cells).
     labels
         Formation ids, length n.
     true_poses
         The poses before sensor noise, shape (n, 4) (the sensed ones for recordings).
     true_forces
-        The forces before sensor noise, N, shape (n, 4) (the sensed ones for recordings).
+        The forces before sensor noise, N, shape (n, 2 n_cells) (the sensed ones for
+        recordings).
     previous_poses, previous_forces
-        The sensed sample before each one (the temporal context), shapes (n, 4); ``None``:
+        The sensed sample before each one (the temporal context), shapes (n, 4) and
+        (n, 2 n_cells); ``None``:
         each sample's own (no change).
     weights
         Each sample's weight in the training loss, shape (n,); ``None``: all 1.
@@ -72,7 +74,7 @@ class LabelledSamples:
         return len(self.labels)
 
     def previous(self) -> tuple[np.ndarray, np.ndarray]:
-        """The previous sensed pose and forces of every sample, shapes (n, 4) each."""
+        """The previous sensed pose and forces of every sample, shapes (n, 4), (n, 2 n_cells)."""
         qp = self.poses if self.previous_poses is None else self.previous_poses
         fp = self.forces if self.previous_forces is None else self.previous_forces
         return qp, fp
@@ -120,7 +122,7 @@ def contact_forces(
     rng: np.random.Generator,
     magnitude: tuple[float, float] = (0.5, 8.0),
 ) -> np.ndarray:
-    """Support forces of a formation: one force per primitive inside its friction cone.
+    """Load cell forces of a formation: one force per primitive inside its friction cone.
 
     Parameters
     ----------
@@ -134,16 +136,20 @@ def contact_forces(
     Returns
     -------
     numpy.ndarray
-        Left x, left y, right x, right y, N, shape (4,); zero on an untouched support.
+        x, y of each load cell in turn (:attr:`TaskGeometry.load_cells
+        <hds_pbd.contact.geometry.TaskGeometry>`; the spindle's: left x, left y, right x,
+        right y), N, shape (2 n_cells,); zero on an untouched load cell. A contact on a
+        fixture without a load cell is drawn but sensed by no force.
     """
-    out = np.zeros(4)
+    out = np.zeros(2 * len(geometry.load_cells))
     mu = geometry.friction
     for label in primitives:
         n, t = geometry.force_directions(pose, label)
         u = rng.uniform(-mu, mu)
         f = rng.uniform(*magnitude) * (n + u * t) / math.sqrt(1.0 + u * u)
-        k = 2 if geometry.primitives[geometry.index[label]].side == "right" else 0
-        out[k : k + 2] += f
+        cell = int(geometry.primitive_cells[geometry.index[label]])
+        if cell >= 0:
+            out[2 * cell : 2 * cell + 2] += f
     return out
 
 
@@ -226,7 +232,7 @@ def synthetic_training_set(
     projected onto its primitives from jittered witnesses (a random walk from the catalogue's
     witness) and kept when exactly its primitives are in contact and the ground-truth
     labeller agrees. Each pose is drawn ``draws_per_pose`` times with fresh forces (one per
-    primitive, inside its friction cone, 0.5-8 N; none on a support it does not touch) and
+    primitive, inside its friction cone, 0.5-8 N; none on a load cell it does not touch) and
     fresh sensor noise; a formation where few poses were found has more draws per pose, so
     that every formation weighs about the same. Compliant contact sinks in: each contact pose
     is moved into its contacts by a random ``overlap`` where the labeller still agrees.
@@ -287,7 +293,7 @@ def synthetic_training_set(
                     labels.append(f.id)
     if wanted is None or NO_CONTACT_ID in wanted:
         count = 3 * poses_per_formation * draws_per_pose if no_contact is None else no_contact
-        start = np.array(g.dims.start_pose, dtype=float)
+        start = np.array(g.start_pose, dtype=float)
         made = 0
         while made < count:
             if contact_pool and rng.random() < 0.8:
@@ -299,11 +305,11 @@ def synthetic_training_set(
             if g.penetration(q) > 0.0:
                 continue
             true_poses.append(q)
-            forces.append(np.zeros(4))
+            forces.append(np.zeros(2 * len(g.load_cells)))
             labels.append(NO_CONTACT_ID)
             made += 1
     q_true = np.array(true_poses, dtype=float).reshape(-1, 4)
-    f_true = np.array(forces, dtype=float).reshape(-1, 4)
+    f_true = np.array(forces, dtype=float).reshape(-1, 2 * len(g.load_cells))
     sensed_q = q_true + rng.normal(0.0, model.pose_std, size=q_true.shape)
     sensed_f = f_true + rng.normal(0.0, model.force_std, size=f_true.shape)
     # The spindle held still: the previous sample is another noise draw of the same one.
@@ -316,8 +322,8 @@ _TRUE_POSE_COLUMNS = ("truth_x", "truth_y", "truth_theta", "truth_delta")
 
 
 def _training_arrays(rec: Recording) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
-    """A training recording's sensed poses and forces (n, 4), its true poses (the sensed
-    ones where it has no ``truth_*`` columns) and whether it has them.
+    """A training recording's sensed poses (n, 4) and forces (n, 2 n_cells), its true poses
+    (the sensed ones where it has no ``truth_*`` columns) and whether it has them.
 
     Raises
     ------

@@ -44,11 +44,12 @@ class _Saved:
     context_alpha: float
     block_s: float
     sensor: bool
+    task: str
 
 
 def _read_weights(path: Path) -> tuple[MLP, _Saved]:
     """The net and what else a weights file holds (``context_alpha`` 1, ``block_s`` 0 and
-    ``sensor`` off where the file has none).
+    ``sensor`` off and the spindle's task where the file has none).
 
     Errors name the file.
     """
@@ -83,6 +84,7 @@ def _read_weights(path: Path) -> tuple[MLP, _Saved]:
             sure_confirm = int(data["sure_confirm"]) if "sure_confirm" in data else 0
             sure_margin = float(data["sure_margin"]) if "sure_margin" in data else 0.9
             sources = tuple(str(s) for s in data["sources"]) if "sources" in data else ()
+            task = str(data["task"]) if "task" in data else spindle_task_model().name
     except InputError:
         raise
     except (OSError, ValueError, KeyError, EOFError, TypeError, zipfile.BadZipFile) as e:
@@ -126,6 +128,7 @@ def _read_weights(path: Path) -> tuple[MLP, _Saved]:
         context_alpha=alpha,
         block_s=block_s,
         sensor=sensor,
+        task=task,
     )
 
 
@@ -156,9 +159,9 @@ def load_learned_monitor(
         The task's formations (default: the shipped spindle catalogue); every output id
         of the net must be one of its formations.
     geometry
-        The task geometry: the spindle's (the default). The net and its features are the
-        spindle task's; another task's geometry is refused (its geometric monitor reads
-        any task).
+        The task geometry (default: the spindle's): that of the task the weights were
+        trained on (their ``task``; the spindle's for a file without one), whose
+        primitives and load cells the features are made of.
     confirm
         Overrides the saved hysteresis length.
     margin
@@ -173,21 +176,23 @@ def load_learned_monitor(
     ------
     InputError
         Naming the file when it is missing, corrupt, or does not fit the catalogue or the
-        feature map; for a geometry of a task other than the spindle.
+        feature map; for a geometry of another task than the one the weights were trained
+        on.
     """
     p = Path(path) if path is not None else default_weights_path()
     g = geometry or TaskGeometry()
-    if g.task.name != spindle_task_model().name:
-        raise InputError(
-            f"the learned monitor is trained on the spindle task only, not {g.task.name!r}: "
-            "use the geometric monitor (--monitor geometric) for another task",
-            source=str(p),
-            field="geometry",
-            value=g.task.name,
-        )
     if noise is not None and not isinstance(noise, NoiseModel):
         noise = NoiseModel.from_dict(noise)
     net, saved = _read_weights(p)
+    if g.task.name != saved.task:
+        raise InputError(
+            f"the learned monitor's weights are trained on the {saved.task} task, not "
+            f"{g.task.name!r}: train the task's own (hds-pbd task train-monitor DIR) or use "
+            "the geometric monitor (--monitor geometric)",
+            source=str(p),
+            field="task",
+            value=g.task.name,
+        )
     cat = catalogue or load_spindle_catalogue()
     known = {f.id for f in cat.formations}
     missing = [i for i in saved.ids if i not in known]
