@@ -36,7 +36,9 @@ they are not shipped (``docs/results/monitor.md``, with their exact commands)::
         --context-alpha 0.5 --epochs 20 --draws 3 --tune-confirm 2 3 4 --tune-margin 0.3 0.6 \
         --tune-neighbours 0 --tune-sure 0 2 --tune-max-delay-ms 20 --out WEIGHTS.npz
 
-Trains the multilayer perceptron of :mod:`hds_pbd.contact.learned` on
+Trains the multilayer perceptron of :mod:`hds_pbd.contact.learned` (with
+:mod:`hds_pbd.contact.learned.pipeline`, which ``hds-pbd task train-monitor`` runs for any
+built task) on
 
 - synthetic labelled samples spread over every contact formation of the spindle task
   (``--poses-per-formation``, ``--draws-per-pose``), so that every formation has samples;
@@ -74,169 +76,34 @@ training and re-tunes the hysteresis of saved weights on the validation demonstr
 from __future__ import annotations
 
 import argparse
-import statistics
 import sys
 import time
-from collections import Counter
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
-from hds_pbd.contact.formations import load_spindle_catalogue
 from hds_pbd.contact.learned import (
     BLOCK_S,
     LabelledSamples,
     LearnedMonitor,
-    LearnedMonitorConfig,
     block_training_set,
     default_weights_path,
     load_learned_monitor,
-    recording_training_set,
     sensor_features,
     synthetic_training_set,
 )
-from hds_pbd.contact.monitor_api import ContactMonitor, run_monitor
+from hds_pbd.contact.learned.pipeline import (
+    HysteresisGrid,
+    TrainingOptions,
+    choose_hysteresis,
+    class_balanced,
+    score_monitor,
+    synthetic_accuracy,
+    train_monitor,
+)
 from hds_pbd.contact.monitors import NoiseModel, make_monitor
-from hds_pbd.metrics import accuracy, events, match_events, path_agrees, state_path
 from hds_pbd.recording import Recording, load_recording
-
-
-@dataclass
-class Figures:
-    """A monitor's figures on recordings with a ``truth`` column.
-
-    Attributes
-    ----------
-    accuracy
-        Mean over recordings of the per-sample accuracy with hysteresis.
-    median_delay_ms
-        Median event-detection delay over every detected true event, ms (NaN: none).
-    true_events, missed, spurious
-        Counts over all recordings (:func:`hds_pbd.metrics.match_events`, 0.5 s window).
-    paths_equal
-        Recordings whose recognised state path equals the truth path.
-    recordings
-        How many recordings.
-    paths_agree
-        Recordings whose recognised state path agrees with the truth's, its visits under
-        25 ms optional (:func:`hds_pbd.metrics.path_agrees`).
-    worst
-        The lowest per-sample accuracy of a recording.
-    """
-
-    accuracy: float
-    median_delay_ms: float
-    true_events: int
-    missed: int
-    spurious: int
-    paths_equal: int
-    recordings: int
-    paths_agree: int = 0
-    worst: float = float("nan")
-
-    def line(self) -> str:
-        """One line of text."""
-        return (
-            f"accuracy {self.accuracy:.4f} (worst {self.worst:.4f})  median delay "
-            f"{self.median_delay_ms:.0f} ms  missed {self.missed}/{self.true_events}  "
-            f"spurious {self.spurious}  paths equal {self.paths_equal}/{self.recordings}, "
-            f"agree (25 ms) {self.paths_agree}/{self.recordings}"
-        )
-
-
-def score_labels(recordings: Sequence[Recording], labels: Sequence[Sequence[str]]) -> Figures:
-    """:class:`Figures` of recognised label sequences, one per recording."""
-    accs, delays, n_true, missed, spurious, equal, agree = [], [], 0, 0, 0, 0, 0
-    for rec, lab in zip(recordings, labels):
-        truth = list(rec.truth or ())
-        accs.append(accuracy(truth, list(lab)))
-        match = match_events(events(rec.times, truth), events(rec.times, list(lab)))
-        delays += [d for d in match.delays_s if d is not None]
-        n_true += len(match.true_events)
-        missed += len(match.missed)
-        spurious += len(match.spurious)
-        equal += state_path(list(lab)) == state_path(truth)
-        agree += path_agrees(truth, rec.times, state_path(list(lab)), brief_s=0.025)
-    return Figures(
-        accuracy=float(np.mean(accs)),
-        median_delay_ms=1e3 * statistics.median(delays) if delays else float("nan"),
-        true_events=n_true,
-        missed=missed,
-        spurious=spurious,
-        paths_equal=equal,
-        recordings=len(recordings),
-        paths_agree=agree,
-        worst=float(np.min(accs)),
-    )
-
-
-def score_monitor(
-    make: Callable[[dict | None], ContactMonitor], recordings: Sequence[Recording]
-) -> tuple[Figures, float]:
-    """Figures of a monitor factory ``make(noise)`` on recordings, and its µs per sample.
-
-    Each recording is read by a monitor told the noise its header declares.
-    """
-    labels, cost, samples = [], 0.0, 0
-    cache: dict[str, ContactMonitor] = {}
-    for rec in recordings:
-        key = repr(rec.header.get("noise"))
-        if key not in cache:
-            cache[key] = make(rec.header.get("noise"))
-        t0 = time.perf_counter()
-        labels.append(run_monitor(cache[key], rec.times, rec.poses, rec.forces))
-        cost += time.perf_counter() - t0
-        samples += len(rec)
-    return score_labels(recordings, labels), 1e6 * cost / max(samples, 1)
-
-
-def tune(
-    monitor: LearnedMonitor,
-    recordings: Sequence[Recording],
-    confirms: Sequence[int],
-    margins: Sequence[float],
-    neighbours: Sequence[bool],
-    sure: Sequence[int] = (0,),
-    sure_margins: Sequence[float] = (0.9,),
-    max_delay_ms: float | None = None,
-) -> tuple[LearnedMonitorConfig, list[tuple[LearnedMonitorConfig, Figures]]]:
-    """The hysteresis setting with the best figures on ``recordings`` (see the module),
-    among those whose median delay is at most ``max_delay_ms`` when any is."""
-    results = []
-    for c in confirms:
-        for m in margins:
-            for nb in neighbours:
-                for sc in sure:
-                    if sc >= c:
-                        continue
-                    for sm in sure_margins if sc else sure_margins[:1]:
-                        config = LearnedMonitorConfig(
-                            confirm=c,
-                            margin=m,
-                            neighbours_only=nb,
-                            sure_confirm=sc,
-                            sure_margin=sm,
-                        )
-                        monitor.config = config
-                        labels = []
-                        for r in recordings:
-                            monitor.noise = NoiseModel.from_dict(r.header.get("noise"))
-                            monitor._sensor.clear()
-                            labels.append(run_monitor(monitor, r.times, r.poses, r.forces))
-                        results.append((config, score_labels(recordings, labels)))
-    quick = [r for r in results if max_delay_ms is None or r[1].median_delay_ms <= max_delay_ms]
-    best = max(
-        quick or results,
-        key=lambda cf: (
-            cf[1].paths_agree,
-            -(cf[1].missed + cf[1].spurious),
-            -cf[1].median_delay_ms,
-            cf[1].accuracy,
-        ),
-    )
-    return best[0], results
 
 
 def recordings_in(directory: str | Path) -> list[Recording]:
@@ -335,14 +202,6 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-def class_balanced(samples: LabelledSamples, power: float) -> LabelledSamples:
-    """``samples`` with rare formations weighing more: weight ∝ frequency^-power, mean 1."""
-    counts = Counter(samples.labels)
-    weights = np.array([counts[label] for label in samples.labels], dtype=float)
-    weights = (weights / weights.mean()) ** -power
-    return replace(samples, weights=weights / weights.mean())
-
-
 def _train(
     args: argparse.Namespace,
     training: list[Recording],
@@ -350,59 +209,23 @@ def _train(
     t0: float,
 ) -> LearnedMonitor:
     """Make the training set and train the net (hysteresis not yet tuned)."""
-    parts = [
-        synthetic_training_set(
-            poses_per_formation=args.poses_per_formation,
-            draws_per_pose=args.draws_per_pose,
-            seed=args.seed,
-            context_alpha=args.context_alpha,
-        ).reweighted(args.synthetic_weight)
-    ]
-    if training:
-        recorded = recording_training_set(
-            training,
-            draws=args.draws,
-            offset=args.offset,
-            offset_fraction=args.offset_fraction,
-            force_jitter=args.force_jitter,
-            seed=args.seed,
-            context_alpha=args.context_alpha,
-        )
-        parts.append(class_balanced(recorded, args.class_balance))
-    train = LabelledSamples.concatenate(parts)
-    print(
-        f"training samples {len(train)} ({len(training)} recordings x {args.draws}), "
-        f"validation recordings {len(validation)}, made in {time.perf_counter() - t0:.1f} s"
-    )
-    ids = [f.id for f in load_spindle_catalogue().formations]
-    unseen = [fid for fid in ids if fid not in set(train.labels)]
-    print(
-        f"formations with training samples: {len(ids) - len(unseen)} of {len(ids)}"
-        + (f" (none for {', '.join(unseen)})" if unseen else "")
-    )
-    t1 = time.perf_counter()
-    sources = [
-        f"synthetic seed={args.seed} poses_per_formation={args.poses_per_formation} "
-        f"draws_per_pose={args.draws_per_pose} weight={args.synthetic_weight}",
-        *(
-            f"recording {Path(r.source or 'recording').name} draws={args.draws} "
-            f"offset={args.offset} offset_fraction={args.offset_fraction} "
-            f"force_jitter={args.force_jitter} class_balance={args.class_balance}"
-            for r in training
-        ),
-    ]
-    monitor = LearnedMonitor.train(
-        train,
-        hidden=tuple(args.hidden),
-        epochs=args.epochs,
-        seed=args.seed,
-        sources=sources,
+    options = TrainingOptions(
+        poses_per_formation=args.poses_per_formation,
+        draws_per_pose=args.draws_per_pose,
+        synthetic_weight=args.synthetic_weight,
+        draws=args.draws,
+        offset=args.offset,
+        offset_fraction=args.offset_fraction,
+        force_jitter=args.force_jitter,
+        class_balance=args.class_balance,
         context=not args.no_context,
         context_alpha=args.context_alpha,
-        progress=print,
+        epochs=args.epochs,
+        hidden=tuple(args.hidden),
+        seed=args.seed,
     )
-    print(f"trained in {time.perf_counter() - t1:.1f} s, {monitor.net.n_parameters} parameters")
-    return monitor
+    print(f"validation recordings {len(validation)}")
+    return train_monitor(training, options, progress=print)
 
 
 #: The sensor noises ``--noise-levels`` names.
@@ -497,48 +320,25 @@ def _tune_save_report(
     args: argparse.Namespace, monitor: LearnedMonitor, validation: list[Recording]
 ) -> None:
     """Tune the hysteresis on ``validation``, save, reload and print the figures."""
-    grid = (
-        args.tune_confirm,
-        args.tune_margin,
-        [bool(v) for v in args.tune_neighbours],
-        args.tune_sure,
+    grid = HysteresisGrid(
+        confirm=tuple(args.tune_confirm),
+        margin=tuple(args.tune_margin),
+        neighbours_only=tuple(bool(v) for v in args.tune_neighbours),
+        sure_confirm=tuple(args.tune_sure),
+        sure_margin=tuple(args.tune_sure_margin),
+        max_delay_ms=args.tune_max_delay_ms,
     )
-    if validation and np.prod([len(g) for g in grid]) > 1:
-        best, results = tune(
-            monitor,
-            validation,
-            *grid,
-            sure_margins=args.tune_sure_margin,
-            max_delay_ms=args.tune_max_delay_ms,
-        )
-        for config, fig in results:
-            print(
-                f"  confirm {config.confirm} margin {config.margin:.2f} "
-                f"neighbours_only {int(config.neighbours_only)} "
-                f"sure_confirm {config.sure_confirm} sure_margin {config.sure_margin:.2f}: "
-                f"{fig.line()}"
-            )
-    else:
-        best = LearnedMonitorConfig(
-            confirm=grid[0][0],
-            margin=grid[1][0],
-            neighbours_only=grid[2][0],
-            sure_confirm=grid[3][0] if grid[3][0] < grid[0][0] else 0,
-            sure_margin=args.tune_sure_margin[0],
-        )
-    monitor.config = best
+    best = choose_hysteresis(monitor, validation, grid, progress=print)
     print(f"hysteresis: {best}")
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     monitor.save(out)
     reloaded = load_learned_monitor(path=out)
-    held = synthetic_training_set(
-        poses_per_formation=args.held_out_poses, draws_per_pose=2, seed=args.held_out_seed
+    acc, n_held = synthetic_accuracy(
+        reloaded, poses_per_formation=args.held_out_poses, seed=args.held_out_seed
     )
-    truth = np.array(held.labels)
-    acc = np.mean(np.array(reloaded.predict(held.poses, held.forces)) == truth)
     print(f"wrote {out} ({out.stat().st_size / 1024:.0f} KiB)")
-    print(f"accuracy: held-out synthetic {acc:.4f} ({len(held)} samples, no hysteresis)")
+    print(f"accuracy: held-out synthetic {acc:.4f} ({n_held} samples, no hysteresis)")
     if validation:
         fig, _ = score_monitor(lambda noise: load_learned_monitor(noise, path=out), validation)
         print(f"validation ({len(validation)} recordings): {fig.line()}")
