@@ -67,9 +67,12 @@ def test_monitor_and_learn_read_it_with_the_tasks_geometric_monitor(peg_demo, ca
     assert report["monitor"] == "geometric"
     assert report["path"][0] == "2" and report["path"][-1] == SEATED_ID
     assert report["accuracy"] > 0.9
-    # The learned monitor is the spindle's: refused with --task DIR, naming the option.
+    # No learned monitor trained for the task: refused, naming the weights file, the option
+    # and the command that trains it.
     code, _, err = run(capsys, "monitor", str(rec), "--task", str(task), "--monitor", "learned")
-    assert code == 2 and "--monitor = 'learned'" in err and "spindle only" in err
+    assert code == 2 and "--monitor = 'learned'" in err
+    assert f"{task}/monitor/weights.npz" in err
+    assert f"`hds-pbd task train-monitor {task}`" in err
     # Without --task the recording of another task is refused, naming file, key and value.
     code, _, err = run(capsys, "monitor", str(rec))
     assert code == 2 and str(rec) in err and "header.load_cells" in err and "block" in err

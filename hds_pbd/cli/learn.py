@@ -42,8 +42,8 @@ def add_learn_parser(subparsers: Any) -> argparse.ArgumentParser:
         "--monitor",
         default=None,
         choices=list(MONITOR_KINDS),
-        help=f"the monitor (default: {DEFAULT_MONITOR}; with --task DIR, geometric: the "
-        "learned monitor is trained on the bundled spindle only)",
+        help=f"the monitor (default: {DEFAULT_MONITOR}; with --task DIR, geometric; learned "
+        "there reads the weights hds-pbd task train-monitor DIR wrote)",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(run=_run_learn)

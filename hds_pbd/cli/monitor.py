@@ -81,7 +81,7 @@ def add_monitor_parser(subparsers: Any) -> argparse.ArgumentParser:
         default=None,
         choices=list(MONITOR_KINDS),
         help=f"the monitor algorithm (default: {DEFAULT_MONITOR}; with --task DIR, "
-        "geometric: the learned monitor is trained on the bundled spindle only)",
+        "geometric; learned there reads the weights hds-pbd task train-monitor DIR wrote)",
     )
     parser.add_argument(
         "--noise",

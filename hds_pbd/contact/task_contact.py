@@ -7,6 +7,10 @@ built from, for any task directory that ``hds-pbd task build`` wrote::
     contact = load_task_contact("build/peg")
     monitor = make_monitor("geometric", noise, geometry=contact.geometry,
                            catalogue=contact.catalogue)
+
+A task directory may also hold its own learned monitor (``hds-pbd task train-monitor DIR``
+writes ``DIR/monitor/weights.npz``, :func:`task_monitor_weights`);
+:func:`monitor_kind` and :func:`make_task_monitor` read it for ``--monitor learned``.
 """
 
 from __future__ import annotations
@@ -27,13 +31,31 @@ from hds_pbd.safeio import read_text
 from hds_pbd.task_model import load_task_model
 
 __all__ = [
+    "TASK_MONITOR_DIR",
+    "TASK_MONITOR_RECORD",
+    "TASK_MONITOR_WEIGHTS",
     "TaskContact",
     "check_recording_task",
     "load_catalogue",
     "load_task_contact",
     "make_task_monitor",
     "monitor_kind",
+    "task_monitor_weights",
 ]
+
+TASK_MONITOR_DIR = "monitor"
+"""The directory of a task directory's learned monitor (``hds-pbd task train-monitor``)."""
+
+TASK_MONITOR_WEIGHTS = "weights.npz"
+"""Its weights (:meth:`hds_pbd.contact.learned.LearnedMonitor.save`)."""
+
+TASK_MONITOR_RECORD = "training.json"
+"""What it was trained on: sketches, seeds, counts, validation figures."""
+
+
+def task_monitor_weights(directory: str | Path) -> Path:
+    """The learned monitor's weights in a task directory: ``DIR/monitor/weights.npz``."""
+    return Path(directory) / TASK_MONITOR_DIR / TASK_MONITOR_WEIGHTS
 
 
 def load_catalogue(path: str | Path) -> FormationCatalogue:
@@ -70,10 +92,14 @@ class TaskContact:
         Built from the task directory's copy of its model file.
     catalogue
         The directory's ``formations.json``.
+    directory
+        The task directory it was read from (``None``: made in memory), where its learned
+        monitor's weights are (:func:`task_monitor_weights`).
     """
 
     geometry: TaskGeometry
     catalogue: FormationCatalogue
+    directory: Path | None = None
 
 
 def load_task_contact(directory: str | Path) -> TaskContact:
@@ -98,44 +124,56 @@ def load_task_contact(directory: str | Path) -> TaskContact:
                         f"{geometry.task.name} task's: build the directory again",
                         source=str(found.files["formations"]),
                     )
-    return TaskContact(geometry=geometry, catalogue=catalogue)
+    return TaskContact(geometry=geometry, catalogue=catalogue, directory=Path(directory))
 
 
 def monitor_kind(kind: str | None, contact: TaskContact | None, field: str = "--monitor") -> str:
     """The monitor to run: ``kind``, or the default where it is ``None``.
 
-    The learned monitor is trained on the bundled spindle's catalogue only: without a task
-    directory (``contact`` ``None``) the default is :data:`DEFAULT_MONITOR`; with one, the
-    geometric monitor, and the learned one is refused.
+    Without a task directory (``contact`` ``None``) the default is :data:`DEFAULT_MONITOR`
+    (the bundled spindle's shipped weights); with one, the geometric monitor, and the
+    learned one only when the directory holds its trained weights
+    (:func:`task_monitor_weights`).
 
     Raises
     ------
     InputError
-        For ``"learned"`` with a task directory, naming ``field`` and the value.
+        For ``"learned"`` with a task directory that holds no trained weights: naming the
+        weights file, ``field`` and the value, and the command that trains them.
     """
     if contact is None:
         return kind or DEFAULT_MONITOR
     if kind in (None, "geometric"):
         return "geometric"
-    raise InputError(
-        f"the learned monitor is trained on the bundled spindle only: the "
-        f"{contact.geometry.task.name} task (--task DIR) is monitored by the geometric "
-        f"monitor, the default with --task DIR",
-        field=field,
-        value=kind,
-    )
+    if kind == "learned":
+        weights = None if contact.directory is None else task_monitor_weights(contact.directory)
+        if weights is None or not weights.is_file():
+            where = "DIR" if contact.directory is None else str(contact.directory)
+            raise InputError(
+                f"no learned monitor is trained for the {contact.geometry.task.name} task "
+                f"(--task DIR): train it with `hds-pbd task train-monitor {where}`, or use "
+                "the geometric monitor, the default with --task DIR",
+                source=None if weights is None else str(weights),
+                field=field,
+                value=kind,
+            )
+    return kind
 
 
 def make_task_monitor(
     kind: str, noise: Mapping[str, Any] | None, contact: TaskContact | None
 ) -> ContactMonitor:
     """``make_monitor(kind, noise)`` of the bundled spindle (``contact`` ``None``) or of a
-    built task (its geometry and catalogue; ``kind`` as :func:`monitor_kind` left it)."""
+    built task (its geometry and catalogue, and for ``"learned"`` the weights its directory
+    holds; ``kind`` as :func:`monitor_kind` left it)."""
     from hds_pbd.contact.monitors import make_monitor
 
     if contact is None:
         return make_monitor(kind, noise)
-    return make_monitor(kind, noise, geometry=contact.geometry, catalogue=contact.catalogue)
+    options: dict[str, Any] = {"geometry": contact.geometry, "catalogue": contact.catalogue}
+    if kind == "learned" and contact.directory is not None:
+        options["path"] = task_monitor_weights(contact.directory)
+    return make_monitor(kind, noise, **options)
 
 
 def check_recording_task(recording: Recording, contact: TaskContact | None) -> None:
