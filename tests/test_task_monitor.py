@@ -4,19 +4,36 @@ directory holds."""
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
 import pytest
 
-from hds_pbd.contact.formations import NO_CONTACT_ID
-from hds_pbd.contact.learned import FeatureMap, contact_forces, synthetic_training_set
+from hds_pbd.cli import main
+from hds_pbd.contact.formations import NO_CONTACT_ID, SEATED_ID
+from hds_pbd.contact.learned import (
+    FeatureMap,
+    LearnedMonitor,
+    contact_forces,
+    load_learned_monitor,
+    synthetic_training_set,
+)
 from hds_pbd.contact.noise import NoiseModel
 from hds_pbd.contact.task_build import build_task
-from hds_pbd.contact.task_contact import load_task_contact
+from hds_pbd.contact.task_contact import (
+    TaskContact,
+    load_task_contact,
+    make_task_monitor,
+    monitor_kind,
+    task_monitor_weights,
+)
+from hds_pbd.demonstration.waypoints import bundled_sketch_path
+from hds_pbd.errors import InputError
 from hds_pbd.task_model import bundled_task_model_path
 
 PEG = bundled_task_model_path("peg_in_hole")
+STRAIGHT_IN = str(bundled_sketch_path("peg_in_hole", "straight-in"))
 
 
 @pytest.fixture(scope="module")
@@ -93,3 +110,86 @@ def test_peg_synthetic_samples_carry_the_block_force(peg):
     assert mags.min() > 0.0
     # The free part starts from the task's own start pose, not the spindle's.
     assert np.any(np.abs(samples.true_poses[free, 2] - math.pi / 2) < 0.5)
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory):
+    """A small peg build, its learned monitor trained by the command on one sketch with
+    two seeds (0 trains, 1 validates) and one epoch (about 25 s)."""
+    directory = tmp_path_factory.mktemp("trained") / "task"
+    build_task(PEG, directory, n_seeds=5, seed=0)
+    argv = ["task", "train-monitor", str(directory), "--seeds", "2", "--epochs", "1"]
+    assert main([*argv, "--jobs", "1", "--sketch", STRAIGHT_IN, "--quiet"]) == 0
+    return directory
+
+
+def test_train_monitor_writes_the_weights_and_what_they_were_trained_on(trained, capsys):
+    weights = task_monitor_weights(trained)
+    assert weights == trained / "monitor" / "weights.npz" and weights.is_file()
+    record = json.loads((trained / "monitor" / "training.json").read_text())
+    assert record["task"] == "peg_in_hole"
+    assert [s["strategy"] for s in record["sketches"]] == ["straight-in"]
+    assert record["seeds"] == {"training": [0], "validation": [1]}
+    assert record["epochs"] == 1 and record["options"]["epochs"] == 1
+    counts = record["counts"]
+    assert (counts["training_recordings"], counts["validation_recordings"]) == (1, 1)
+    assert counts["features"] == 162  # the peg's 72 primitives and one load cell
+    # Synthetic samples (4 draws of up to 120 poses a formation) and 3 copies of the one
+    # training demonstration.
+    assert counts["training_samples"] > 3 * counts["training_recording_samples"]
+    for kind in ("learned", "geometric"):
+        assert 0.0 <= record["validation"][kind]["accuracy"] <= 1.0
+        assert record["validation"][kind]["recordings"] == 1
+    with open(trained / "build.json") as f:
+        assert record["model_sha256"] == json.load(f)["model_sha256"]
+    # The weights name their task: the spindle's geometry refuses them.
+    with pytest.raises(InputError, match="trained on the peg_in_hole task, not 'spindle'"):
+        load_learned_monitor(path=weights)
+
+
+def test_a_trained_task_directory_gives_the_learned_monitor(trained, capsys):
+    contact = load_task_contact(trained)
+    assert monitor_kind("learned", contact) == "learned"
+    assert monitor_kind(None, contact) == "geometric"  # the default stays geometric
+    monitor = make_task_monitor("learned", None, contact)
+    assert isinstance(monitor, LearnedMonitor)
+    assert monitor.geometry.task.name == "peg_in_hole" and monitor.features.n_cells == 1
+    # A held-out demonstration (a seed not trained on) through the command line.
+    rec = trained.parent / "straight-in-9000.csv"
+    argv = ["demonstrate", "--task", str(trained), "--waypoints", STRAIGHT_IN, "--seed", "9000"]
+    assert main([*argv, "--out", str(rec), "--quiet"]) == 0
+    capsys.readouterr()
+    code = main(["monitor", str(rec), "--task", str(trained), "--monitor", "learned", "--json"])
+    out, err = capsys.readouterr()
+    assert code == 0, err
+    report = json.loads(out)
+    assert report["monitor"] == "learned"
+    assert report["path"][0] == NO_CONTACT_ID and report["path"][-1] == SEATED_ID
+    assert report["accuracy"] > 0.9
+
+
+def test_learned_without_trained_weights_is_refused_naming_the_file(peg, capsys):
+    directory, contact = peg
+    weights = directory / "monitor" / "weights.npz"
+    with pytest.raises(InputError) as info:
+        monitor_kind("learned", contact)
+    assert str(info.value) == (
+        f"{weights}: --monitor = 'learned': no learned monitor is trained for the "
+        f"peg_in_hole task (--task DIR): train it with `hds-pbd task train-monitor "
+        f"{directory}`, or use the geometric monitor, the default with --task DIR"
+    )
+    assert monitor_kind(None, contact) == monitor_kind("geometric", contact) == "geometric"
+    # A contact made in memory has no directory to hold weights.
+    memory = TaskContact(contact.geometry, contact.catalogue)
+    with pytest.raises(InputError, match="task train-monitor DIR`"):
+        monitor_kind("learned", memory)
+
+
+def test_the_bundled_spindle_keeps_its_shipped_learned_monitor():
+    assert monitor_kind(None, None) == monitor_kind("learned", None) == "learned"
+    monitor = make_task_monitor("learned", None, None)
+    shipped = load_learned_monitor()
+    assert monitor.geometry.task.name == "spindle" and monitor.features.n_cells == 2
+    assert monitor.features.size == 252
+    for a, b in zip(monitor.net.weights, shipped.net.weights):
+        np.testing.assert_array_equal(a, b)

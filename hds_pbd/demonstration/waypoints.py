@@ -57,6 +57,7 @@ __all__ = [
     "load_waypoints",
     "parse_waypoints",
     "plan_demonstration",
+    "shipped_sketch_paths",
     "sketch_name",
     "strategy_sketch",
 ]
@@ -248,16 +249,26 @@ def bundled_sketch_path(task: str, name: str) -> Path:
         folder = directory / task / "demonstrations"
         if (folder / f"{name}.yaml").is_file():
             return folder / f"{name}.yaml"
-    known: list[str] = []
-    for directory in (package / "models", package.parent / "models"):
-        folder = directory / task / "demonstrations"
-        if folder.is_dir():
-            known += sorted(p.stem for p in folder.glob("*.yaml"))
+    known = [p.stem for p in shipped_sketch_paths(task)]
     raise InputError(
         f"no shipped sketch {name!r} of task {task!r} (shipped: {', '.join(known) or 'none'})",
         field="waypoints",
         value=name,
     )
+
+
+def shipped_sketch_paths(task: str) -> list[Path]:
+    """Every shipped sketch ``models/<task>/demonstrations/*.yaml`` of a task, by name
+    (inside the package in an installed wheel, next to it in a source checkout; the first
+    found of each name); empty for a task that ships none."""
+    package = Path(__file__).resolve().parents[1]
+    found: dict[str, Path] = {}
+    for directory in (package / "models", package.parent / "models"):
+        folder = directory / task / "demonstrations"
+        if folder.is_dir():
+            for path in sorted(folder.glob("*.yaml")):
+                found.setdefault(path.stem, path)
+    return [found[name] for name in sorted(found)]
 
 
 def check_fixtures(sketch: Sketch, load_cells: Sequence[str]) -> None:
