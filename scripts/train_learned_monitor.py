@@ -225,7 +225,8 @@ def _train(
         seed=args.seed,
     )
     print(f"validation recordings {len(validation)}")
-    return train_monitor(training, options, progress=print)
+    monitor, _ = train_monitor(training, options, progress=print)
+    return monitor
 
 
 #: The sensor noises ``--noise-levels`` names.

@@ -335,7 +335,7 @@ def train_monitor(
     geometry: TaskGeometry | None = None,
     noise: NoiseModel | None = None,
     progress: Callable[[str], None] | None = None,
-) -> LearnedMonitor:
+) -> tuple[LearnedMonitor, int]:
     """Train a learned monitor on synthetic samples and demonstrations (hysteresis untuned).
 
     Parameters
@@ -354,8 +354,11 @@ def train_monitor(
 
     Returns
     -------
-    LearnedMonitor
-        Its ``sources`` name the synthetic set and every recording with its options.
+    monitor
+        The :class:`LearnedMonitor`; its ``sources`` name the synthetic set and every
+        recording with its options.
+    samples
+        The number of training samples (synthetic and recorded, every copy).
     """
     say = progress or (lambda _line: None)
     t0 = time.perf_counter()
@@ -419,7 +422,7 @@ def train_monitor(
         progress=progress,
     )
     say(f"trained in {time.perf_counter() - t1:.1f} s, {monitor.net.n_parameters} parameters")
-    return monitor
+    return monitor, len(train)
 
 
 def synthetic_accuracy(
