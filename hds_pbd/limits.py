@@ -21,7 +21,9 @@ from hds_pbd.errors import InputError
 
 __all__ = [
     "DEFAULT_TIME_LIMIT_S",
+    "MAX_EPOCHS",
     "MAX_SEEDS_PER_PRIMITIVE",
+    "MAX_SEEDS_PER_SKETCH",
     "MAX_TRIALS",
     "MAX_WORKERS",
     "RANGES",
@@ -89,6 +91,12 @@ MAX_WORKERS = 256
 
 MAX_SEEDS_PER_PRIMITIVE = 100_000
 """Seed poses per contact primitive of one ``task build`` (``--seeds``)."""
+
+MAX_SEEDS_PER_SKETCH = 1_000
+"""Demonstrations per sketch of one ``task train-monitor`` (``--seeds``)."""
+
+MAX_EPOCHS = 1_000
+"""Passes over the training set of one ``task train-monitor`` (``--epochs``)."""
 
 
 def default_workers() -> int:

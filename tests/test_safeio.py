@@ -166,7 +166,13 @@ def test_docs_limits_states_every_range_of_the_table():
 def test_docs_limits_states_the_counts():
     from pathlib import Path
 
-    from hds_pbd.limits import MAX_SEEDS_PER_PRIMITIVE, MAX_TRIALS, MAX_WORKERS
+    from hds_pbd.limits import (
+        MAX_EPOCHS,
+        MAX_SEEDS_PER_PRIMITIVE,
+        MAX_SEEDS_PER_SKETCH,
+        MAX_TRIALS,
+        MAX_WORKERS,
+    )
 
     doc = " ".join(
         (Path(__file__).resolve().parent.parent / "docs" / "limits.md").read_text().split()
@@ -174,6 +180,8 @@ def test_docs_limits_states_the_counts():
     assert f"`experiment --trials` is at most {MAX_TRIALS:,} per path" in doc
     assert f"`--workers` at most {MAX_WORKERS} " in doc
     assert f"`task build --seeds` at most {MAX_SEEDS_PER_PRIMITIVE:,} per primitive" in doc
+    assert f"`task train-monitor --seeds` at most {MAX_SEEDS_PER_SKETCH:,} per sketch" in doc
+    assert f"its `--epochs` at most {MAX_EPOCHS:,} and `--jobs` at most {MAX_WORKERS} " in doc
 
 
 def test_reading_a_small_file_allocates_little_and_the_limit_is_documented(tmp_path):

@@ -13,8 +13,8 @@ stderr, the summary to stdout.
 [--sketch W.yaml ...]`` simulates the task's own demonstrations (every sketch it ships,
 ``--seeds`` seeds each), trains its learned monitor on its geometry and catalogue and
 writes ``DIR/monitor/weights.npz`` and ``DIR/monitor/training.json``
-(:mod:`hds_pbd.demonstration.task_monitor`); ``hds-pbd monitor``, ``learn`` and
-``interpret`` with ``--task DIR --monitor learned`` then read it. Progress (each
+(:mod:`hds_pbd.demonstration.task_monitor`); ``hds-pbd monitor`` and ``learn`` with
+``--task DIR --monitor learned`` then read it. Progress (each
 demonstration, the training's epochs, the tuning) goes to stderr, the summary to stdout.
 """
 
@@ -26,7 +26,13 @@ from typing import Any
 
 from hds_pbd.cli.options import seed_number
 from hds_pbd.contact.task_build import DEFAULT_SEEDS, build_task
-from hds_pbd.limits import MAX_SEEDS_PER_PRIMITIVE, check_count
+from hds_pbd.limits import (
+    MAX_EPOCHS,
+    MAX_SEEDS_PER_PRIMITIVE,
+    MAX_SEEDS_PER_SKETCH,
+    MAX_WORKERS,
+    check_count,
+)
 from hds_pbd.safeio import check_output_dir
 
 __all__ = ["add_task_parser"]
@@ -87,10 +93,6 @@ def add_task_parser(subparsers: Any) -> argparse.ArgumentParser:
     return p
 
 
-#: The largest ``--seeds``, ``--epochs`` and ``--jobs`` of ``train-monitor``.
-MAX_TRAIN_SEEDS, MAX_EPOCHS, MAX_JOBS = 1000, 1000, 64
-
-
 def _add_train_monitor(actions: Any) -> None:
     from hds_pbd.demonstration.task_monitor import DEFAULT_EPOCHS
     from hds_pbd.demonstration.task_monitor import DEFAULT_SEEDS as TRAIN_SEEDS
@@ -136,10 +138,10 @@ def _add_train_monitor(actions: Any) -> None:
 def _run_train_monitor(args: argparse.Namespace) -> str:
     from hds_pbd.demonstration.task_monitor import train_task_monitor
 
-    seeds = check_count(args.seeds, "--seeds", 1, MAX_TRAIN_SEEDS)
+    seeds = check_count(args.seeds, "--seeds", 1, MAX_SEEDS_PER_SKETCH)
     seed0 = seed_number(args.seed0, "--seed0")
     epochs = check_count(args.epochs, "--epochs", 1, MAX_EPOCHS)
-    jobs = check_count(args.jobs, "--jobs", 1, MAX_JOBS)
+    jobs = check_count(args.jobs, "--jobs", 1, MAX_WORKERS)
     seed_number(str(seed0 + seeds - 1), "--seed0 + --seeds - 1")  # the last seed, in range
     result = train_task_monitor(
         args.directory,
