@@ -178,9 +178,10 @@ def learn(
     (``{"pose_std": [...], "force_std": ...}``), else the default sensor noise. With a
     ``task`` (:class:`~hds_pbd.task.TaskModel`), every recognised state must be one of its
     states. ``monitor`` ``None``: :data:`~hds_pbd.contact.monitor_api.DEFAULT_MONITOR`, or
-    the geometric one with ``contact``. With ``contact`` (a built task's
-    :class:`~hds_pbd.contact.task_contact.TaskContact`) the recordings are of that task
-    and its geometric monitor reads them (``monitor`` must be ``"geometric"``); the C-space
+    as :func:`~hds_pbd.contact.task_contact.monitor_kind` picks it with ``contact``. With
+    ``contact`` (a built task's :class:`~hds_pbd.contact.task_contact.TaskContact`) the
+    recordings are of that task and its monitor reads them (the geometric one, or the
+    learned one its directory holds); the C-space
     length converts yaw with its part's half-length. ``out`` is written only when every
     recording was read and checked, and whole (a temporary file renamed into place): a
     failure leaves an earlier ``out`` as it was.

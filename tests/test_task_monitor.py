@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import math
+import shutil
 
 import numpy as np
 import pytest
@@ -149,8 +150,9 @@ def test_train_monitor_writes_the_weights_and_what_they_were_trained_on(trained,
 
 def test_a_trained_task_directory_gives_the_learned_monitor(trained, capsys):
     contact = load_task_contact(trained)
-    assert monitor_kind("learned", contact) == "learned"
-    assert monitor_kind(None, contact) == "geometric"  # the default stays geometric
+    # Trained weights for the directory's formations: the default, and asked for.
+    assert monitor_kind(None, contact) == monitor_kind("learned", contact) == "learned"
+    assert monitor_kind("geometric", contact) == "geometric"
     monitor = make_task_monitor("learned", None, contact)
     assert isinstance(monitor, LearnedMonitor)
     assert monitor.geometry.task.name == "peg_in_hole" and monitor.features.n_cells == 1
@@ -159,13 +161,30 @@ def test_a_trained_task_directory_gives_the_learned_monitor(trained, capsys):
     argv = ["demonstrate", "--task", str(trained), "--waypoints", STRAIGHT_IN, "--seed", "9000"]
     assert main([*argv, "--out", str(rec), "--quiet"]) == 0
     capsys.readouterr()
-    code = main(["monitor", str(rec), "--task", str(trained), "--monitor", "learned", "--json"])
-    out, err = capsys.readouterr()
-    assert code == 0, err
-    report = json.loads(out)
-    assert report["monitor"] == "learned"
-    assert report["path"][0] == NO_CONTACT_ID and report["path"][-1] == SEATED_ID
-    assert report["accuracy"] > 0.9
+    for asked in ([], ["--monitor", "learned"]):
+        code = main(["monitor", str(rec), "--task", str(trained), *asked, "--json"])
+        out, err = capsys.readouterr()
+        assert code == 0, err
+        report = json.loads(out)
+        assert report["monitor"] == "learned"
+        assert report["path"][0] == NO_CONTACT_ID and report["path"][-1] == SEATED_ID
+        assert report["accuracy"] > 0.9
+
+
+def test_weights_of_another_build_are_refused_and_not_the_default(trained, tmp_path):
+    rebuilt = tmp_path / "rebuilt"
+    shutil.copytree(trained, rebuilt)
+    with open(rebuilt / "formations.json", "a") as f:
+        f.write("\n")  # another build's catalogue: its SHA-256 differs from the record's
+    contact = load_task_contact(rebuilt)
+    assert monitor_kind(None, contact) == "geometric"
+    with pytest.raises(InputError) as info:
+        monitor_kind("learned", contact)
+    assert str(info.value).startswith(
+        f"{rebuilt}/monitor/training.json: --monitor = 'learned': the learned monitor was "
+        "trained on another build of the task's formations"
+    )
+    assert f"train it again with `hds-pbd task train-monitor {rebuilt}`" in str(info.value)
 
 
 def test_learned_without_trained_weights_is_refused_naming_the_file(peg, capsys):
@@ -176,7 +195,7 @@ def test_learned_without_trained_weights_is_refused_naming_the_file(peg, capsys)
     assert str(info.value) == (
         f"{weights}: --monitor = 'learned': no learned monitor is trained for the "
         f"peg_in_hole task (--task DIR): train it with `hds-pbd task train-monitor "
-        f"{directory}`, or use the geometric monitor, the default with --task DIR"
+        f"{directory}`, or use the geometric monitor, the default then"
     )
     assert monitor_kind(None, contact) == monitor_kind("geometric", contact) == "geometric"
     # A contact made in memory has no directory to hold weights.

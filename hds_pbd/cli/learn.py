@@ -42,8 +42,8 @@ def add_learn_parser(subparsers: Any) -> argparse.ArgumentParser:
         "--monitor",
         default=None,
         choices=list(MONITOR_KINDS),
-        help=f"the monitor (default: {DEFAULT_MONITOR}; with --task DIR, geometric; learned "
-        "there reads the weights hds-pbd task train-monitor DIR wrote)",
+        help=f"the monitor (default: {DEFAULT_MONITOR}; with --task DIR, the learned monitor "
+        "hds-pbd task train-monitor DIR trained, else geometric)",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(run=_run_learn)

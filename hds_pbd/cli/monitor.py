@@ -13,8 +13,9 @@ The noise file is YAML::
 Either key may be left out: the monitor then assumes its default for it.
 
 With ``--task DIR`` (a directory that ``hds-pbd task build`` made) the recording is of that
-task (its header names the task and its load cells) and the task's geometric monitor reads
-it (the default there; the learned monitor is the bundled spindle's only and is refused);
+task (its header names the task and its load cells) and the task's monitor reads it: the
+learned one that ``hds-pbd task train-monitor DIR`` trained where the directory holds it
+(the default there), else the geometric one (``--monitor learned`` is then refused);
 without ``--noise`` it expects the noise the recording's header states.
 """
 
@@ -80,8 +81,8 @@ def add_monitor_parser(subparsers: Any) -> argparse.ArgumentParser:
         "--monitor",
         default=None,
         choices=list(MONITOR_KINDS),
-        help=f"the monitor algorithm (default: {DEFAULT_MONITOR}; with --task DIR, "
-        "geometric; learned there reads the weights hds-pbd task train-monitor DIR wrote)",
+        help=f"the monitor algorithm (default: {DEFAULT_MONITOR}; with --task DIR, the "
+        "learned monitor hds-pbd task train-monitor DIR trained, else geometric)",
     )
     parser.add_argument(
         "--noise",

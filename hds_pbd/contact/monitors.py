@@ -677,8 +677,9 @@ def make_monitor(
     options
         Passed to the monitor's constructor: for the geometric monitor of a task other than
         the spindle, its ``geometry`` and ``catalogue``
-        (:func:`hds_pbd.contact.task_contact.load_task_contact`); the learned monitor is
-        the spindle's only.
+        (:func:`hds_pbd.contact.task_contact.load_task_contact`); for the learned monitor
+        also the ``path`` of its weights, trained on that task (the default: the
+        spindle's shipped ones; ``hds-pbd task train-monitor DIR`` trains a task's).
     """
     model = NoiseModel.from_dict(noise)
     if kind == "geometric":

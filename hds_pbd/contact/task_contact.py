@@ -15,6 +15,7 @@ writes ``DIR/monitor/weights.npz``, :func:`task_monitor_weights`);
 
 from __future__ import annotations
 
+import hashlib
 import json
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -27,7 +28,7 @@ from hds_pbd.contact.monitor_api import DEFAULT_MONITOR, ContactMonitor
 from hds_pbd.contact.task_build import read_task_directory
 from hds_pbd.errors import InputError
 from hds_pbd.recording import LOAD_CELLS_KEY, SPINDLE_LOAD_CELLS, Recording
-from hds_pbd.safeio import read_text
+from hds_pbd.safeio import read_bounded, read_text
 from hds_pbd.task_model import load_task_model
 
 __all__ = [
@@ -36,6 +37,8 @@ __all__ = [
     "TASK_MONITOR_WEIGHTS",
     "TaskContact",
     "check_recording_task",
+    "formations_sha256",
+    "learned_monitor_problem",
     "load_catalogue",
     "load_task_contact",
     "make_task_monitor",
@@ -127,36 +130,88 @@ def load_task_contact(directory: str | Path) -> TaskContact:
     return TaskContact(geometry=geometry, catalogue=catalogue, directory=Path(directory))
 
 
+def formations_sha256(directory: str | Path) -> str:
+    """The SHA-256 of a task directory's ``formations.json`` (what a trained learned
+    monitor's outputs mean: ``monitor/training.json`` records it)."""
+    found = read_task_directory(directory)
+    return hashlib.sha256(read_bounded(found.files["formations"], "catalogue")).hexdigest()
+
+
+def learned_monitor_problem(contact: TaskContact, field: str = "--monitor") -> InputError | None:
+    """Why a task directory's learned monitor cannot be read, or ``None`` when it can.
+
+    It can when the directory holds the weights (:func:`task_monitor_weights`) and their
+    record (:data:`TASK_MONITOR_RECORD`) names the SHA-256 of the directory's current
+    ``formations.json``: a directory built again since the training (ids are numbered
+    afresh by every build) needs training again.
+
+    Returns
+    -------
+    InputError or None
+        Naming the weights or the record file, ``field`` and ``"learned"``, and the command
+        that trains them (``hds-pbd task train-monitor DIR``).
+    """
+    name = contact.geometry.task.name
+    where = "DIR" if contact.directory is None else str(contact.directory)
+    train = f"`hds-pbd task train-monitor {where}`"
+    if contact.directory is None:
+        return InputError(
+            f"no learned monitor is trained for the {name} task (--task DIR): train it "
+            f"with {train}, or use the geometric monitor",
+            field=field,
+            value="learned",
+        )
+    weights = task_monitor_weights(contact.directory)
+    if not weights.is_file():
+        return InputError(
+            f"no learned monitor is trained for the {name} task (--task DIR): train it "
+            f"with {train}, or use the geometric monitor, the default then",
+            source=str(weights),
+            field=field,
+            value="learned",
+        )
+    record = weights.parent / TASK_MONITOR_RECORD
+    try:
+        trained_on = json.loads(read_text(str(record), "training record")).get("formations_sha256")
+    except (InputError, json.JSONDecodeError, AttributeError):
+        trained_on = None
+    if trained_on != formations_sha256(contact.directory):
+        return InputError(
+            "the learned monitor was trained on another build of the task's formations "
+            f"(or its record is missing): train it again with {train}",
+            source=str(record),
+            field=field,
+            value="learned",
+        )
+    return None
+
+
 def monitor_kind(kind: str | None, contact: TaskContact | None, field: str = "--monitor") -> str:
     """The monitor to run: ``kind``, or the default where it is ``None``.
 
     Without a task directory (``contact`` ``None``) the default is :data:`DEFAULT_MONITOR`
-    (the bundled spindle's shipped weights); with one, the geometric monitor, and the
-    learned one only when the directory holds its trained weights
-    (:func:`task_monitor_weights`).
+    (the bundled spindle's shipped weights). With one, the learned monitor where the
+    directory holds its trained weights for its current formations
+    (:func:`learned_monitor_problem`; on the peg's held-out demonstrations it read 0.98 of
+    the samples right to the geometric monitor's 0.91, ``docs/results/peg_monitor.md``),
+    else the geometric monitor; ``"learned"`` asked for where it cannot be read is refused.
 
     Raises
     ------
     InputError
-        For ``"learned"`` with a task directory that holds no trained weights: naming the
-        weights file, ``field`` and the value, and the command that trains them.
+        For ``"learned"`` with a task directory whose weights are missing or were trained on
+        another build: naming the file, ``field`` and the value, and the command that
+        trains them.
     """
     if contact is None:
         return kind or DEFAULT_MONITOR
-    if kind in (None, "geometric"):
-        return "geometric"
-    if kind == "learned":
-        weights = None if contact.directory is None else task_monitor_weights(contact.directory)
-        if weights is None or not weights.is_file():
-            where = "DIR" if contact.directory is None else str(contact.directory)
-            raise InputError(
-                f"no learned monitor is trained for the {contact.geometry.task.name} task "
-                f"(--task DIR): train it with `hds-pbd task train-monitor {where}`, or use "
-                "the geometric monitor, the default with --task DIR",
-                source=None if weights is None else str(weights),
-                field=field,
-                value=kind,
-            )
+    if kind == "geometric":
+        return kind
+    problem = learned_monitor_problem(contact, field)
+    if kind is None:
+        return "geometric" if problem else "learned"
+    if kind == "learned" and problem is not None:
+        raise problem
     return kind
 
 

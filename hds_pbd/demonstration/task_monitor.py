@@ -12,7 +12,10 @@ training code the spindle's shipped weights came from
 file                       what
 =========================  ===============================================================
 monitor/weights.npz        the weights (:meth:`~hds_pbd.contact.learned.LearnedMonitor.save`)
-monitor/training.json      what they were trained on: the model's SHA-256, the sketches,
+monitor/training.json      what they were trained on: the SHA-256 of the model and of
+                           ``formations.json`` (a directory built again needs training
+                           again: :func:`~hds_pbd.contact.task_contact.monitor_kind`), the
+                           sketches,
                            the seeds (training and validation), the counts, the options,
                            the hysteresis chosen, the validation figures of the learned
                            and the geometric monitor, the held-out synthetic accuracy
@@ -50,6 +53,7 @@ from hds_pbd.contact.task_build import read_task_directory
 from hds_pbd.contact.task_contact import (
     TASK_MONITOR_RECORD,
     TaskContact,
+    formations_sha256,
     load_task_contact,
     task_monitor_weights,
 )
@@ -315,6 +319,7 @@ def train_task_monitor(
         "format": TRAINING_FORMAT,
         "task": g.task.name,
         "model_sha256": hashlib.sha256(Path(found.model).read_bytes()).hexdigest(),
+        "formations_sha256": formations_sha256(directory),
         "weights": f"{weights.parent.name}/{weights.name}",
         "sketches": [
             {"strategy": s, "file": str(p), "sha256": hashlib.sha256(p.read_bytes()).hexdigest()}
