@@ -3,10 +3,11 @@
 Usage::
 
     .venv/bin/python scripts/compare_task_monitors.py DIR [--seeds N] [--seed0 S]
-        [--jobs J] [--recordings OUT]
+        [--jobs J] [--sketch W.yaml ...] [--recordings OUT] [--json FILE]
 
-Simulates every sketch the task ships (:func:`hds_pbd.demonstration.task_monitor.task_sketches`)
-with seeds ``S .. S + N - 1`` (pick seeds that ``hds-pbd task train-monitor`` did not use:
+Simulates every sketch the task ships
+(:func:`hds_pbd.demonstration.task_monitor.task_sketches`; or the ``--sketch`` files) with
+seeds ``S .. S + N - 1`` (pick seeds that ``hds-pbd task train-monitor`` did not use:
 its ``DIR/monitor/training.json`` lists them), writes the recordings to ``OUT`` (when
 given), and prints per sketch and over all the figures of the learned monitor of ``DIR``
 (``DIR/monitor/weights.npz``) and of the geometric monitor: per-sample accuracy against the
@@ -36,12 +37,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seeds", type=int, default=10, help="demonstrations per sketch")
     ap.add_argument("--seed0", type=int, default=9000, help="the first seed")
     ap.add_argument("--jobs", type=int, default=2, help="processes simulating")
+    ap.add_argument("--sketch", action="append", default=[], help="only these sketches")
     ap.add_argument("--recordings", metavar="OUT", help="write the recordings here")
     ap.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
     args = ap.parse_args(argv)
 
     contact = load_task_contact(args.directory)
-    sketches = task_sketches(args.directory)
+    sketches = [Path(p) for p in args.sketch] or task_sketches(args.directory)
     seeds = list(range(args.seed0, args.seed0 + args.seeds))
     recs = simulate_sketches(
         args.directory,

@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import math
 import shutil
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -212,3 +213,26 @@ def test_the_bundled_spindle_keeps_its_shipped_learned_monitor():
     assert monitor.features.size == 252
     for a, b in zip(monitor.net.weights, shipped.net.weights):
         np.testing.assert_array_equal(a, b)
+
+
+def test_the_comparison_script_scores_both_monitors(trained, tmp_path, capsys):
+    import runpy
+
+    script = Path(__file__).resolve().parents[1] / "scripts" / "compare_task_monitors.py"
+    compare = runpy.run_path(str(script))["main"]
+    out = tmp_path / "figures.json"
+    argv = [str(trained), "--seeds", "1", "--seed0", "9001", "--jobs", "1"]
+    assert compare([*argv, "--sketch", STRAIGHT_IN, "--json", str(out)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert [line.split()[:2] for line in lines] == [
+        ["straight-in", "learned"],
+        ["straight-in", "geometric"],
+        ["all", "learned"],
+        ["all", "geometric"],
+    ]
+    figures = json.loads(out.read_text())
+    assert figures["all"]["learned"]["recordings"] == 1
+    for kind in ("learned", "geometric"):  # one sketch: "all" is its figures (timing aside)
+        whole, one = dict(figures["all"][kind]), dict(figures["straight-in"][kind])
+        whole.pop("us_per_sample"), one.pop("us_per_sample")
+        assert whole == one and 0.0 <= whole["accuracy"] <= 1.0
