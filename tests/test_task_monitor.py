@@ -7,6 +7,8 @@ from __future__ import annotations
 import json
 import math
 import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -215,16 +217,18 @@ def test_the_bundled_spindle_keeps_its_shipped_learned_monitor():
         np.testing.assert_array_equal(a, b)
 
 
-def test_the_comparison_script_scores_both_monitors(trained, tmp_path, capsys):
-    import runpy
-
+def test_the_comparison_script_scores_both_monitors(trained, tmp_path):
     script = Path(__file__).resolve().parents[1] / "scripts" / "compare_task_monitors.py"
-    compare = runpy.run_path(str(script))["main"]
     out = tmp_path / "figures.json"
     argv = [str(trained), "--seeds", "1", "--seed0", "9001", "--jobs", "1"]
-    assert compare([*argv, "--sketch", STRAIGHT_IN, "--json", str(out)]) == 0
-    lines = capsys.readouterr().out.splitlines()
-    assert [line.split()[:2] for line in lines] == [
+    done = subprocess.run(
+        [sys.executable, str(script), *argv, "--sketch", STRAIGHT_IN, "--json", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert done.returncode == 0, done.stderr
+    assert [line.split()[:2] for line in done.stdout.splitlines()] == [
         ["straight-in", "learned"],
         ["straight-in", "geometric"],
         ["all", "learned"],
