@@ -260,7 +260,7 @@ def execute(
         catalogue = catalogue or station.catalogue
         if monitor is None:
             noise = _sensed_noise(scenario, perturbation)
-            contact = TaskContact(station.geometry, station.catalogue)
+            contact = TaskContact(station.geometry, station.catalogue, station.directory)
             monitor = make_task_monitor(scenario.process_monitor.monitor, noise, contact)
     catalogue = catalogue or load_spindle_catalogue()
     labels = {f.id: f.label for f in catalogue.formations}

@@ -189,9 +189,10 @@ def MakeExecutionDiagram(
     if monitor is not None:
         algorithm = monitor
     elif station is not None:
-        algorithm = make_monitor(
-            kind, noise, geometry=station.geometry, catalogue=station.catalogue
-        )
+        from hds_pbd.contact.task_contact import TaskContact, make_task_monitor
+
+        contact = TaskContact(station.geometry, station.catalogue, station.directory)
+        algorithm = make_task_monitor(kind, noise, contact)  # a learned one: the task's own
     else:
         algorithm = make_monitor(kind, noise)
     monitor = builder.AddNamedSystem(
