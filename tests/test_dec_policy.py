@@ -244,3 +244,25 @@ def test_the_extra_push_follows_the_part_axis_onto_the_force_controlled_axes():
     policy = _policy({(A, B): both}, compression_gain=600.0)
     # The push -(cos, sin)(90 deg) = (0, -1): shown 4 N along it, 2.4 N added on y.
     assert _force_at(policy, 0.026, theta=math.pi / 2) == pytest.approx((-3.0, -6.4, 0.0))
+
+
+def test_a_goal_held_from_two_directions_is_not_pushed_into_compliantly():
+    # Compliance across the goal's normal needs a goal whose contacts push one way (an
+    # insertion); into a corner (normals spanning the plane) the events are steered.
+    from hds_pbd.control.synthesis import press_command
+
+    def rank(fid):
+        selection = press_command(CAT, fid, 1.0).selection[:2]
+        return 2 - sum(selection)
+
+    touching = [f.id for f in CAT.formations if f.primitives]
+    corner = next(f for f in touching if rank(f) == 2)
+    line = next(f for f in touching if rank(f) == 1 and f != corner)
+    start = next(f for f in touching if f not in (corner, line))
+    policy = _policy({}, goal_press=4.0)
+    pose = np.array(CAT.by_id(start).witness)
+    into_line = policy.step(DecState(), 0.0, start, (start, line), pose)
+    assert into_line.compliant and into_line.command.selection == (1, 0, 0)
+    into_corner = policy.step(DecState(), 0.0, start, (start, corner), pose)
+    assert into_corner.compliant  # it has touched: remembered, for a later insertion
+    assert into_corner.command.selection != (1, 0, 0)

@@ -172,10 +172,13 @@ class DecParams:
         goal formation's contact normals at its witness pose, the other axes held at
         rest (:func:`~hds_pbd.control.synthesis.press_command`): a rigid part let go
         floats off its seat, and its contacts, whose forces the monitor reads, open.
-        With ``goal_press`` > 0, an event into the goal made from a contact is also made
-        compliant: velocity-controlled along the goal's main contact normal, at zero force
-        across it (a chamfer or a wall met on the way guides the part in, where the
-        sensed pose, off by the fixtures' unknown offset, cannot).
+        With ``goal_press`` > 0 and a goal whose contacts push along one direction (an
+        insertion), an event into the goal made once the part has touched anything is
+        also made compliant: velocity-controlled along that direction, at zero force
+        across it and in yaw (a chamfer or a wall met on the way guides the part in, where
+        the sensed pose, off by the fixtures' unknown offset, cannot). A goal held from
+        two directions (a corner) has no axis to comply across: its events are steered as
+        demonstrated.
 
     Raises
     ------
@@ -570,7 +573,8 @@ class DecPolicy:
         # off the fixtures'); afresh after a way back home.
         touched = self._params.goal_press > 0 and d.retrace is None
         touched = touched and (held.compliant or bool(self._catalogue.by_id(current).primitives))
-        self._steer(d, pose, finite, t, touched and d.acting[1] == path[-1], path[-1])
+        into = touched and d.acting[1] == path[-1] and self._insertion(path[-1])
+        self._steer(d, pose, finite, t, into, path[-1])
         # Pushing harder where the event's demonstrated motion stalled.
         d.push = held.push if held.push[:2] == (current, d.acting) else ()
         if d.push and d.steered and d.push[2] != 1.0:
@@ -684,6 +688,12 @@ class DecPolicy:
                     d.arrived = math.nan
             else:
                 d.command = HOLD
+
+    def _insertion(self, goal: str) -> bool:
+        """Whether the goal's contacts push along one direction only (an insertion: a hole's
+        bottom, a slot's end), the one across which a part pushed in may comply; a goal
+        held from two directions (a corner) has no such axis."""
+        return self._goal_command(goal).selection[:2] == (0, 1)
 
     def _into_goal(self, goal: str, velocity: tuple[float, float, float]) -> TaskCommand:
         """Into the goal from a contact, compliant: velocity-controlled along the goal's
