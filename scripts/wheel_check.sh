@@ -62,4 +62,16 @@ step "hds-pbd commands"
 "$HDS" monitor "$TMP/run/rec.csv"
 "$HDS" learn "$TMP/run/rec.csv" --out "$TMP/run/learned.csv"
 "$HDS" execute --time-limit 3 --log-dir "$TMP/run/execute"
+
+step "another task from the installed package: the peg in hole, built, demonstrated, run"
+PEG="$("$VPY" -c 'from hds_pbd.task_model import bundled_task_model_path as p; print(p("peg_in_hole"))')"
+SKETCH="$(dirname "$PEG")/demonstrations/straight-in.yaml"
+"$HDS" task build "$PEG" --out "$TMP/run/peg" --seeds 5
+"$HDS" demonstrate --task "$TMP/run/peg" --waypoints "$SKETCH" --seed 1 \
+    --out "$TMP/run/peg.csv" --quiet
+"$HDS" learn "$TMP/run/peg.csv" --task "$TMP/run/peg" --out "$TMP/run/peg_demos.csv"
+"$HDS" plan "$TMP/run/peg_demos.csv" --task "$TMP/run/peg"
+"$HDS" execute --task "$TMP/run/peg" --demos "$TMP/run/peg.csv" --time-limit 12 --quiet \
+    | tee "$TMP/run/peg_execute.txt"
+grep -q "^success: seated" "$TMP/run/peg_execute.txt"
 step "passed"
