@@ -42,7 +42,10 @@ def _common_prefix(a: Sequence[str], b: Sequence[str]) -> int:
 
 
 def _strategy_part(strategy: str, part: str) -> str:
-    """``"guided"`` from ``("head=guided,body=push-forward", "head")``."""
+    """``"guided"`` from ``("head=guided,body=push-forward", "head")``; a strategy named
+    whole (another task's sketch: ``"straight-in"``) is its own head and body."""
+    if "=" not in strategy:
+        return strategy.strip() or "?"
     for item in strategy.split(","):
         key, _, value = item.partition("=")
         if key.strip() == part:

@@ -196,3 +196,20 @@ def test_the_story_section_names_each_paths_strategies_and_outcome(report):
     assert time_row[:5] == ["time", "2-5-1", "direct-head", "push-forward", "over 2-21-1: Ct +5"]
     assert time_row[5] == f"{summary.loc['time', 'successes']}/{summary.loc['time', 'n']}"
     assert copy_row[2:4] == ["guided", "?"]
+
+
+def test_another_tasks_report_has_no_seed_001_sections(tmp_path):
+    results = run_trials(
+        dying_trial, specs(names=("time",), n=3, die_on=[]), tmp_path / "r.csv", workers=0
+    )
+    md = write_report(
+        results,
+        tmp_path / "out",
+        paths={"time": "2-1"},
+        paper_table=(),
+        title="Monte Carlo trials of the peg_in_hole task per disposition",
+    )
+    text = md.read_text()
+    assert text.startswith("# Monte Carlo trials of the peg_in_hole task per disposition")
+    assert "Seed 001's pattern" not in text and "Table 2" not in text
+    assert "## Per path" in text

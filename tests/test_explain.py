@@ -73,3 +73,13 @@ def test_weights_given_and_no_alternative(example):
         task, demos, "path-length", "even", {"time": "A-B-G"}, weights=Weights(1, 1, 1, 1)
     )
     assert path == "A-B-G" and comparisons == []
+
+
+def test_a_sketchs_strategy_is_its_own_head_and_body():
+    # Another task's recordings name their strategy whole (the sketch's name).
+    shown = {
+        "straight-in-1": (("2", "1"), "straight-in"),
+        "tilt-1": (("2", "43", "16", "2", "1"), "tilt-and-rotate"),
+    }
+    assert strategies_of(["2", "43", "16", "1"], shown) == ("tilt-and-rotate", "?")
+    assert strategies_of(["2", "1"], shown) == ("straight-in", "straight-in or tilt-and-rotate")

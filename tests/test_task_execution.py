@@ -135,3 +135,13 @@ def test_into_the_goal_from_a_contact_a_rigid_part_complies_across_the_hole(peg_
     )
     other = spindle_like.step(DecState(), 0.0, touching, (touching, SEATED_ID), pose)
     assert not other.compliant and other.command.selection != (1, 0, 0)
+
+
+def test_the_strategies_of_a_tasks_paths_are_named_from_its_recordings(peg_run):
+    from hds_pbd.experiment.design import demonstrated_strategies
+
+    _, task, recordings = peg_run
+    learned = learn_from_recordings(recordings, task=task)
+    shown = demonstrated_strategies(learned.demonstrations, recordings)
+    assert set(shown) == {"straight-in-1", "straight-in-2"}
+    assert {strategy for _, strategy in shown.values()} == {"straight-in"}

@@ -432,6 +432,14 @@ def _diagram_svg(
     return drawn, None
 
 
+def _task_title(task_dir: str) -> str:
+    """The report's heading for a built task's trials."""
+    from hds_pbd.contact.task_contact import load_task_contact
+
+    name = load_task_contact(task_dir).geometry.task.name
+    return f"Monte Carlo trials of the {name} task per disposition"
+
+
 def format_summary(summary: Any) -> str:
     """The lines ``hds-pbd experiment`` prints: one per path."""
     width = max([len("path name")] + [len(n) for n in summary["path_name"]])
@@ -615,6 +623,7 @@ def _run_locked(
         paths,
         args.cost_model,
         EXPLORATION_ON_WU if explore else EXPLORATION_OFF_WU,
+        recordings,
     )
     settings = {
         "seed": seed,
@@ -704,6 +713,8 @@ def _run_locked(
         trial_logs=logs,
         notes=notes,
         stories=stories,
+        # Seed 001's Table 2 and its pattern are the spindle's.
+        **({} if task_dir is None else {"paper_table": (), "title": _task_title(task_dir)}),
     )
     summary = summarise(results, list(paths))
     summary["path"] = [paths[n] for n in summary["path_name"]]

@@ -161,13 +161,26 @@ def experiment_specs(
     return specs
 
 
-def demonstrated_strategies(demos: Demonstrations) -> dict[str, tuple[tuple[str, ...], str]]:
-    """Each demonstration's state path and strategy (``"head=...,body=..."``), for those
-    named as a shipped recording (``demo1``, ...), whose strategies are known."""
-    from hds_pbd.demonstrator import default_demonstrations_dir
+def demonstrated_strategies(
+    demos: Demonstrations, recordings: Sequence[str | Path] | None = None
+) -> dict[str, tuple[tuple[str, ...], str]]:
+    """Each demonstration's state path and strategy (``"head=...,body=..."``, or a sketch's
+    name), for those named as a recording whose strategy is known: one of ``recordings``
+    (its header's ``strategy``; a demonstration is named after its recording's file), else
+    a shipped recording (``demo1``, ...)."""
+    if recordings is not None:
+        from hds_pbd.recording import load_recording
 
-    index = default_demonstrations_dir() / "index.json"
-    known = {Path(e["file"]).stem: e["strategy"] for e in json.loads(index.read_text())}
+        known = {}
+        for path in recordings:
+            strategy = load_recording(path).header.get("strategy")
+            if isinstance(strategy, str) and strategy:
+                known[Path(path).stem] = strategy
+    else:
+        from hds_pbd.demonstrator import default_demonstrations_dir
+
+        index = default_demonstrations_dir() / "index.json"
+        known = {Path(e["file"]).stem: e["strategy"] for e in json.loads(index.read_text())}
     return {d.name: (d.path, known[d.name]) for d in demos.demos if d.name in known}
 
 
@@ -177,12 +190,15 @@ def path_stories(
     paths: dict[str, str],
     cost_model: str | CostModel,
     w_u: float = EXPLORATION_OFF_WU,
+    recordings: Sequence[str | Path] | None = None,
 ) -> list[PathStory]:
     """What each disposition's path is made of and why it was selected (see
-    :mod:`hds_pbd.explain`); ``copy`` is the most frequent demonstration."""
+    :mod:`hds_pbd.explain`); ``copy`` is the most frequent demonstration. The strategies
+    are named from ``recordings`` (default the shipped ones,
+    :func:`demonstrated_strategies`)."""
     from hds_pbd.explain import deciding_terms, strategies_of
 
-    shown = demonstrated_strategies(demos)
+    shown = demonstrated_strategies(demos, recordings)
     planned = {name: path for name, path in paths.items() if name != COPY}
     out = []
     for name, path in paths.items():

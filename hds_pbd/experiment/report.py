@@ -434,6 +434,41 @@ def detail_table(summary: pd.DataFrame) -> tuple[tuple[str, ...], list[tuple[str
     return header, rows
 
 
+def _paper_sections(blocks: list, summary: pd.DataFrame, paper_table: Sequence[PaperRow]) -> None:
+    """The sections beside seed 001's Table 2 and its pattern (the spindle's only)."""
+    blocks.append(_Heading(2, "Beside seed 001's Table 2"))
+    blocks.append(
+        _Para(
+            "Left: this simulation. Right: the robot trials of seed 001 (10 per path) for the "
+            "weight that selected the path there; `copy` replays the most frequent "
+            "demonstration and has no counterpart."
+        )
+    )
+    header, rows = comparison_table(summary, paper_table)
+    blocks.append(_Table(header, tuple(rows), "lllrrrrrlrrrr"))
+    blocks.append(_Heading(2, "Seed 001's pattern"))
+    blocks.append(
+        _Para(
+            "Each claim of seed 001's Table 2 on this run, against every other planned path "
+            "(once per path, under the first name that planned it), then each path against "
+            "copying in the area it was planned for. Differences with 95 % intervals: "
+            "Welch's normal approximation for means (execution time over the successful "
+            "trials, events and compute over all), Newcombe's hybrid score interval for "
+            "success rates. A claim holds when the whole interval is on its side, and holds "
+            "or does not hold within the noise (by the difference's sign) when the interval "
+            "includes zero."
+        )
+    )
+    checks = pattern_checks(summary, table=paper_table)
+    blocks.append(
+        _Table(
+            ("claim", "seed 001", "this run", "verdict"),
+            tuple((c.claim, c.paper, c.simulation, c.verdict) for c in checks),
+            "llll",
+        )
+    )
+
+
 def write_report(
     results: pd.DataFrame,
     out_dir: str | Path,
@@ -459,7 +494,8 @@ def write_report(
         Path name -> the planned path (``"2-62-20-1"``), for the table and the order of the
         paths; default: the names and most common planned paths in ``results``.
     paper_table
-        The published rows to put beside (default: seed 001's Table 2).
+        The published rows to put beside (default: seed 001's Table 2; empty: none, and no
+        pattern: another task than the spindle).
     graph_png
         A picture of graph A with the selected paths (copied in).
     diagram_svg
@@ -517,37 +553,8 @@ def write_report(
         )
         header, rows = story_table(summary, stories)
         blocks.append(_Table(header, tuple(rows), "lllllrr"))
-    blocks.append(_Heading(2, "Beside seed 001's Table 2"))
-    blocks.append(
-        _Para(
-            "Left: this simulation. Right: the robot trials of seed 001 (10 per path) for the "
-            "weight that selected the path there; `copy` replays the most frequent "
-            "demonstration and has no counterpart."
-        )
-    )
-    header, rows = comparison_table(summary, paper_table)
-    blocks.append(_Table(header, tuple(rows), "lllrrrrrlrrrr"))
-    blocks.append(_Heading(2, "Seed 001's pattern"))
-    blocks.append(
-        _Para(
-            "Each claim of seed 001's Table 2 on this run, against every other planned path "
-            "(once per path, under the first name that planned it), then each path against "
-            "copying in the area it was planned for. Differences with 95 % intervals: "
-            "Welch's normal approximation for means (execution time over the successful "
-            "trials, events and compute over all), Newcombe's hybrid score interval for "
-            "success rates. A claim holds when the whole interval is on its side, and holds "
-            "or does not hold within the noise (by the difference's sign) when the interval "
-            "includes zero."
-        )
-    )
-    checks = pattern_checks(summary, table=paper_table)
-    blocks.append(
-        _Table(
-            ("claim", "seed 001", "this run", "verdict"),
-            tuple((c.claim, c.paper, c.simulation, c.verdict) for c in checks),
-            "llll",
-        )
-    )
+    if paper_table:
+        _paper_sections(blocks, summary, paper_table)
     blocks.append(_Heading(2, "Per path"))
     header, rows = detail_table(summary)
     blocks.append(_Table(header, tuple(rows)))
