@@ -145,3 +145,14 @@ def test_the_strategies_of_a_tasks_paths_are_named_from_its_recordings(peg_run):
     shown = demonstrated_strategies(learned.demonstrations, recordings)
     assert set(shown) == {"straight-in-1", "straight-in-2"}
     assert {strategy for _, strategy in shown.values()} == {"straight-in"}
+
+
+def test_a_task_directorys_run_needs_its_recordings_on_the_command_line(peg_run, capsys):
+    d, task, _ = peg_run
+    assert main(["execute", "--task", str(task), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "--task" in err and "give --demos REC.csv" in err
+    out = d / "exp"
+    assert main(["experiment", "--task", str(task), "--trials", "1", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "--task" in err and "give --recordings REC.csv" in err
