@@ -593,9 +593,11 @@ def task_directory(task: str | Path | None) -> str | None:
 
 
 def task_overrides(task_dir: str | Path | None, monitor: str | None = None) -> dict[str, Any]:
-    """The scenario overrides a run of a built task needs: its monitor (``monitor``, else
-    the task's default, :func:`~hds_pbd.contact.task_contact.monitor_kind`) and no support
-    localiser (the spindle's); ``{}`` for the spindle (``task_dir`` ``None``).
+    """The scenario overrides a run of a built task takes: its monitor (``monitor``, else
+    the task's default, :func:`~hds_pbd.contact.task_contact.monitor_kind`), and the support
+    localiser off (on the peg it changed neither the outcome, the time nor the monitor's
+    agreement with the truth: ``docs/results/peg_in_hole.md``; a trial's ``config`` may
+    turn it on); ``{}`` for the spindle (``task_dir`` ``None``).
 
     Raises
     ------

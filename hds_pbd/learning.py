@@ -145,7 +145,7 @@ def learn_from_recordings(
             geometry=contact.geometry,
             speed_scale=speed_scale,
         )
-        gaps = {}  # the support localiser's, which is the spindle's
+        gaps = demonstrated_gaps(recs, labels, contact.catalogue, contact.geometry)
     return Learned(recs, labels, demos, commands, task_model, gaps)
 
 

@@ -40,7 +40,10 @@ def test_a_task_directory_is_learned_from_its_own_recordings(peg_run):
     # Straight in: along the hole's axis (+y), at the robot's half of the person's speed.
     vx, vy = into.command.velocity[:2]
     assert vy > 0 and abs(vx) < 0.3 * vy
-    assert learned.gaps == {}  # the support localiser is the spindle's
+    # The gaps the demonstrations showed at the loaded contacts (for a support localiser):
+    # the seated peg's tip on the bottom, within a millimetre.
+    bottom = {k: v for k, v in learned.gaps.items() if k[0] == SEATED_ID}
+    assert bottom and all(abs(v) < 1e-3 for v in bottom.values())
     assert all(s in learned.task.states for path in learned.labels for s in path)
 
 

@@ -223,17 +223,36 @@ def test_the_execution_diagram_takes_a_task_directory(peg):
     assert handles.monitor.GetOutputPort("formation").Eval(monitor) == NO_CONTACT_ID
 
 
-def test_the_execution_diagram_refuses_the_support_localiser_for_a_task(peg):
+def test_the_support_localiser_reads_a_tasks_load_cells(peg):
     import networkx as nx
 
+    from hds_pbd.contact.localisation import SupportOffsetEstimator
     from hds_pbd.planner import Planner
     from hds_pbd.station.execution import MakeExecutionDiagram
 
     graph = nx.DiGraph()
     graph.add_edge(NO_CONTACT_ID, "1", cost=1.0)
-    planner = Planner(graph, "1")
-    with pytest.raises(ValueError, match="support localiser is the spindle's"):
-        MakeExecutionDiagram(_peg_scenario(localise=True), planner, {}, task=peg)
+    _, handles = MakeExecutionDiagram(
+        _peg_scenario(localise=True), Planner(graph, "1"), {}, task=peg
+    )
+    localiser = handles.localiser
+    names = [localiser.get_input_port(i).get_name() for i in range(localiser.num_input_ports())]
+    assert names == ["spindle_pose", "block_force", "formation"]
+    # Seated, pressed 3 N on the bottom, the pose sensed 1.5 mm short of it: the block is
+    # found 1.5 mm nearer (less the 0.4 mm a loaded contact is expected to sink).
+    estimator = SupportOffsetEstimator(peg.catalogue, peg.geometry)
+    estimate = estimator.initial()
+    for _ in range(400):
+        estimate = estimator.update(
+            estimate, [0.0, 0.0085, math.pi / 2, 0.0], "1", [0.0, 3.0], 0.005
+        )
+    assert estimate.used == 400
+    assert estimate.offset[1] == pytest.approx(-0.0019, abs=3e-4)
+    assert abs(estimate.offset[0]) < 3e-4
+    # Unloaded, the bottom says nothing.
+    assert estimator.measurement([0.0, 0.0085, math.pi / 2, 0.0], "1", [0.0, 0.1]) is None
+    with pytest.raises(ValueError, match="2 per load cell"):
+        estimator.measurement([0.0, 0.0085, math.pi / 2, 0.0], "1", [0.0, 3.0, 0.0, 0.0])
 
 
 def test_a_perturbation_moves_the_tasks_world_not_the_controllers_model(peg):

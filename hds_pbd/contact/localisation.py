@@ -168,23 +168,28 @@ class SupportOffsetEstimator:
         self.model_var = float(model_std) ** 2
         self.loaded_n = float(loaded_n)
         self._coefficients = self.geometry.distance_coefficients  # (12, n_primitives)
+        # Each primitive's load cell (-1: a fixture without one, whose contacts nothing
+        # tells loaded: never measured).
+        cells = self.geometry.primitive_cells
+        self._n_cells = len(self.geometry.load_cells)
         self._rows: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         for f in self.catalogue.formations:
             idx = np.array([self.geometry.index[p] for p in f.primitives], dtype=int)
-            right = np.array([self.geometry.primitives[i].side == "right" for i in idx], bool)
+            cell = np.array([int(cells[i]) for i in idx], dtype=int)
             expected = np.array(
                 [float(gaps.get((f.id, p), default_gap_m)) for p in f.primitives], float
             )
-            self._rows[f.id] = (idx, right, expected)
-        # Per formation: whether it has a primitive on the left, on the right support (a
-        # sample whose loaded supports it does not touch gives no measurement).
+            self._rows[f.id] = (idx, cell, expected)
+        # Per formation: whether it has a primitive on each load cell's fixture (a sample
+        # whose loaded fixtures it does not touch gives no measurement).
         self._sides = {
-            fid: (bool((~r).any()), bool(r.any())) for fid, (_, r, _) in self._rows.items()
+            fid: tuple(bool((c == k).any()) for k in range(self._n_cells))
+            for fid, (_, c, _) in self._rows.items()
         }
         self._eye2 = np.eye(2)
         # The measured primitives' coefficients, expected gaps and model noise, by
-        # (formation, left loaded, right loaded).
-        self._selected: dict[tuple[str, bool, bool], tuple[np.ndarray, ...]] = {}
+        # (formation, which load cells are loaded).
+        self._selected: dict[tuple[str, tuple[bool, ...]], tuple[np.ndarray, ...]] = {}
 
     def initial(self) -> OffsetEstimate:
         """The prior: no offset, ``prior_std`` in each direction."""
@@ -202,7 +207,8 @@ class SupportOffsetEstimator:
         formation
             The recognised formation's id.
         forces
-            Sensed support forces (left x, y, right x, y), N, shape (4,).
+            Sensed force on each load cell's fixture, (x, y) per cell in the geometry's
+            ``load_cells`` order (the spindle's: left x, y, right x, y), N, shape (2 n,).
 
         Returns
         -------
@@ -216,21 +222,27 @@ class SupportOffsetEstimator:
         if rows is None or rows[0].size == 0:
             return None
         f = np.asarray(forces, float)
-        fx_l, fy_l, fx_r, fy_r = f.tolist()
+        values = f.tolist()
+        if len(values) != 2 * self._n_cells:
+            raise ValueError(
+                f"forces must be 2 per load cell ({2 * self._n_cells}), got {len(values)}"
+            )
         # A NaN force reads unloaded; the finiteness test below returns None for it anyway.
-        loaded_left = math.hypot(fx_l, fy_l) > self.loaded_n
-        loaded_right = math.hypot(fx_r, fy_r) > self.loaded_n
-        has_left, has_right = self._sides[formation]
-        if not ((loaded_left and has_left) or (loaded_right and has_right)):
-            return None  # no primitive on a loaded support
+        loaded = tuple(
+            math.hypot(values[2 * k], values[2 * k + 1]) > self.loaded_n
+            for k in range(self._n_cells)
+        )
+        has = self._sides[formation]
+        if not any(a and b for a, b in zip(loaded, has)):
+            return None  # no primitive on a loaded fixture
         q = np.asarray(pose, float)
-        if not (all(map(math.isfinite, q.tolist())) and all(map(math.isfinite, f.tolist()))):
+        if not (all(map(math.isfinite, q.tolist())) and all(map(math.isfinite, values))):
             return None
-        key = (formation, loaded_left, loaded_right)
+        key = (formation, loaded)
         selected = self._selected.get(key)
         if selected is None:  # a pure function of the key: kept, not state
-            idx, right, expected = rows
-            keep = np.where(right, loaded_right, loaded_left)
+            idx, cell, expected = rows
+            keep = np.array([c >= 0 and loaded[c] for c in cell.tolist()], dtype=bool)
             idx, expected = idx[keep], expected[keep]
             selected = self._selected[key] = (
                 self._coefficients[:, idx],
@@ -358,7 +370,8 @@ def demonstrated_gaps(
     labels
         The recognised formation at every sample of each recording.
     loaded_n
-        A contact counts while the sensed force on its support exceeds this, N.
+        A contact counts while the sensed force on its load cell's fixture exceeds this, N
+        (a fixture without a load cell: never).
     min_samples
         Pairs seen loaded in fewer samples are left out.
 
@@ -381,18 +394,19 @@ def demonstrated_gaps(
         d, _ = g.distances(rec.poses)
         load = np.stack(
             [
-                np.hypot(rec.forces[:, 0], rec.forces[:, 1]),
-                np.hypot(rec.forces[:, 2], rec.forces[:, 3]),
+                np.hypot(rec.forces[:, 2 * c], rec.forces[:, 2 * c + 1])
+                for c in range(len(g.load_cells))
             ],
             1,
         )
+        cells = g.primitive_cells
         for k, fid in enumerate(lab):
             f = by_id.get(str(fid))
             if f is None:
                 continue
             for p in f.primitives:
                 i = g.index[p]
-                if load[k, int(g.primitives[i].side == "right")] > loaded_n:
+                if cells[i] >= 0 and load[k, cells[i]] > loaded_n:
                     acc = sums.setdefault((f.id, p), [0.0, 0])
                     acc[0] += float(d[k, i])
                     acc[1] += 1

@@ -135,9 +135,9 @@ def MakeExecutionDiagram(
         the task's, the perturbation moves the task's world
         (:func:`~hds_pbd.station.perturbations.perturbed_task_model`), and in the goal
         formation a rigid part is held pressed into its contacts
-        (:data:`RIGID_GOAL_PRESS_N`). Refused with the support localiser (the spindle's).
-        The ``event_log`` then has one force input per load cell and logs
-        :class:`~hds_pbd.systems.event_log.TaskEventRow` rows.
+        (:data:`RIGID_GOAL_PRESS_N`); the support localiser, when on, estimates where the
+        task's fixtures are. The ``event_log`` then has one force input per load cell and
+        logs :class:`~hds_pbd.systems.event_log.TaskEventRow` rows.
 
     Returns
     -------
@@ -150,7 +150,6 @@ def MakeExecutionDiagram(
     station = None
     if task is not None:
         station = task if isinstance(task, TaskStation) else load_task_station(task)
-        _check_task_run(scenario, station)
         catalogue = catalogue or station.catalogue
     catalogue = catalogue or load_spindle_catalogue()
     model = station.plant_model if station is not None else None
@@ -214,14 +213,17 @@ def MakeExecutionDiagram(
             "localiser",
             SupportLocaliser(
                 SupportOffsetEstimator(
-                    catalogue, pose_std=sensors.pose_std, expected_gaps=contact_gaps
+                    catalogue,
+                    station.geometry if station is not None else None,
+                    pose_std=sensors.pose_std,
+                    expected_gaps=contact_gaps,
                 ),
                 period_s=periods.monitor_period_s,
             ),
         )
         builder.Connect(pose, localiser.GetInputPort("spindle_pose"))
-        builder.Connect(forces[0], localiser.GetInputPort("left_force"))
-        builder.Connect(forces[1], localiser.GetInputPort("right_force"))
+        for cell, port in zip(cells, forces, strict=True):
+            builder.Connect(port, localiser.GetInputPort(f"{cell}_force"))
         builder.Connect(monitor.GetOutputPort("formation"), localiser.GetInputPort("formation"))
         pose = localiser.GetOutputPort("corrected_pose")
     builder.Connect(pose, monitor.GetInputPort("spindle_pose"))
@@ -308,12 +310,3 @@ def _compression_direction(station: TaskStation | None = None) -> tuple[float, f
     task = spindle_task_model() if station is None else station.geometry.task
     compliance = task.part.compliance
     return tuple(compliance.direction) if compliance is not None else (1.0, 0.0)
-
-
-def _check_task_run(scenario: Scenario, station: TaskStation) -> None:
-    """Refuse what a run of another task than the spindle does not support."""
-    if scenario.process_monitor.localise:
-        raise ValueError(
-            f"task {station.plant_model.name!r} ({station.directory}): the support "
-            "localiser is the spindle's; run with process_monitor.localise = false"
-        )

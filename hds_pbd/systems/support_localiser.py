@@ -48,8 +48,9 @@ class SupportLocaliser(LeafSystem):
     -----
     spindle_pose (input, vector (4,))
         Sensed (x m, y m, θ rad, δ m).
-    left_force, right_force (input, vector (2,) each)
-        Sensed world (x, y) force on each support, N.
+    <cell>_force (input, vector (2,) each)
+        Sensed world (x, y) force on each load cell's fixture, N, one port per load cell
+        of the estimator's geometry (the spindle's ``left_force``, ``right_force``).
     formation (input, abstract ``str``)
         The recognised formation (from the Process Monitor; read only by the update, so a
         monitor fed from ``corrected_pose`` makes no algebraic loop).
@@ -83,8 +84,8 @@ class SupportLocaliser(LeafSystem):
         self._period = float(period_s)
         self.compute_time_s = 0.0  # wall time in updates, s (diagnostics, not state)
         self._pose = self.DeclareVectorInputPort("spindle_pose", 4)
-        self._left = self.DeclareVectorInputPort("left_force", 2)
-        self._right = self.DeclareVectorInputPort("right_force", 2)
+        cells = tuple(self._estimator.geometry.load_cells)
+        self._forces = [self.DeclareVectorInputPort(f"{c}_force", 2) for c in cells]
         self._formation = self.DeclareAbstractInputPort("formation", AbstractValue.Make(""))
         self._state = self.DeclareDiscreteState(self._estimator.initial().to_vector())
         self.DeclarePeriodicUnrestrictedUpdateEvent(period_s, 0.0, self._periodic)
@@ -115,7 +116,7 @@ class SupportLocaliser(LeafSystem):
     @timed_update
     def _update(self, context: Context, discrete_state: DiscreteValues) -> EventStatus:
         held = context.get_discrete_state(self._state).get_value()
-        forces = np.concatenate([self._left.Eval(context), self._right.Eval(context)])
+        forces = np.concatenate([port.Eval(context) for port in self._forces])
         new = self._estimator.update_vector(
             held, self._pose.Eval(context), self._formation.Eval(context), forces, self._period
         )
