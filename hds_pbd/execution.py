@@ -236,9 +236,8 @@ def execute(
     task
         A built task's directory (``hds-pbd task build``) instead of the spindle: the
         station of :func:`~hds_pbd.station.execution.MakeExecutionDiagram` with ``task``;
-        the monitor (default: the scenario's kind on the task,
-        :func:`~hds_pbd.contact.task_contact.make_task_monitor`) reads one force per load
-        cell, and the timeline and the event log name them as its recordings do
+        the monitor (default: the scenario's kind on the task, as the station makes it) reads
+        one force per load cell, and the timeline and the event log name them as its recordings do
         (``f_<cell>_x``, ``f_<cell>_y``).
     """
     import pandas as pd
@@ -252,16 +251,11 @@ def execute(
     station = None
     cells: tuple[str, ...] = SPINDLE_LOAD_CELLS
     if task is not None:
-        from hds_pbd.contact.task_contact import TaskContact, make_task_monitor
         from hds_pbd.station.task_station import load_task_station
 
         station = load_task_station(task)
         cells = station.load_cells
         catalogue = catalogue or station.catalogue
-        if monitor is None:
-            noise = _sensed_noise(scenario, perturbation)
-            contact = TaskContact(station.geometry, station.catalogue, station.directory)
-            monitor = make_task_monitor(scenario.process_monitor.monitor, noise, contact)
     catalogue = catalogue or load_spindle_catalogue()
     labels = {f.id: f.label for f in catalogue.formations}
     wall0 = time.perf_counter()
@@ -348,19 +342,6 @@ def execute(
         restarts=restarts,
         monitor_agreement=monitor_agreement(timeline),
     )
-
-
-def _sensed_noise(scenario: Scenario, perturbation: Perturbation | None) -> dict[str, Any]:
-    """The sensors' noise of a run (the plant scenario's, as the perturbation sets it): what
-    the loop's monitor expects, as :func:`~hds_pbd.station.execution.MakeExecutionDiagram`
-    gives it."""
-    from hds_pbd.plant.config import load_plant_scenario
-
-    nominal = load_plant_scenario(scenario.plant).sensors
-    p = perturbation
-    pose_std = p.pose_std if p is not None and p.pose_std is not None else nominal.pose_std
-    force_std = p.force_std if p is not None and p.force_std is not None else nominal.force_std
-    return {"pose_std": [float(v) for v in pose_std], "force_std": float(force_std)}
 
 
 def monitor_agreement(timeline: Any) -> float:

@@ -96,6 +96,7 @@ def learn_from_recordings(
     from hds_pbd.control.synthesis import synthesise_commands
     from hds_pbd.demonstrator import load_default_demonstrations
     from hds_pbd.interpreter import demonstrations_from_visits, interpret
+    from hds_pbd.plant.dimensions import DIMENSIONS
     from hds_pbd.recording import load_recording
     from hds_pbd.task import load_task
 
@@ -118,7 +119,9 @@ def learn_from_recordings(
         names = [Path(p).stem for p in recordings]
     task_model = load_task(str(task or spindle_task_path()))
     kind = monitor_kind(monitor, contact)
-    half_length = None if contact is None else contact.geometry.half_length
+    half_length = (
+        DIMENSIONS.spindle.half_length if contact is None else contact.geometry.half_length
+    )
     monitors: dict[str, Any] = {}
     labels, paths = [], []
     for name, rec in zip(names, recs):
@@ -128,10 +131,7 @@ def learn_from_recordings(
         if key not in monitors:
             monitors[key] = make_task_monitor(kind, noise, contact)
         labels.append(run_monitor(monitors[key], rec.times, rec.poses, rec.forces))
-        if half_length is None:
-            paths.append((name, interpret(rec, monitors[key])))
-        else:
-            paths.append((name, interpret(rec, monitors[key], half_length=half_length)))
+        paths.append((name, interpret(rec, monitors[key], half_length=half_length)))
     demos = demonstrations_from_visits(paths, task_model)
     if contact is None:
         catalogue = load_spindle_catalogue()

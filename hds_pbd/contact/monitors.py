@@ -447,25 +447,21 @@ class GeometricMonitor:
         g = self.geometry
         apart = math.pi / 2 + 2 * self._half_cone
         out: dict[int, list[tuple[int, np.ndarray]]] = {}
-        k = 0
-        for f in self.catalogue.formations:
-            for _member in f.members or (f.primitives,):
-                rows = members[k]
-                for side in range(len(g.load_cells)):
-                    on = [r for r in rows if cell[r] == side]
-                    if len(on) < 2:
-                        continue
-                    q = np.asarray(f.witness, float)
-                    dirs = [g.force_directions(q, g.primitives[r].label)[0] for r in on]
-                    widest = max(
-                        math.acos(max(-1.0, min(1.0, float(a @ b))))
-                        for i, a in enumerate(dirs)
-                        for b in dirs[i + 1 :]
-                    )
-                    if widest > apart:
-                        at = np.array([side * n_rows + row[r] for r in on], dtype=int)
-                        out.setdefault(k, []).append((side, at))
-                k += 1
+        for k, rows in enumerate(members):
+            q = np.asarray(self.catalogue.by_id(self._ids[k]).witness, float)
+            for side in range(len(g.load_cells)):
+                on = [r for r in rows if cell[r] == side]
+                if len(on) < 2:
+                    continue
+                dirs = [g.force_directions(q, g.primitives[r].label)[0] for r in on]
+                widest = max(
+                    math.acos(max(-1.0, min(1.0, float(a @ b))))
+                    for i, a in enumerate(dirs)
+                    for b in dirs[i + 1 :]
+                )
+                if widest > apart:
+                    at = np.array([side * n_rows + row[r] for r in on], dtype=int)
+                    out.setdefault(k, []).append((side, at))
         return out
 
     def _squeezed(self, feasible: _Feasible, angles: np.ndarray, mags: list[float]) -> Any:

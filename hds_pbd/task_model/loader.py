@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import math
 from pathlib import Path
 from typing import Any
@@ -467,10 +468,9 @@ def model_error(task: AssemblyTask, key: str, message: str, value: Any = None) -
         The offending value, where there is one.
     """
     lines: dict[str, int] = {}
-    try:
+    # A model parsed from text, or a file gone since, has no lines: the error names none.
+    with contextlib.suppress(InputError, OSError):
         lines = yaml_lines(compose_yaml(read_text(task.source, "task model"), task.source))
-    except (InputError, OSError):
-        pass  # a model parsed from text, or a file gone since: no line then
     return YamlReader(task.source, lines).error(message, key, value)
 
 
