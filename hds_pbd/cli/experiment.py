@@ -432,14 +432,6 @@ def _diagram_svg(
     return drawn, None
 
 
-def _task_title(task_dir: str) -> str:
-    """The report's heading for a built task's trials."""
-    from hds_pbd.contact.task_contact import load_task_contact
-
-    name = load_task_contact(task_dir).geometry.task.name
-    return f"Monte Carlo trials of the {name} task per disposition"
-
-
 def format_summary(summary: Any) -> str:
     """The lines ``hds-pbd experiment`` prints: one per path."""
     width = max([len("path name")] + [len(n) for n in summary["path_name"]])
@@ -570,8 +562,9 @@ def _run_locked(
 ) -> str | tuple[str, int]:
     from hds_pbd.cli.options import planner_task_file
     from hds_pbd.contact.formations import spindle_task_path
+    from hds_pbd.contact.task_contact import load_task_contact, monitor_kind
     from hds_pbd.demos import load_demonstrations
-    from hds_pbd.execution import task_directory, task_overrides
+    from hds_pbd.execution import task_directory
     from hds_pbd.experiment.report import write_report
     from hds_pbd.experiment.runner import run_trials
     from hds_pbd.experiment.stats import summarise
@@ -594,9 +587,10 @@ def _run_locked(
                 value=args.task,
             )
         task_dir = str(Path(task_dir).resolve())
-        monitor = task_overrides(task_dir, monitor)["monitor"]
-        demo_monitor = task_overrides(task_dir, getattr(args, "demo_monitor", None) or monitor)
-        demo_monitor = demo_monitor["monitor"]
+        contact = load_task_contact(task_dir)
+        monitor = monitor_kind(monitor, contact)
+        demo_monitor = monitor_kind(getattr(args, "demo_monitor", None) or monitor, contact)
+        title = f"Monte Carlo trials of the {contact.geometry.task.name} task per disposition"
     else:
         monitor = monitor or DEFAULT_MONITOR
         demo_monitor = getattr(args, "demo_monitor", None) or monitor
@@ -714,7 +708,7 @@ def _run_locked(
         notes=notes,
         stories=stories,
         # Seed 001's Table 2 and its pattern are the spindle's.
-        **({} if task_dir is None else {"paper_table": (), "title": _task_title(task_dir)}),
+        **({} if task_dir is None else {"paper_table": (), "title": title}),
     )
     summary = summarise(results, list(paths))
     summary["path"] = [paths[n] for n in summary["path_name"]]
