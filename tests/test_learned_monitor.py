@@ -567,3 +567,107 @@ def test_learned_states_on_the_bundled_demonstrations_unchanged() -> None:
     assert digest == "fd9f94284cceb46a3f24c1069a4bc52497a4b9841f024672531d66319b67d369"
     expected = [(0, "2"), (519, "12"), (1019, "153"), (1159, "74"), (1279, "62"), (1359, "20")]
     assert changes == [*expected, (1429, "123"), (1484, "20")]
+
+
+def _constant_net(trained: LearnedMonitor, probabilities: dict[str, float]) -> MLP:
+    """A net whose output ignores its input: ``probabilities`` (others about e^-30)."""
+    ids = trained.ids
+    bias = np.full(len(ids), -30.0, dtype=np.float32)
+    for fid, p in probabilities.items():
+        bias[ids.index(fid)] = np.log(p)
+    size = trained.features.size
+    return MLP([np.zeros((size, len(ids)), np.float32)], [bias], np.zeros(size), np.ones(size))
+
+
+def test_filter_transitions_by_hand(small) -> None:
+    cat, _, _, trained = small
+    config = LearnedMonitorConfig(confirm=1, margin=0.0, leave=0.2, jump=0.01)
+    monitor = LearnedMonitor(trained.net, trained.ids, cat, config=config)
+    a = monitor._transitions
+    ids = list(monitor.ids)
+    i = ids.index("2")
+    near = sorted(b for a_, b in cat.events if a_ == "2")
+    n = len(ids)
+    np.testing.assert_allclose(a.sum(1), 1.0, rtol=1e-6)
+    for j, fid in enumerate(ids):
+        if fid == "2":
+            expected = 1.0 - 0.2 - 0.01
+        elif fid in near:
+            expected = 0.2 / len(near)
+        else:
+            expected = 0.01 / (n - 1 - len(near))
+        assert a[i, j] == pytest.approx(expected, rel=1e-6), fid
+    # Without a filter there are no transitions, and filter_vote refuses.
+    plain = LearnedMonitor(trained.net, trained.ids, cat)
+    assert plain._transitions is None
+    with pytest.raises(ValueError, match="filter"):
+        plain.filter_vote("2", (), np.zeros(4), np.zeros(4))
+    with pytest.raises(ValueError, match="leave"):
+        LearnedMonitorConfig(leave=1.5)
+
+
+def test_filter_belief_by_hand(small) -> None:
+    cat, _, _, trained = small
+    # The net says a-4 (20) 0.6, no contact (2) 0.4 at every sample; 20 neighbours 2.
+    net = _constant_net(trained, {"20": 0.6, "2": 0.4})
+    assert ("2", "20") in cat.events
+    config = LearnedMonitorConfig(confirm=1, margin=0.3, leave=0.2, jump=0.01, floor=0.001)
+    monitor = LearnedMonitor(net, trained.ids, cat, config=config)
+    ids = list(monitor.ids)
+    n, deg = len(ids), sum(1 for a, _ in cat.events if a == "2")
+    s = monitor.initial_state()
+    s1 = monitor.step(s, 0.0, np.zeros(4), np.zeros(4))
+    # One step from all belief on 2: prior 0.79 on 2, 0.2/deg on 20; likelihoods (the
+    # largest made 1) 2/3 and 1; every other formation at most jump or leave share x floor.
+    others = (deg - 1) * (0.2 / deg) * 0.001 + (n - 1 - deg) * (0.01 / (n - 1 - deg)) * 0.001
+    z = 0.79 * (0.4 / 0.6) + 0.2 / deg + others
+    b = np.asarray(s1.belief)
+    assert b[ids.index("2")] == pytest.approx(0.79 * (0.4 / 0.6) / z, rel=1e-5)
+    assert b[ids.index("20")] == pytest.approx((0.2 / deg) / z, rel=1e-5)
+    assert b.sum() == pytest.approx(1.0, rel=1e-6) and not b.flags.writeable
+    assert s1.current == "2"
+    # The evidence accumulates (ratio 3/2 a sample) until 20 leads 2 by the margin.
+    states = [s1]
+    for k in range(1, 12):
+        states.append(monitor.step(states[-1], 0.005 * k, np.zeros(4), np.zeros(4)))
+    first = next(k for k, st in enumerate(states) if st.current == "20")
+    ratio = [
+        states[k].belief[ids.index("20")] / states[k].belief[ids.index("2")] for k in range(first)
+    ]
+    assert all(r2 > r1 for r1, r2 in zip(ratio, ratio[1:]))
+    b = np.asarray(states[first].belief)
+    assert b[ids.index("20")] - b[ids.index("2")] >= 0.3
+    assert states[first].since == pytest.approx(0.005 * first)
+    # The belief is bookkeeping: states compare by their hysteresis, not by it.
+    assert states[first] == MonitorState(
+        "20", "", 0, 0.005 * first, states[first].filtered, 0.005 * first
+    )
+
+
+def test_filter_needs_more_than_one_sure_sample_to_skip_a_formation(small) -> None:
+    cat, _, _, trained = small
+    # 44 is not a neighbour of 2: a sure sample or two of it are not enough, five are
+    # (each multiplies 44's belief against 2's by 1/floor, from a prior of jump shared).
+    assert ("2", "44") not in cat.events
+    config = LearnedMonitorConfig(confirm=1, margin=0.5, leave=0.01, jump=1e-4, floor=1e-3)
+    sure = LearnedMonitor(_constant_net(trained, {"44": 0.999}), trained.ids, cat, config=config)
+    calm = LearnedMonitor(_constant_net(trained, {"2": 0.999}), trained.ids, cat, config=config)
+    for flips, expected in ((1, "2"), (2, "2"), (5, "44")):
+        state = calm.initial_state()
+        for k in range(flips):
+            state = sure.step(state, 0.005 * k, np.zeros(4), np.zeros(4))
+        assert state.current == expected, flips
+        if expected == "2":  # and the calm samples after the flips keep it there
+            for k in range(flips, flips + 3):
+                state = calm.step(state, 0.005 * k, np.zeros(4), np.zeros(4))
+                assert state.current == "2"
+
+
+def test_filter_settings_round_trip(small, tmp_path) -> None:
+    cat, _, _, trained = small
+    config = LearnedMonitorConfig(confirm=1, margin=0.6, leave=0.01, jump=1e-4, floor=1e-3)
+    monitor = LearnedMonitor(trained.net, trained.ids, cat, config=config)
+    monitor.save(tmp_path / "f.npz")
+    loaded = load_learned_monitor(path=tmp_path / "f.npz", catalogue=cat)
+    assert loaded.config == config and loaded._transitions is not None
+    np.testing.assert_array_equal(loaded._transitions, monitor._transitions)
