@@ -509,9 +509,7 @@ def test_synthetic_context_noise_is_the_averages() -> None:
 
 
 #: sha256 of the shipped learned monitor's full state after every sample of each bundled
-#: demonstration (the monitor at the loop's sensor noise, which reads them by the
-#: hysteresis alone, as the monitor told the header's noise did before the filter):
-#: ``repr`` of (current,
+#: demonstration (the monitor expecting the header's noise): ``repr`` of (current,
 #: candidate, count, since, evidence, filtered), one line per sample. Recorded before the
 #: per-sample step was made cheaper: a faster step must read the same.
 LEARNED_STATES_SHA256 = {
@@ -538,44 +536,24 @@ def _states(monitor: LearnedMonitor, times, poses, forces) -> tuple[str, list[tu
     return hashlib.sha256("\n".join(rows).encode()).hexdigest(), changes
 
 
-LEARNED_FILTER_STATES_SHA256 = {
-    "demo1.csv": "2d6f0b818cd5ee6525bdb378c001cdccf40a8ab7d235ed985cd30e29faff593a",
-    "demo2.csv": "1becd728be2a320a348b424911e26df645d1ecb0216236b366bd8bbae5fd98ff",
-    "demo3.csv": "b8fb8d169a303634d08f3a39150d21e3ea4806cbbcb2fe3e31dcfbeccdb11a06",
-    "demo4.csv": "a6545032c14f08d20d2d10eff2b5acd6cb5e9da7be62cf2008efcb04b2c9136d",
-    "demo5.csv": "8780a1f2a4ea843710068df307e1ceecfecaf7ee89938c5de84a21c754081e0d",
-    "demo6.csv": "2512fe92acc12454222e90b64ae793e387d694bdbad8b0ffe1dcd8a89424ce14",
-}
-"""The same digests with the monitor told the demonstrations' own sensor noise, as
-``hds-pbd learn`` reads them: then the Bayes filter reads them."""
-
-
 def test_learned_states_on_the_bundled_demonstrations_unchanged() -> None:
-    """Regression: the shipped learned monitor's every state on the bundled demonstrations
-    at the loop's sensor noise (the hysteresis alone: as before the filter) and at their
-    own (the filter), and on a 1 kHz series read in 5 ms blocks with an exponential
-    context."""
+    """Regression: the shipped learned monitor's every state on the bundled demonstrations,
+    and on a 1 kHz series read in 5 ms blocks with an exponential context."""
     paths = sorted(default_demonstrations_dir().glob("demo*.csv"))
     assert [p.name for p in paths] == sorted(LEARNED_STATES_SHA256)
-    assert [p.name for p in paths] == sorted(LEARNED_FILTER_STATES_SHA256)
     for path in paths:
         rec = load_recording(path)
-        loop = make_monitor("learned")
-        assert not loop.filtering
-        digest, _ = _states(loop, rec.times, rec.poses, rec.forces)
-        assert digest == LEARNED_STATES_SHA256[path.name], path.name
         monitor = make_monitor("learned", rec.header.get("noise"))
-        assert monitor.filtering
         digest, changes = _states(monitor, rec.times, rec.poses, rec.forces)
-        assert digest == LEARNED_FILTER_STATES_SHA256[path.name], path.name
+        assert digest == LEARNED_STATES_SHA256[path.name], path.name
         if path.name == "demo2.csv":
             assert changes == [
                 (0, "2"),
                 (637, "33"),
-                (640, "62"),
+                (642, "62"),
                 (1116, "20"),
-                (1144, "61"),
-                (1328, "1"),
+                (1147, "61"),
+                (1330, "1"),
             ]
     # The block path: the shipped net reading demo1's first 1500 samples as if 1 ms apart.
     shipped = load_learned_monitor()
@@ -668,18 +646,13 @@ def test_filter_belief_by_hand(small) -> None:
 
 def test_filter_needs_more_than_one_sure_sample_to_skip_a_formation(small) -> None:
     cat, _, _, trained = small
-    # 44 is not a neighbour of 2: its prior from 2 is jump shared among the far formations,
-    # and each sure sample multiplies its belief against 2's by 1 / floor = 1000. With
-    # jump 1e-6 among 3 that is 3.3e-7, 3.3e-4, 0.33, then 333 after three samples: only
-    # the third gives 44 the lead by the margin.
+    # 44 is not a neighbour of 2: a sure sample or two of it are not enough, five are
+    # (each multiplies 44's belief against 2's by 1/floor, from a prior of jump shared).
     assert ("2", "44") not in cat.events
-    config = LearnedMonitorConfig(confirm=1, margin=0.5, leave=0.01, jump=1e-6, floor=1e-3)
+    config = LearnedMonitorConfig(confirm=1, margin=0.5, leave=0.01, jump=1e-4, floor=1e-3)
     sure = LearnedMonitor(_constant_net(trained, {"44": 0.999}), trained.ids, cat, config=config)
     calm = LearnedMonitor(_constant_net(trained, {"2": 0.999}), trained.ids, cat, config=config)
-    ids = list(sure.ids)
-    far = len(ids) - 1 - sum(1 for a, _ in cat.events if a == "2")
-    assert far == 3
-    for flips, expected in ((1, "2"), (2, "2"), (3, "44")):
+    for flips, expected in ((1, "2"), (2, "2"), (5, "44")):
         state = calm.initial_state()
         for k in range(flips):
             state = sure.step(state, 0.005 * k, np.zeros(4), np.zeros(4))
@@ -698,37 +671,3 @@ def test_filter_settings_round_trip(small, tmp_path) -> None:
     loaded = load_learned_monitor(path=tmp_path / "f.npz", catalogue=cat)
     assert loaded.config == config and loaded._transitions is not None
     np.testing.assert_array_equal(loaded._transitions, monitor._transitions)
-
-
-def test_the_filter_reads_only_sensors_within_its_noise(small, tmp_path) -> None:
-    cat, _, _, trained = small
-    bound = NoiseModel(pose_std=(5e-4, 5e-4, 0.002, 2e-4), force_std=0.05)
-    config = LearnedMonitorConfig(leave=0.01, jump=1e-4, filter_noise=bound)
-    demo = NoiseModel(pose_std=(5e-4, 5e-4, 0.002, 2e-4), force_std=0.05)
-    loop = NoiseModel()  # 0.5 mm, 0.5°, 0.2 N
-    noisier_force = NoiseModel(pose_std=(1e-4, 1e-4, 1e-3, 1e-4), force_std=0.06)
-    for noise, expected in ((demo, True), (loop, False), (noisier_force, False)):
-        monitor = LearnedMonitor(trained.net, trained.ids, cat, noise, config)
-        assert monitor.filtering is expected
-        assert (monitor._transitions is not None) is expected
-        state = monitor.step(monitor.initial_state(), 0.0, np.zeros(4), np.zeros(4))
-        assert (len(state.belief) == len(monitor.ids)) is expected
-    # Saved and loaded with the weights; the loaded monitor decides by the noise it is given.
-    LearnedMonitor(trained.net, trained.ids, cat, loop, config).save(tmp_path / "f.npz")
-    assert load_learned_monitor(path=tmp_path / "f.npz", catalogue=cat).config == config
-    assert load_learned_monitor(demo, path=tmp_path / "f.npz", catalogue=cat).filtering
-    assert not load_learned_monitor(loop, path=tmp_path / "f.npz", catalogue=cat).filtering
-    # A bound that is not four pose deviations is refused as corrupt, naming the file.
-    with np.load(tmp_path / "f.npz") as data:
-        arrays = dict(data)
-    arrays["filter_pose_std"] = np.array([1e-3, 1e-3])
-    np.savez(tmp_path / "bad.npz", **arrays)
-    with pytest.raises(InputError, match="corrupt") as err:
-        load_learned_monitor(path=tmp_path / "bad.npz", catalogue=cat)
-    assert "bad.npz" in str(err.value)
-
-
-def test_the_shipped_weights_filter_at_the_demonstrations_noise_only() -> None:
-    rec = load_recording(default_demonstrations_dir() / "demo1.csv")
-    assert make_monitor("learned", rec.header.get("noise")).filtering
-    assert not make_monitor("learned").filtering  # the loop's sensors

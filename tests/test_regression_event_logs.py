@@ -21,9 +21,9 @@ DATA = Path(__file__).resolve().parent / "data" / "event_logs"
 
 # seed, disposition, SHA-256 of the run's timeline.csv (one row every 10 ms)
 TRIALS = (
-    (1, "reliability", "4b9b0ce436c0e423f64bd7bb315556fe5680ac9fd8d1197a924f5a520c934776"),
-    (2, "time", "96abde68d61d1b3ebfb335acffcebec208202ebab99688362c4f42c3a7e80574"),
-    (3, "even", "f069b3b60776dc2fcaab2f6cff3f0fe23d43d8eb1f1012c48cce9720dbe9b75b"),
+    (1, "reliability", "353750c744b2d04727e8ae0bf6fdc708ab9b83ab86cb1f7348f0cab29ee1ee3b"),
+    (2, "time", "511c954c6760413a1369ae13396fef28473c7fdad511a9544bb2aecdf1002efa"),
+    (3, "even", "12be1253dfa421f57c49f1f1387bbe404c3258c15f5fdbc68e171f5c48142d8d"),
 )
 TIME_LIMIT_S = 20.0  # each of the three seats within it
 

@@ -63,24 +63,15 @@ class LearnedMonitorConfig:
         leaving the current formation for one of its neighbours in the catalogue's events
         (shared among them). With ``leave > 0`` the monitor keeps a belief over the net's
         outputs, predicts it through these transitions and multiplies it by the net's
-        probabilities of each read sample (floored at ``floor``), and a formation whose
-        belief leads the current one's by ``margin`` is accepted at once (the belief holds
-        the evidence of the samples before; ``confirm`` and the sure wins are then
-        unused); 0: no filter.
+        probabilities of each read sample (floored at ``floor``), and the hysteresis
+        (``confirm``, ``margin``) runs on the belief instead of on the sample's own
+        probabilities; 0: no filter.
     jump
         The filter's prior probability, per read sample, of moving to a formation that is
         not a neighbour (shared among them: a change the sensors skipped a formation of).
     floor
-        The least probability the filter takes from the net for a formation, relative to
-        the sample's most probable one: how much one sample may say against the belief
-        (the net is sure of nearly every sample).
-    filter_noise
-        The noisiest sensors the filter reads: with a monitor's :attr:`~LearnedMonitor.noise`
-        above it in any standard deviation, the hysteresis runs on each sample's own
-        probabilities (``confirm``, ``margin``) instead; ``None``: any sensors. The net's
-        probabilities are fair likelihoods only at the noise of the recordings it was
-        trained on: on noisier sensors they stay as sure and the product of the samples'
-        makes the filter chatter (``docs/results/monitor.md``).
+        The least probability the filter takes from the net for a formation: how much one
+        sample may say against the belief (the net is sure of nearly every sample).
     """
 
     confirm: int = 4
@@ -91,7 +82,6 @@ class LearnedMonitorConfig:
     leave: float = 0.0
     jump: float = 1e-6
     floor: float = 1e-3
-    filter_noise: NoiseModel | None = None
 
     def __post_init__(self) -> None:
         for name in ("leave", "jump", "floor"):
@@ -185,16 +175,7 @@ class LearnedMonitor:
             self._neighbours.setdefault(a, set()).add(b)
         # Per current formation: the output nodes it may go to (itself and its neighbours).
         self._allowed: dict[str, np.ndarray] = {}
-        bound = self.config.filter_noise
-        self.filtering = self.config.leave > 0.0 and (
-            bound is None
-            or (
-                all(a <= b for a, b in zip(self.noise.pose_std, bound.pose_std))
-                and self.noise.force_std <= bound.force_std
-            )
-        )
-        """Whether the Bayes filter reads the samples (see :class:`LearnedMonitorConfig`)."""
-        self._transitions = self._filter_transitions() if self.filtering else None
+        self._transitions = self._filter_transitions() if self.config.leave > 0.0 else None
         # The filter's belief before a first sample: on the current formation, or uniform.
         self._certain = np.eye(len(self.ids), dtype=np.float32)
         self._certain.flags.writeable = False
@@ -432,10 +413,7 @@ class LearnedMonitor:
         """
         transitions = self._transitions
         if transitions is None:
-            raise ValueError(
-                "filter_vote needs a monitor with a filter (config.leave > 0, and the "
-                "sensors' noise within config.filter_noise)"
-            )
+            raise ValueError("filter_vote needs a monitor with a filter (config.leave > 0)")
         logits = self._logits(pose, forces, previous, samples)
         c = self._index.get(current)
         n = len(self.ids)
@@ -547,8 +525,6 @@ class LearnedMonitor:
         filtered = (*block, *((0.0,) * self._m if block else ()), *sample)
         if best == current:
             return MonitorState(current, "", 0, state.since, filtered, t, 0.0, belief)
-        if self._transitions is not None:
-            return MonitorState(best, "", 0, t, filtered, t, 0.0, belief)
         config = self.config
         same = best == state.candidate
         count = state.count + 1 if same else 1
@@ -572,8 +548,7 @@ class LearnedMonitor:
         features hold the temporal context), ``context_alpha`` (its reference, see
         :func:`context_reference`), ``block_s`` and ``sensor`` (see the class),
         ``confirm``, ``margin``, ``neighbours_only``, ``sure_confirm``, ``sure_margin``,
-        ``leave``, ``jump``, ``floor`` and, when set, ``filter_pose_std`` and
-        ``filter_force_std`` (see :class:`LearnedMonitorConfig`),
+        ``leave``, ``jump``, ``floor`` (see :class:`LearnedMonitorConfig`),
         ``sources`` (text) and ``task`` (the task model's name, whose geometry the
         features are made of).
         """
@@ -593,12 +568,6 @@ class LearnedMonitor:
             "leave": np.array(float(self.config.leave)),
             "jump": np.array(float(self.config.jump)),
             "floor": np.array(float(self.config.floor)),
-        }
-        bound = self.config.filter_noise
-        if bound is not None:
-            arrays["filter_pose_std"] = np.array(bound.pose_std, dtype=float)
-            arrays["filter_force_std"] = np.array(bound.force_std, dtype=float)
-        arrays |= {
             "context": np.array(bool(self.features.context)),
             "context_alpha": np.array(float(self.context_alpha)),
             "block_s": np.array(float(self.block_s)),

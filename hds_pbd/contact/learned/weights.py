@@ -87,14 +87,6 @@ def _read_weights(path: Path) -> tuple[MLP, _Saved]:
             leave = float(data["leave"]) if "leave" in data else 0.0
             jump = float(data["jump"]) if "jump" in data else 1e-6
             floor = float(data["floor"]) if "floor" in data else 1e-3
-            filter_noise = (
-                NoiseModel(
-                    pose_std=tuple(float(v) for v in data["filter_pose_std"]),  # type: ignore[arg-type]
-                    force_std=float(data["filter_force_std"]),
-                )
-                if "filter_pose_std" in data
-                else None
-            )
             sources = tuple(str(s) for s in data["sources"]) if "sources" in data else ()
             task = str(data["task"]) if "task" in data else spindle_task_model().name
     except InputError:
@@ -118,14 +110,6 @@ def _read_weights(path: Path) -> tuple[MLP, _Saved]:
         and sure_confirm >= 0
         and math.isfinite(sure_margin)
         and all(math.isfinite(v) and 0.0 <= v < 1.0 for v in (leave, jump, floor))
-        and (
-            filter_noise is None
-            or (
-                len(filter_noise.pose_std) == 4
-                and all(math.isfinite(v) and v >= 0.0 for v in filter_noise.pose_std)
-                and math.isfinite(filter_noise.force_std)
-            )
-        )
         and 0.0 < alpha <= 1.0
         and math.isfinite(block_s)
         and block_s >= 0.0
@@ -146,7 +130,6 @@ def _read_weights(path: Path) -> tuple[MLP, _Saved]:
             leave=leave,
             jump=jump,
             floor=floor,
-            filter_noise=filter_noise,
         ),
         sources=sources,
         context=context,
@@ -244,7 +227,6 @@ def load_learned_monitor(
         leave=tuned.leave,
         jump=tuned.jump,
         floor=tuned.floor,
-        filter_noise=tuned.filter_noise,
     )
     feature_noise = noise if (rescale and noise is not None) else saved.noise
     return LearnedMonitor(
