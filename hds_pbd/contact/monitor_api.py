@@ -43,10 +43,6 @@ class MonitorState:
         Time (s) of the previous sample (NaN before the first).
     evidence
         Evidence accumulated for ``candidate`` against ``current`` (score units).
-    belief
-        A filtering monitor's belief over its formations (probabilities in its own
-        order, a read-only array), ``()`` when it keeps none or before the first sample.
-        Bookkeeping of the filter that ``current`` summarises: not compared or hashed.
     """
 
     current: str
@@ -56,7 +52,6 @@ class MonitorState:
     filtered: tuple[float, ...] = ()
     last_t: float = float("nan")
     evidence: float = 0.0
-    belief: tuple[float, ...] | np.ndarray = dc.field(default=(), compare=False)
 
 
 class ContactMonitor(Protocol):

@@ -58,20 +58,6 @@ class LearnedMonitorConfig:
         than ambiguous ones; 0: off.
     sure_margin
         The margin of a sure win.
-    leave
-        The Bayes filter over the formations: the prior probability, per read sample, of
-        leaving the current formation for one of its neighbours in the catalogue's events
-        (shared among them). With ``leave > 0`` the monitor keeps a belief over the net's
-        outputs, predicts it through these transitions and multiplies it by the net's
-        probabilities of each read sample (floored at ``floor``), and the hysteresis
-        (``confirm``, ``margin``) runs on the belief instead of on the sample's own
-        probabilities; 0: no filter.
-    jump
-        The filter's prior probability, per read sample, of moving to a formation that is
-        not a neighbour (shared among them: a change the sensors skipped a formation of).
-    floor
-        The least probability the filter takes from the net for a formation: how much one
-        sample may say against the belief (the net is sure of nearly every sample).
     """
 
     confirm: int = 4
@@ -79,15 +65,6 @@ class LearnedMonitorConfig:
     neighbours_only: bool = False
     sure_confirm: int = 0
     sure_margin: float = 0.9
-    leave: float = 0.0
-    jump: float = 1e-6
-    floor: float = 1e-3
-
-    def __post_init__(self) -> None:
-        for name in ("leave", "jump", "floor"):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and 0.0 <= v < 1.0):
-                raise ValueError(f"LearnedMonitorConfig.{name} must be in [0, 1), got {v!r}")
 
 
 class LearnedMonitor:
@@ -175,32 +152,6 @@ class LearnedMonitor:
             self._neighbours.setdefault(a, set()).add(b)
         # Per current formation: the output nodes it may go to (itself and its neighbours).
         self._allowed: dict[str, np.ndarray] = {}
-        self._transitions = self._filter_transitions() if self.config.leave > 0.0 else None
-        # The filter's belief before a first sample: on the current formation, or uniform.
-        self._certain = np.eye(len(self.ids), dtype=np.float32)
-        self._certain.flags.writeable = False
-        self._floor = np.float32(self.config.floor)
-        self._uniform = np.full(len(self.ids), 1.0 / len(self.ids), dtype=np.float32)
-        self._uniform.flags.writeable = False
-
-    def _filter_transitions(self) -> np.ndarray:
-        """The filter's transition matrix over :attr:`ids`, shape (n, n), rows summing to 1:
-        row ``i`` is the prior of the next read sample's formation given ``i`` (float32, as
-        the belief)."""
-        n = len(self.ids)
-        near = np.zeros((n, n), dtype=bool)
-        for k, fid in enumerate(self.ids):
-            for other in self._neighbours.get(fid, ()):
-                j = self._index.get(other)
-                if j is not None and j != k:
-                    near[k, j] = True
-        far = ~near
-        np.fill_diagonal(far, False)
-        config = self.config
-        a = np.where(near, config.leave / np.maximum(near.sum(1, keepdims=True), 1), 0.0)
-        a += np.where(far, config.jump / np.maximum(far.sum(1, keepdims=True), 1), 0.0)
-        a[np.arange(n), np.arange(n)] = 1.0 - a.sum(1)
-        return a.astype(np.float32)
 
     @classmethod
     def train(
@@ -362,7 +313,12 @@ class LearnedMonitor:
             How many sensor samples ``pose`` and ``forces`` average (for the sensor
             features).
         """
-        logits = self._logits(pose, forces, previous, samples)
+        sensor = self._sensor_of(samples)
+        if len(previous) == self._m:
+            x = self.features.features_one(pose, forces, previous[:4], previous[4:], sensor)
+        else:
+            x = self.features.features_one(pose, forces, None, None, sensor)
+        logits = self.net.logits_one(x)
         c = self._index.get(current)
         if self.config.neighbours_only:
             nodes = self._allowed_nodes(current)
@@ -381,63 +337,6 @@ class LearnedMonitor:
         if gap < self.config.margin:
             return current, 0.0
         return self.ids[k], gap
-
-    def _logits(
-        self, pose: object, forces: object, previous: tuple[float, ...], samples: int
-    ) -> np.ndarray:
-        """The net's logits of one read sample (see :meth:`vote`), shape (len(ids),)."""
-        sensor = self._sensor_of(samples)
-        if len(previous) == self._m:
-            x = self.features.features_one(pose, forces, previous[:4], previous[4:], sensor)
-        else:
-            x = self.features.features_one(pose, forces, None, None, sensor)
-        return self.net.logits_one(x)
-
-    def filter_vote(
-        self,
-        current: str,
-        belief: tuple[float, ...] | np.ndarray,
-        pose: np.ndarray,
-        forces: np.ndarray,
-        previous: tuple[float, ...] = (),
-        samples: int = 1,
-    ) -> tuple[str, float, np.ndarray]:
-        """The Bayes filter's vote on one read sample (with :attr:`LearnedMonitorConfig.leave`).
-
-        The belief (``()``: all of it on ``current``) is predicted through the
-        transitions, multiplied by the net's probabilities of the sample floored at
-        :attr:`LearnedMonitorConfig.floor`, and normalised. Returns the formation of the
-        largest belief if it beats ``current``'s by the margin (else ``current``), the
-        belief margin (0 for ``current``), and the new belief (a new read-only array,
-        shape (len(ids),), float32).
-        """
-        transitions = self._transitions
-        if transitions is None:
-            raise ValueError("filter_vote needs a monitor with a filter (config.leave > 0)")
-        logits = self._logits(pose, forces, previous, samples)
-        c = self._index.get(current)
-        n = len(self.ids)
-        if len(belief) == n:
-            prior = belief if isinstance(belief, np.ndarray) else np.array(belief, np.float32)
-        elif c is None:
-            prior = self._uniform
-        else:
-            prior = self._certain[c]
-        # The net's probabilities up to their sum (the largest made 1), floored at
-        # ``floor`` (the belief is normalised after); float32 as the net's logits.
-        p = np.exp(logits - logits.max())
-        np.maximum(p, self._floor, out=p)
-        b = prior.dot(transitions)
-        b *= p
-        b /= b.sum()
-        b.flags.writeable = False
-        k = int(b.argmax())
-        if c is None:
-            return self.ids[k], 1.0, b
-        gap = float(b[k] - b[c])
-        if k == c or gap < self.config.margin:
-            return current, 0.0, b
-        return self.ids[k], gap, b
 
     def step(
         self, state: MonitorState, t: float, pose: np.ndarray, forces: np.ndarray
@@ -491,7 +390,6 @@ class LearnedMonitor:
                 (block, n, *sums, *reference),
                 t,
                 state.evidence,
-                state.belief,
             )
         mean = sums if n == 1 else tuple(v / n for v in sums)  # v / 1 is v
         return self._decide(state, t, mean, n, reference, (block, 0))
@@ -511,20 +409,14 @@ class LearnedMonitor:
         the sums (zero) and the new reference in ``filtered``.
         """
         current = state.current
-        if self._transitions is None:
-            best, gap = self.vote(current, sample[:4], sample[4:], reference, samples)
-            belief: tuple[float, ...] | np.ndarray = ()
-        else:
-            best, gap, belief = self.filter_vote(
-                current, state.belief, sample[:4], sample[4:], reference, samples
-            )
+        best, gap = self.vote(current, sample[:4], sample[4:], reference, samples)
         alpha = self.context_alpha
         if alpha != 1.0 and len(reference) == self._m:
             keep = 1.0 - alpha
             sample = tuple([keep * r + alpha * v for r, v in zip(reference, sample)])
         filtered = (*block, *((0.0,) * self._m if block else ()), *sample)
         if best == current:
-            return MonitorState(current, "", 0, state.since, filtered, t, 0.0, belief)
+            return MonitorState(current, "", 0, state.since, filtered, t)
         config = self.config
         same = best == state.candidate
         count = state.count + 1 if same else 1
@@ -534,8 +426,8 @@ class LearnedMonitor:
         if count >= config.confirm * factor or (
             config.sure_confirm >= 1 and sure_count >= config.sure_confirm * factor
         ):
-            return MonitorState(best, "", 0, t, filtered, t, 0.0, belief)
-        return MonitorState(current, best, count, state.since, filtered, t, sure_count, belief)
+            return MonitorState(best, "", 0, t, filtered, t)
+        return MonitorState(current, best, count, state.since, filtered, t, sure_count)
 
     # --- persistence ---------------------------------------------------------------------
     def save(self, path: str | Path) -> None:
@@ -547,8 +439,7 @@ class LearnedMonitor:
         (the noise it was trained for: m, m, rad, m; N), ``context`` (whether the
         features hold the temporal context), ``context_alpha`` (its reference, see
         :func:`context_reference`), ``block_s`` and ``sensor`` (see the class),
-        ``confirm``, ``margin``, ``neighbours_only``, ``sure_confirm``, ``sure_margin``,
-        ``leave``, ``jump``, ``floor`` (see :class:`LearnedMonitorConfig`),
+        ``confirm``, ``margin``, ``neighbours_only``, ``sure_confirm``, ``sure_margin``
         ``sources`` (text) and ``task`` (the task model's name, whose geometry the
         features are made of).
         """
@@ -565,9 +456,6 @@ class LearnedMonitor:
             "neighbours_only": np.array(bool(self.config.neighbours_only)),
             "sure_confirm": np.array(int(self.config.sure_confirm)),
             "sure_margin": np.array(float(self.config.sure_margin)),
-            "leave": np.array(float(self.config.leave)),
-            "jump": np.array(float(self.config.jump)),
-            "floor": np.array(float(self.config.floor)),
             "context": np.array(bool(self.features.context)),
             "context_alpha": np.array(float(self.context_alpha)),
             "block_s": np.array(float(self.block_s)),

@@ -83,10 +83,6 @@ def _read_weights(path: Path) -> tuple[MLP, _Saved]:
             sensor = bool(data["sensor"]) if "sensor" in data else False
             sure_confirm = int(data["sure_confirm"]) if "sure_confirm" in data else 0
             sure_margin = float(data["sure_margin"]) if "sure_margin" in data else 0.9
-            # The Bayes filter (absent before it was added: off).
-            leave = float(data["leave"]) if "leave" in data else 0.0
-            jump = float(data["jump"]) if "jump" in data else 1e-6
-            floor = float(data["floor"]) if "floor" in data else 1e-3
             sources = tuple(str(s) for s in data["sources"]) if "sources" in data else ()
             task = str(data["task"]) if "task" in data else spindle_task_model().name
     except InputError:
@@ -109,7 +105,6 @@ def _read_weights(path: Path) -> tuple[MLP, _Saved]:
         and math.isfinite(margin)
         and sure_confirm >= 0
         and math.isfinite(sure_margin)
-        and all(math.isfinite(v) and 0.0 <= v < 1.0 for v in (leave, jump, floor))
         and 0.0 < alpha <= 1.0
         and math.isfinite(block_s)
         and block_s >= 0.0
@@ -127,9 +122,6 @@ def _read_weights(path: Path) -> tuple[MLP, _Saved]:
             neighbours_only=neighbours_only,
             sure_confirm=sure_confirm,
             sure_margin=sure_margin,
-            leave=leave,
-            jump=jump,
-            floor=floor,
         ),
         sources=sources,
         context=context,
@@ -224,9 +216,6 @@ def load_learned_monitor(
         neighbours_only=tuned.neighbours_only if neighbours_only is None else neighbours_only,
         sure_confirm=tuned.sure_confirm,
         sure_margin=tuned.sure_margin,
-        leave=tuned.leave,
-        jump=tuned.jump,
-        floor=tuned.floor,
     )
     feature_noise = noise if (rescale and noise is not None) else saved.noise
     return LearnedMonitor(
