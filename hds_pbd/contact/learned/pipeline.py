@@ -16,6 +16,7 @@ import time
 from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
+from itertools import product
 from pathlib import Path
 
 import numpy as np
@@ -161,28 +162,24 @@ def tune(
     shortest median delay, then the highest accuracy; among those whose median delay is at
     most ``max_delay_ms`` when any is. ``monitor.config`` is left at the last setting tried.
     """
+    configs = [
+        LearnedMonitorConfig(
+            confirm=c, margin=m, neighbours_only=nb, sure_confirm=sc, sure_margin=sm
+        )
+        for c, m, nb, sc in product(confirms, margins, neighbours, sure)
+        if sc < c
+        for sm in (sure_margins if sc else sure_margins[:1])
+    ]
+    noises = [NoiseModel.from_dict(r.header.get("noise")) for r in recordings]
     results = []
-    for c in confirms:
-        for m in margins:
-            for nb in neighbours:
-                for sc in sure:
-                    if sc >= c:
-                        continue
-                    for sm in sure_margins if sc else sure_margins[:1]:
-                        config = LearnedMonitorConfig(
-                            confirm=c,
-                            margin=m,
-                            neighbours_only=nb,
-                            sure_confirm=sc,
-                            sure_margin=sm,
-                        )
-                        monitor.config = config
-                        labels = []
-                        for r in recordings:
-                            monitor.noise = NoiseModel.from_dict(r.header.get("noise"))
-                            monitor._sensor.clear()
-                            labels.append(run_monitor(monitor, r.times, r.poses, r.forces))
-                        results.append((config, score_labels(recordings, labels)))
+    for config in configs:
+        monitor.config = config
+        labels = []
+        for r, noise in zip(recordings, noises):
+            monitor.noise = noise
+            monitor._sensor.clear()
+            labels.append(run_monitor(monitor, r.times, r.poses, r.forces))
+        results.append((config, score_labels(recordings, labels)))
     quick = [r for r in results if max_delay_ms is None or r[1].median_delay_ms <= max_delay_ms]
     best = max(
         quick or results,
