@@ -20,22 +20,6 @@ the previous sample as context) was made by::
 (the simulations take about 10-20 s of wall each on one core; the training about 35
 minutes on a shared core, most of it the 30 epochs; the re-tuning a few minutes).
 
-``--block-s 0.005`` trains one net for every sensor rate and noise (blocks of 5 ms, the
-sensors' noise as features, copies at every ``--noise-levels``). Its first weights, trained
-on the same 200 Hz demonstrations and on near misses (``scripts/simulate_near_misses.py``),
-read held-out demonstrations as well as the shipped ones but the loop's sensors worse, so
-they are not shipped (``docs/results/monitor.md``, with their exact commands)::
-
-    python scripts/simulate_near_misses.py -n 30 --seed0 8000 --out DATA/near_train
-    python scripts/simulate_near_misses.py -n 20 --seed0 8100 --rate 200 --out DATA/near200_train
-    python scripts/simulate_near_misses.py -n 8 --seed0 8030 --out DATA/near_val
-    python scripts/simulate_near_misses.py -n 6 --seed0 8120 --rate 200 --out DATA/near200_val
-    python scripts/train_learned_monitor.py --demos build/train60 --demos DATA/near_train \
-        --demos DATA/near200_train --validation-demos DATA/near_val \
-        --validation-demos DATA/near200_val --validation-every 5 --block-s 0.005 \
-        --context-alpha 0.5 --epochs 20 --draws 3 --tune-confirm 2 3 4 --tune-margin 0.3 0.6 \
-        --tune-neighbours 0 --tune-sure 0 2 --tune-max-delay-ms 20 --out WEIGHTS.npz
-
 Trains the multilayer perceptron of :mod:`hds_pbd.contact.learned` (with
 :mod:`hds_pbd.contact.learned.pipeline`, which ``hds-pbd task train-monitor`` runs for any
 built task) on
@@ -77,32 +61,18 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
-from dataclasses import replace
 from pathlib import Path
 
-import numpy as np
-
-from hds_pbd.contact.learned import (
-    BLOCK_S,
-    LabelledSamples,
-    LearnedMonitor,
-    block_training_set,
-    default_weights_path,
-    load_learned_monitor,
-    sensor_features,
-    synthetic_training_set,
-)
+from hds_pbd.contact.learned import LearnedMonitor, default_weights_path, load_learned_monitor
 from hds_pbd.contact.learned.pipeline import (
     HysteresisGrid,
     TrainingOptions,
     choose_hysteresis,
-    class_balanced,
     score_monitor,
     synthetic_accuracy,
     train_monitor,
 )
-from hds_pbd.contact.monitors import NoiseModel, make_monitor
+from hds_pbd.contact.monitors import make_monitor
 from hds_pbd.recording import Recording, load_recording
 
 
@@ -142,20 +112,6 @@ def main(argv: list[str] | None = None) -> int:
         help="temporal context against an exponential average of the samples before, of "
         "this weight (1: the previous sample)",
     )
-    ap.add_argument(
-        "--block-s",
-        type=float,
-        default=0.0,
-        help=f"read blocks of this many seconds ({BLOCK_S:g}: the shipped monitor) with "
-        "the sensors' noise as features, training on the recordings' own noise and on "
-        "--noise-levels; 0: every sample, one noise",
-    )
-    ap.add_argument(
-        "--noise-levels",
-        default="demo,loop",
-        help="with --block-s: the sensor noises of the augmented copies (demo: the "
-        "demonstrations' 0.5 mm, 0.5 mm, 2 mrad, 0.2 mm, 0.05 N; loop: the loop's default)",
-    )
     ap.add_argument("--epochs", type=int, default=30)
     ap.add_argument("--hidden", type=int, nargs="+", default=[192, 128])
     ap.add_argument("--seed", type=int, default=0, help="training data and weights seed")
@@ -184,7 +140,6 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--held-out-poses", type=int, default=20, help="held-out poses per formation")
     args = ap.parse_args(argv)
 
-    t0 = time.perf_counter()
     demos = [r for d in args.demos for r in recordings_in(d)]
     k = max(1, args.validation_every)
     validation = [r for i, r in enumerate(demos) if k > 1 and i % k == k - 1]
@@ -194,10 +149,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.tune_only:
         monitor = load_learned_monitor(path=args.tune_only)
         print(f"re-tuning {args.tune_only} on {len(validation)} validation recordings")
-    elif args.block_s > 0:
-        monitor = _train_blocks(args, training, validation, t0)
     else:
-        monitor = _train(args, training, validation, t0)
+        monitor = _train(args, training, validation)
     _tune_save_report(args, monitor, validation)
     return 0
 
@@ -206,7 +159,6 @@ def _train(
     args: argparse.Namespace,
     training: list[Recording],
     validation: list[Recording],
-    t0: float,
 ) -> LearnedMonitor:
     """Make the training set and train the net (hysteresis not yet tuned)."""
     options = TrainingOptions(
@@ -226,94 +178,6 @@ def _train(
     )
     print(f"validation recordings {len(validation)}")
     monitor, _ = train_monitor(training, options, progress=print)
-    return monitor
-
-
-#: The sensor noises ``--noise-levels`` names.
-NOISE_LEVELS = {
-    "demo": NoiseModel(pose_std=(5e-4, 5e-4, 2e-3, 2e-4), force_std=0.05),
-    "loop": NoiseModel(),
-}
-
-
-def _train_blocks(
-    args: argparse.Namespace,
-    training: list[Recording],
-    validation: list[Recording],
-    t0: float,
-) -> LearnedMonitor:
-    """The training set in blocks with sensor features at every noise level, and the net."""
-    noises = [NOISE_LEVELS[name.strip()] for name in args.noise_levels.split(",") if name]
-    # The synthetic poses and forces once, then each noise as one sample of these sensors
-    # and as a block of the loop's 1 kHz (five samples averaged).
-    clean = synthetic_training_set(
-        noise=NoiseModel((0.0, 0.0, 0.0, 0.0), 0.0),
-        poses_per_formation=args.poses_per_formation,
-        draws_per_pose=args.draws_per_pose,
-        seed=args.seed,
-    )
-    print(f"synthetic samples {len(clean)} in {time.perf_counter() - t0:.1f} s", flush=True)
-    rng = np.random.default_rng(args.seed + 1)
-    parts = []
-    scale = (args.context_alpha / (2.0 - args.context_alpha)) ** 0.5
-    for noise in noises:
-        for samples in (1, 5):
-            pose_std = np.asarray(noise.pose_std) / samples**0.5
-            force_std = noise.force_std / samples**0.5
-            n = len(clean)
-            parts.append(
-                replace(
-                    clean,
-                    poses=clean.true_poses + rng.normal(0.0, pose_std, (n, 4)),
-                    forces=clean.true_forces + rng.normal(0.0, force_std, (n, 4)),
-                    previous_poses=clean.true_poses + scale * rng.normal(0.0, pose_std, (n, 4)),
-                    previous_forces=clean.true_forces + scale * rng.normal(0.0, force_std, (n, 4)),
-                    sensor=np.tile(sensor_features(noise, samples), (n, 1)),
-                ).reweighted(args.synthetic_weight / 2)
-            )
-    if training:
-        recorded = block_training_set(
-            training,
-            noises=noises,
-            draws=args.draws,
-            offset=args.offset,
-            offset_fraction=args.offset_fraction,
-            force_jitter=args.force_jitter,
-            seed=args.seed,
-            context_alpha=args.context_alpha,
-            block_s=args.block_s,
-        )
-        parts.append(class_balanced(recorded, args.class_balance))
-    train = LabelledSamples.concatenate(parts)
-    print(
-        f"training blocks {len(train)} ({len(training)} recordings x {args.draws}, noises "
-        f"{args.noise_levels}), validation recordings {len(validation)}, made in "
-        f"{time.perf_counter() - t0:.1f} s",
-        flush=True,
-    )
-    t1 = time.perf_counter()
-    sources = [
-        f"synthetic seed={args.seed} poses_per_formation={args.poses_per_formation} "
-        f"noises={args.noise_levels} weight={args.synthetic_weight}",
-        *(
-            f"recording {Path(r.source or 'recording').name} draws={args.draws} "
-            f"noises={args.noise_levels} offset={args.offset} block_s={args.block_s}"
-            for r in training
-        ),
-    ]
-    monitor = LearnedMonitor.train(
-        train,
-        hidden=tuple(args.hidden),
-        epochs=args.epochs,
-        seed=args.seed,
-        sources=sources,
-        context=not args.no_context,
-        context_alpha=args.context_alpha,
-        block_s=args.block_s,
-        sensor=True,
-        progress=print,
-    )
-    print(f"trained in {time.perf_counter() - t1:.1f} s, {monitor.net.n_parameters} parameters")
     return monitor
 
 

@@ -193,7 +193,7 @@ def test_hysteresis_counts_consecutive_wins(small) -> None:
 
     def run(winners: list[str]) -> list[MonitorState]:
         feed = iter(winners)
-        monitor.vote = lambda current, pose, forces, previous=(), samples=1: (next(feed), 0.5)  # type: ignore[method-assign]
+        monitor.vote = lambda current, pose, forces, previous=(): (next(feed), 0.5)  # type: ignore[method-assign]
         state, out = monitor.initial_state(), []
         for t in range(len(winners)):
             state = monitor.step(state, 0.002 * t, np.zeros(4), np.zeros(4))
@@ -218,7 +218,7 @@ def test_sure_wins_are_accepted_sooner(small) -> None:
 
     def run(votes: list[tuple[str, float]]) -> list[str]:
         feed = iter(votes)
-        monitor.vote = lambda current, pose, forces, previous=(), samples=1: next(feed)  # type: ignore[method-assign]
+        monitor.vote = lambda current, pose, forces, previous=(): next(feed)  # type: ignore[method-assign]
         state, out = monitor.initial_state(), []
         for t in range(len(votes)):
             state = monitor.step(state, 0.005 * t, np.zeros(4), np.zeros(4))
@@ -484,16 +484,36 @@ def test_step_keeps_an_exponential_context_and_the_weights_keep_alpha(small, tmp
     path = tmp_path / "a.npz"
     averaged.save(path)
     assert load_learned_monitor(path=path, catalogue=cat).context_alpha == 0.25
-    # The shipped weights: the previous sample as context, every sample read on its own,
-    # no sensor features (docs/results/monitor.md says why these are the shipped ones).
-    shipped = load_learned_monitor()
-    assert (shipped.context_alpha, shipped.block_s, shipped.features.sensor) == (1.0, 0.0, False)
-    # A file written before alpha, blocks and sensor features existed reads as before them.
+    # The shipped weights: the previous sample as context.
+    assert load_learned_monitor().context_alpha == 1.0
+    # A file written before alpha existed reads as before it.
     with np.load(path) as data:
-        old = {k: data[k] for k in data.files if k not in ("context_alpha", "block_s", "sensor")}
+        old = {k: data[k] for k in data.files if k != "context_alpha"}
     np.savez(tmp_path / "old.npz", **old)
-    before = load_learned_monitor(path=tmp_path / "old.npz", catalogue=cat)
-    assert (before.context_alpha, before.block_s, before.features.sensor) == (1.0, 0.0, False)
+    assert load_learned_monitor(path=tmp_path / "old.npz", catalogue=cat).context_alpha == 1.0
+
+
+def test_weights_that_read_blocks_or_sensor_noise_are_refused(small, tmp_path) -> None:
+    """A file that reads the sensors in blocks or takes their noise as features is refused
+    naming the file and the value; one that declares neither (0 and off) reads as usual."""
+    cat, _, held, monitor = small
+    path = tmp_path / "m.npz"
+    monitor.save(path)
+    with np.load(path) as data:
+        saved = {k: data[k] for k in data.files}
+    plain = tmp_path / "plain.npz"
+    np.savez(plain, **saved, block_s=np.array(0.0), sensor=np.array(False))
+    loaded = load_learned_monitor(path=plain, catalogue=cat)
+    assert loaded.predict(held.poses, held.forces) == monitor.predict(held.poses, held.forces)
+    blocks = tmp_path / "blocks.npz"
+    np.savez(blocks, **saved, block_s=np.array(0.005))
+    with pytest.raises(InputError) as e:
+        load_learned_monitor(path=blocks, catalogue=cat)
+    assert str(e.value).startswith(f"{blocks}: block_s = 0.005: learned monitor weights read")
+    sensed = tmp_path / "sensed.npz"
+    np.savez(sensed, **saved, sensor=np.array(True))
+    with pytest.raises(InputError, match=r"sensed.npz: sensor = True: .* sensors' noise"):
+        load_learned_monitor(path=sensed, catalogue=cat)
 
 
 def test_synthetic_context_noise_is_the_averages() -> None:
@@ -537,8 +557,7 @@ def _states(monitor: LearnedMonitor, times, poses, forces) -> tuple[str, list[tu
 
 
 def test_learned_states_on_the_bundled_demonstrations_unchanged() -> None:
-    """Regression: the shipped learned monitor's every state on the bundled demonstrations,
-    and on a 1 kHz series read in 5 ms blocks with an exponential context."""
+    """Regression: the shipped learned monitor's every state on the bundled demonstrations."""
     paths = sorted(default_demonstrations_dir().glob("demo*.csv"))
     assert [p.name for p in paths] == sorted(LEARNED_STATES_SHA256)
     for path in paths:
@@ -555,15 +574,3 @@ def test_learned_states_on_the_bundled_demonstrations_unchanged() -> None:
                 (1147, "61"),
                 (1330, "1"),
             ]
-    # The block path: the shipped net reading demo1's first 1500 samples as if 1 ms apart.
-    shipped = load_learned_monitor()
-    blocks = LearnedMonitor(
-        shipped.net, shipped.ids, shipped.catalogue, shipped.noise, shipped.config,
-        shipped.geometry, context_alpha=0.5, block_s=0.005,
-    )  # fmt: skip
-    rec = load_recording(default_demonstrations_dir() / "demo1.csv")
-    n = 1500
-    digest, changes = _states(blocks, np.arange(1, n + 1) * 1e-3, rec.poses[:n], rec.forces[:n])
-    assert digest == "fd9f94284cceb46a3f24c1069a4bc52497a4b9841f024672531d66319b67d369"
-    expected = [(0, "2"), (519, "12"), (1019, "153"), (1159, "74"), (1279, "62"), (1359, "20")]
-    assert changes == [*expected, (1429, "123"), (1484, "20")]

@@ -40,20 +40,11 @@ package is that monitor in plain numpy:
 
 from __future__ import annotations
 
-from hds_pbd.contact.learned.features import (
-    BLOCK_S,
-    REFERENCE_NOISE,
-    FeatureMap,
-    block_means,
-    block_of,
-    context_reference,
-    sensor_features,
-)
+from hds_pbd.contact.learned.features import FeatureMap, context_reference
 from hds_pbd.contact.learned.mlp import MLP, train_mlp
 from hds_pbd.contact.learned.monitor import FORMAT_VERSION, LearnedMonitor, LearnedMonitorConfig
 from hds_pbd.contact.learned.training import (
     LabelledSamples,
-    block_training_set,
     contact_forces,
     recording_training_set,
     synthetic_training_set,
@@ -65,24 +56,18 @@ from hds_pbd.contact.learned.weights import (
 )
 
 __all__ = [
-    "BLOCK_S",
     "FORMAT_VERSION",
     "MLP",
-    "REFERENCE_NOISE",
     "WEIGHTS_NAME",
     "FeatureMap",
     "LabelledSamples",
     "LearnedMonitor",
     "LearnedMonitorConfig",
-    "block_means",
-    "block_of",
-    "block_training_set",
     "contact_forces",
     "context_reference",
     "default_weights_path",
     "load_learned_monitor",
     "recording_training_set",
-    "sensor_features",
     "synthetic_training_set",
     "train_mlp",
 ]

@@ -1,9 +1,7 @@
 """Features of sensed samples for the learned monitor, scaled by the expected sensor noise.
 
-:class:`FeatureMap` (per primitive, per load cell, the pose and the temporal context),
-:func:`sensor_features` (the sensors' own noise as features), :func:`context_reference`
-(what the context compares a sample with) and the blocks (:func:`block_of`,
-:func:`block_means`) that a monitor reading faster sensors averages samples over.
+:class:`FeatureMap` (per primitive, per load cell, the pose and the temporal context) and
+:func:`context_reference` (what the context compares a sample with).
 """
 
 from __future__ import annotations
@@ -14,28 +12,6 @@ import numpy as np
 
 from hds_pbd.contact.geometry import TaskGeometry
 from hds_pbd.contact.noise import NoiseModel
-
-REFERENCE_NOISE = NoiseModel()
-"""The noise a monitor with sensor features scales its features by, whatever it reads (the
-loop's sensors: 0.5 mm, 0.5°, 0.2 mm on δ, 0.2 N); the sensors' own noise is a feature."""
-
-
-SENSOR_FEATURE_FLOORS = (1e-3, 1e-6, 1e-5)
-"""The least force (N), x (m) and yaw (rad) noise the sensor features take, so that a
-noise-free sensor gives a finite log."""
-
-
-def sensor_features(noise: NoiseModel, samples: int = 1) -> tuple[float, float, float]:
-    """The noise of the mean of ``samples`` sensor samples, as features: the natural logs of
-    its force, x and yaw standard deviations over :data:`REFERENCE_NOISE`'s (3 values)."""
-    scale = 1.0 / math.sqrt(max(int(samples), 1))
-    ref = REFERENCE_NOISE
-    force_floor, x_floor, yaw_floor = SENSOR_FEATURE_FLOORS
-    return (
-        math.log(max(noise.force_std * scale, force_floor) / ref.force_std),
-        math.log(max(noise.pose_std[0] * scale, x_floor) / ref.pose_std[0]),
-        math.log(max(noise.pose_std[2] * scale, yaw_floor) / ref.pose_std[2]),
-    )
 
 
 class FeatureMap:
@@ -51,15 +27,12 @@ class FeatureMap:
     context
         Append the temporal context: the change of the pose and of the load cells' forces
         since the previous sample.
-    sensor
-        Append the sensors' noise level (:func:`sensor_features`: 3 values), so that one net
-        reads sensors of different noise and rate.
 
     Attributes
     ----------
     size
         Number of features per sample: ``2 n_prim + 8 n_cells + 4``, plus
-        ``4 + n_forces`` with :attr:`context` and 3 with :attr:`sensor`.
+        ``4 + n_forces`` with :attr:`context`.
     n_prim
         The task's contact primitives.
     n_cells, n_forces
@@ -72,12 +45,10 @@ class FeatureMap:
         geometry: TaskGeometry,
         noise: NoiseModel,
         context: bool = True,
-        sensor: bool = False,
     ) -> None:
         self.geometry = g = geometry
         self.noise = noise
         self.context = bool(context)
-        self.sensor = bool(sensor)
         sx, sy, sth, sde = noise.pose_std
         self.sigma_d = math.sqrt(sx**2 + sy**2 + (g.half_length * sth) ** 2 + sde**2) + 1e-4
         self.sigma_f = max(noise.force_std, 0.05)
@@ -121,7 +92,7 @@ class FeatureMap:
             1.0 / (2.0 * v) if v > 0 else 1.0 for v in (sx, sy, max(sth, 1e-4), max(sde, 1e-5))
         )
         context_size = 4 + self.n_forces if self.context else 0
-        self.size = 2 * n + 8 * self.n_cells + 4 + context_size + (3 if self.sensor else 0)
+        self.size = 2 * n + 8 * self.n_cells + 4 + context_size
 
     @staticmethod
     def _edge_lengths(g: TaskGeometry) -> tuple[np.ndarray, np.ndarray]:
@@ -156,7 +127,6 @@ class FeatureMap:
         forces: np.ndarray,
         previous_poses: np.ndarray | None = None,
         previous_forces: np.ndarray | None = None,
-        sensor: np.ndarray | None = None,
     ) -> np.ndarray:
         """Features of sensed samples.
 
@@ -171,9 +141,6 @@ class FeatureMap:
             The sample before each one (shapes (n, 4) and (n, :attr:`n_forces`)), for the
             temporal context; ``None``:
             the sample itself (no change).
-        sensor
-            Each sample's :func:`sensor_features`, shape (n, 3) (with :attr:`sensor`;
-            ``None``: those of :attr:`noise`, one sample).
 
         Returns
         -------
@@ -185,12 +152,9 @@ class FeatureMap:
         f = np.asarray(forces, dtype=float).reshape(-1, self.n_forces)
         qp = q if previous_poses is None else np.asarray(previous_poses, dtype=float)
         fp = f if previous_forces is None else np.asarray(previous_forces, dtype=float)
-        if sensor is None:
-            sensor = np.tile(sensor_features(self.noise, 1), (q.shape[0], 1))
-        sens = np.asarray(sensor, dtype=float).reshape(-1, 3)
         out = np.empty((q.shape[0], self.size), dtype=np.float32)
         for k in range(q.shape[0]):
-            out[k] = self.features_one(q[k], f[k], qp[k], fp[k], tuple(sens[k]))
+            out[k] = self.features_one(q[k], f[k], qp[k], fp[k])
         return out
 
     def transform_one(self, pose: np.ndarray, forces: np.ndarray) -> np.ndarray:
@@ -203,7 +167,6 @@ class FeatureMap:
         forces: np.ndarray,
         previous_pose: np.ndarray | None = None,
         previous_forces: np.ndarray | None = None,
-        sensor: tuple[float, float, float] | None = None,
     ) -> np.ndarray:
         """Features of one sample, shape (:attr:`size`,), float32 (the per-sample path).
 
@@ -216,8 +179,7 @@ class FeatureMap:
         whether ``|F|`` exceeds three noise levels; then the pose (x, y in dm, θ rad,
         δ / cap travel); with :attr:`context`, the change of the pose (in two position
         standard deviations) and of the forces (in ``10 σ_f``) since ``previous_pose`` and
-        ``previous_forces`` (none when they are ``None``); with :attr:`sensor`, ``sensor``
-        (:func:`sensor_features`; ``None``: those of :attr:`noise`, one sample).
+        ``previous_forces`` (none when they are ``None``).
         """
         x, y, th, de = pose.tolist() if isinstance(pose, np.ndarray) else map(float, pose)
         c, s = math.cos(th), math.sin(th)
@@ -261,8 +223,6 @@ class FeatureMap:
                 qx, qy, qt, qd = previous_pose
                 tail += [(x - qx) * a, (y - qy) * b, (th - qt) * cc, (de - qd) * d]
                 tail += [(v - w) * inv10 for v, w in zip(fv, previous_forces)]
-        if self.sensor:
-            tail += list(sensor_features(self.noise, 1) if sensor is None else sensor)
         out[n2:] = tail
         return out
 
@@ -324,49 +284,3 @@ def _check_alpha(alpha: float) -> float:
     if not (0.0 < alpha <= 1.0):
         raise ValueError(f"context_alpha must be in (0, 1], got {alpha!r}")
     return alpha
-
-
-BLOCK_S = 0.005
-"""The learned monitor's block, s: it reads the mean of the samples of each 5 ms (one sample
-of the demonstrations' 200 Hz, five of the loop's 1 kHz), so that one net reads both."""
-
-
-#: Slack on the block's end time, s (sample times carry rounding).
-_BLOCK_EPS_S = 1e-6
-
-
-def block_of(t: float, block_s: float) -> int:
-    """The block a sample at time ``t`` (s) belongs to: block b spans (b - 1, b] x block_s."""
-    return math.ceil(t / block_s - _BLOCK_EPS_S)
-
-
-def block_means(
-    times: np.ndarray, *series: np.ndarray, block_s: float = BLOCK_S
-) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
-    """The samples of a series averaged over blocks of ``block_s``, as the monitor reads them.
-
-    Parameters
-    ----------
-    times
-        Sample times, s, shape (n,), increasing.
-    series
-        Arrays of shape (n, m) to average.
-    block_s
-        The block, s.
-
-    Returns
-    -------
-    last, counts, means
-        The index of each block's last sample, shape (b,); the samples in each block,
-        shape (b,); each series' block means, shapes (b, m).
-    """
-    t = np.asarray(times, dtype=float)
-    ids = np.ceil(t / block_s - _BLOCK_EPS_S).astype(np.int64)
-    ends = np.flatnonzero(np.r_[ids[1:] != ids[:-1], True])
-    starts = np.r_[0, ends[:-1] + 1]
-    counts = ends - starts + 1
-    means = [
-        np.add.reduceat(np.asarray(a, dtype=float), starts, axis=0) / counts[:, None]
-        for a in series
-    ]
-    return ends, counts, means

@@ -16,15 +16,7 @@ from hds_pbd.contact.formations import (
     load_spindle_catalogue,
 )
 from hds_pbd.contact.geometry import TaskGeometry
-from hds_pbd.contact.learned.features import (
-    _BLOCK_EPS_S,
-    REFERENCE_NOISE,
-    FeatureMap,
-    _check_alpha,
-    block_of,
-    context_reference,
-    sensor_features,
-)
+from hds_pbd.contact.learned.features import FeatureMap, _check_alpha, context_reference
 from hds_pbd.contact.learned.mlp import MLP, train_mlp
 from hds_pbd.contact.learned.training import LabelledSamples
 from hds_pbd.contact.monitor_api import MonitorState
@@ -95,13 +87,6 @@ class LearnedMonitor:
         net's first layer must fit.
     context_alpha
         The context's reference (see :func:`context_reference`).
-    block_s
-        Read the mean of the samples of each block of this many seconds
-        (:func:`block_of`), deciding at each block's end; 0: every sample on its own.
-    sensor
-        Whether the features hold the sensors' noise (:func:`sensor_features`, from
-        ``noise`` over the samples a block averages); the features are then scaled by
-        :data:`REFERENCE_NOISE`, whatever ``noise`` is.
     """
 
     name = "learned"
@@ -118,27 +103,18 @@ class LearnedMonitor:
         feature_noise: NoiseModel | None = None,
         context: bool = True,
         context_alpha: float = 1.0,
-        block_s: float = 0.0,
-        sensor: bool = False,
     ) -> None:
         self.net = net
         self.context_alpha = _check_alpha(context_alpha)
-        self.block_s = float(block_s)
-        if not (math.isfinite(self.block_s) and self.block_s >= 0.0):
-            raise ValueError(f"block_s must be >= 0, got {block_s!r}")
         self.sources = tuple(str(s) for s in sources)
         self.ids = tuple(str(i) for i in ids)
         self.catalogue = catalogue or load_spindle_catalogue()
         self.noise = noise or NoiseModel()
         self.config = config or LearnedMonitorConfig()
         self.geometry = geometry or TaskGeometry()
-        scale_noise = REFERENCE_NOISE if sensor else (feature_noise or self.noise)
-        self.features = FeatureMap(self.geometry, scale_noise, context, sensor)
+        self.features = FeatureMap(self.geometry, feature_noise or self.noise, context)
         # The signals of one sample: the pose and the load cells' forces.
-        self._m = m = 4 + self.features.n_forces
-        self._block_sums = slice(2, 2 + m)
-        self._block_reference = slice(2 + m, 2 + 2 * m)
-        self._sensor: dict[int, tuple[float, float, float]] = {}
+        self._m = 4 + self.features.n_forces
         if net.weights[0].shape[0] != self.features.size:
             raise ValueError(
                 f"net takes {net.weights[0].shape[0]} features, the feature map makes "
@@ -166,8 +142,6 @@ class LearnedMonitor:
         sources: Sequence[str] = (),
         context: bool = True,
         context_alpha: float = 1.0,
-        block_s: float = 0.0,
-        sensor: bool = False,
         **train_options: object,
     ) -> LearnedMonitor:
         """Train a monitor on labelled samples (synthetic, recorded, or both concatenated).
@@ -186,10 +160,6 @@ class LearnedMonitor:
         context_alpha
             What the context compares each sample with (see :func:`context_reference`); the
             samples' ``previous_poses`` and ``previous_forces`` must have been made with it.
-        block_s, sensor
-            See :class:`LearnedMonitor`; with ``block_s`` the samples are blocks
-            (:func:`block_training_set`); with ``sensor`` they carry their
-            :attr:`LabelledSamples.sensor` features.
         train_options
             Passed to :func:`train_mlp` (``hidden``, ``epochs``, ``seed``, ...).
 
@@ -206,8 +176,8 @@ class LearnedMonitor:
         unknown = sorted({label for label in samples.labels if label not in index})
         if unknown:
             raise InputError("training label is not a formation id", field="truth", value=unknown)
-        fmap = FeatureMap(g, REFERENCE_NOISE if sensor else model, context, sensor)
-        x = fmap.transform(samples.poses, samples.forces, *samples.previous(), samples.sensor)
+        fmap = FeatureMap(g, model, context)
+        x = fmap.transform(samples.poses, samples.forces, *samples.previous())
         y = np.array([index[label] for label in samples.labels], dtype=int)
         train_options.setdefault("sample_weight", samples.weights)
         net = train_mlp(x, y, len(out_ids), **train_options)  # type: ignore[arg-type]
@@ -221,8 +191,6 @@ class LearnedMonitor:
             sources,
             context=context,
             context_alpha=context_alpha,
-            block_s=block_s,
-            sensor=sensor,
         )
 
     def initial_state(self) -> MonitorState:
@@ -254,20 +222,12 @@ class LearnedMonitor:
     def _transform(self, poses: np.ndarray, forces: np.ndarray, series: bool) -> np.ndarray:
         q = np.asarray(poses, dtype=float).reshape(-1, 4)
         f = np.asarray(forces, dtype=float).reshape(-1, self.features.n_forces)
-        sensor = np.tile(self._sensor_of(1), (q.shape[0], 1))
         if not series:
-            return self.features.transform(q, f, sensor=sensor)
+            return self.features.transform(q, f)
         alpha = self.context_alpha
         return self.features.transform(
-            q, f, context_reference(q, alpha), context_reference(f, alpha), sensor
+            q, f, context_reference(q, alpha), context_reference(f, alpha)
         )
-
-    def _sensor_of(self, samples: int) -> tuple[float, float, float]:
-        """:func:`sensor_features` of :attr:`noise` over ``samples`` samples (kept)."""
-        out = self._sensor.get(samples)
-        if out is None:
-            out = self._sensor[samples] = sensor_features(self.noise, samples)
-        return out
 
     def best(self, pose: np.ndarray, forces: np.ndarray) -> str:
         """The winning formation of one sample read on its own (shapes (4,) and (n_forces,))."""
@@ -292,7 +252,6 @@ class LearnedMonitor:
         pose: np.ndarray,
         forces: np.ndarray,
         previous: tuple[float, ...] = (),
-        samples: int = 1,
     ) -> tuple[str, float]:
         """The formation one sample votes for: the winner, if it beats ``current`` by margin.
 
@@ -309,15 +268,11 @@ class LearnedMonitor:
             The previous sample's pose and forces (4 + n_forces values, the spindle's 8)
             for the temporal context, or
             ``()`` for none.
-        samples
-            How many sensor samples ``pose`` and ``forces`` average (for the sensor
-            features).
         """
-        sensor = self._sensor_of(samples)
         if len(previous) == self._m:
-            x = self.features.features_one(pose, forces, previous[:4], previous[4:], sensor)
+            x = self.features.features_one(pose, forces, previous[:4], previous[4:])
         else:
-            x = self.features.features_one(pose, forces, None, None, sensor)
+            x = self.features.features_one(pose, forces)
         logits = self.net.logits_one(x)
         c = self._index.get(current)
         if self.config.neighbours_only:
@@ -343,14 +298,10 @@ class LearnedMonitor:
     ) -> MonitorState:
         """One sample; see :class:`~hds_pbd.contact.monitor_api.ContactMonitor`.
 
-        Without blocks, ``state.filtered`` keeps the next sample's temporal context
-        reference (``4 + n_forces`` values, the spindle's 8: the sample's pose and forces,
-        or their exponential average, see :func:`context_reference`). With
-        :attr:`block_s`, it keeps the block being read: its number, its sample count, the
-        sums of its signals, then that reference (after the first block); a block is read
-        at its end (the sample at its end time, or the first sample of a later block).
-        ``state.evidence`` counts the candidate's consecutive sure wins (see
-        :class:`LearnedMonitorConfig`).
+        ``state.filtered`` keeps the next sample's temporal context reference
+        (``4 + n_forces`` values, the spindle's 8: the sample's pose and forces, or their
+        exponential average, see :func:`context_reference`). ``state.evidence`` counts the
+        candidate's consecutive sure wins (see :class:`LearnedMonitorConfig`).
 
         The step is pure: the returned state is a new value and ``state`` is left as it
         was. The monitor keeps only constants made once (the net's folded first layer,
@@ -365,56 +316,13 @@ class LearnedMonitor:
         q = pose.tolist() if isinstance(pose, np.ndarray) else pose
         f = forces.tolist() if isinstance(forces, np.ndarray) else forces
         sample = tuple(map(float, [*q, *f]))
-        if self.block_s <= 0.0:
-            return self._decide(state, t, sample, 1, state.filtered, ())
-        block = block_of(t, self.block_s)
-        held = state.filtered
-        sums_at, reference_at = self._block_sums, self._block_reference
-        if held and held[0] != block and held[1] > 0:  # a block whose end had no sample
-            n = int(held[1])
-            mean = tuple(v / n for v in held[sums_at])
-            state = self._decide(state, state.last_t, mean, n, held[reference_at], (held[0], 0))
-            held = state.filtered
-        if held and held[0] == block:
-            n = int(held[1]) + 1
-            sums = tuple(a + b for a, b in zip(held[sums_at], sample))
-        else:
-            n, sums = 1, sample
-        reference = held[reference_at] if len(held) >= reference_at.stop else ()
-        if t < block * self.block_s - _BLOCK_EPS_S:  # the block goes on
-            return MonitorState(
-                state.current,
-                state.candidate,
-                state.count,
-                state.since,
-                (block, n, *sums, *reference),
-                t,
-                state.evidence,
-            )
-        mean = sums if n == 1 else tuple(v / n for v in sums)  # v / 1 is v
-        return self._decide(state, t, mean, n, reference, (block, 0))
-
-    def _decide(
-        self,
-        state: MonitorState,
-        t: float,
-        sample: tuple[float, ...],
-        samples: int,
-        reference: tuple[float, ...],
-        block: tuple[int, int],
-    ) -> MonitorState:
-        """The hysteresis on one read sample (a block's mean of ``samples`` samples).
-
-        ``block`` is ``()`` without blocks, else the block's number and 0, stored ahead of
-        the sums (zero) and the new reference in ``filtered``.
-        """
-        current = state.current
-        best, gap = self.vote(current, sample[:4], sample[4:], reference, samples)
-        alpha = self.context_alpha
+        current, reference = state.current, state.filtered
+        best, gap = self.vote(current, sample[:4], sample[4:], reference)
+        # The next sample's reference: this sample, or the running average with it.
+        filtered, alpha = sample, self.context_alpha
         if alpha != 1.0 and len(reference) == self._m:
             keep = 1.0 - alpha
-            sample = tuple([keep * r + alpha * v for r, v in zip(reference, sample)])
-        filtered = (*block, *((0.0,) * self._m if block else ()), *sample)
+            filtered = tuple([keep * r + alpha * v for r, v in zip(reference, sample)])
         if best == current:
             return MonitorState(current, "", 0, state.since, filtered, t)
         config = self.config
@@ -438,10 +346,9 @@ class LearnedMonitor:
         ``mean`` and ``scale`` (input standardisation), ``pose_std`` (4,) and ``force_std``
         (the noise it was trained for: m, m, rad, m; N), ``context`` (whether the
         features hold the temporal context), ``context_alpha`` (its reference, see
-        :func:`context_reference`), ``block_s`` and ``sensor`` (see the class),
-        ``confirm``, ``margin``, ``neighbours_only``, ``sure_confirm``, ``sure_margin``
-        ``sources`` (text) and ``task`` (the task model's name, whose geometry the
-        features are made of).
+        :func:`context_reference`), ``confirm``, ``margin``, ``neighbours_only``,
+        ``sure_confirm``, ``sure_margin``, ``sources`` (text) and ``task`` (the task model's
+        name, whose geometry the features are made of).
         """
         arrays: dict[str, np.ndarray] = {
             "format_version": np.array(FORMAT_VERSION),
@@ -458,8 +365,6 @@ class LearnedMonitor:
             "sure_margin": np.array(float(self.config.sure_margin)),
             "context": np.array(bool(self.features.context)),
             "context_alpha": np.array(float(self.context_alpha)),
-            "block_s": np.array(float(self.block_s)),
-            "sensor": np.array(bool(self.features.sensor)),
             "sources": np.array(self.sources, dtype=str),
             "task": np.array(self.geometry.task.name, dtype=str),
         }

@@ -177,7 +177,6 @@ def tune(
         labels = []
         for r, noise in zip(recordings, noises):
             monitor.noise = noise
-            monitor._sensor.clear()
             labels.append(run_monitor(monitor, r.times, r.poses, r.forces))
         results.append((config, score_labels(recordings, labels)))
     quick = [r for r in results if max_delay_ms is None or r[1].median_delay_ms <= max_delay_ms]

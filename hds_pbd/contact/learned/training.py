@@ -1,5 +1,5 @@
-"""Labelled training data for the learned monitor: synthetic samples over every formation,
-recordings with a ``truth`` column, and their blocks."""
+"""Labelled training data for the learned monitor: synthetic samples over every formation
+and recordings with a ``truth`` column."""
 
 from __future__ import annotations
 
@@ -18,13 +18,7 @@ from hds_pbd.contact.formations import (
 )
 from hds_pbd.contact.geometry import TaskGeometry
 from hds_pbd.contact.labelling import FormationLabeller
-from hds_pbd.contact.learned.features import (
-    BLOCK_S,
-    _check_alpha,
-    block_means,
-    context_reference,
-    sensor_features,
-)
+from hds_pbd.contact.learned.features import _check_alpha, context_reference
 from hds_pbd.contact.noise import NoiseModel
 from hds_pbd.errors import InputError
 
@@ -55,9 +49,6 @@ class LabelledSamples:
         each sample's own (no change).
     weights
         Each sample's weight in the training loss, shape (n,); ``None``: all 1.
-    sensor
-        Each sample's :func:`sensor_features`, shape (n, 3); ``None``: not given (a
-        feature map with sensor features then takes its own noise's).
     """
 
     poses: np.ndarray
@@ -68,7 +59,6 @@ class LabelledSamples:
     previous_poses: np.ndarray | None = None
     previous_forces: np.ndarray | None = None
     weights: np.ndarray | None = None
-    sensor: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.labels)
@@ -96,9 +86,6 @@ class LabelledSamples:
             return LabelledSamples(empty, empty, (), empty, empty)
         context = any(p.previous_poses is not None for p in parts)
         weighted = any(p.weights is not None for p in parts)
-        sensed = any(p.sensor is not None for p in parts)
-        if sensed and not all(p.sensor is not None for p in parts):
-            raise ValueError("concatenate: some parts have sensor features and some not")
         prev = [p.previous() for p in parts]
         return LabelledSamples(
             poses=np.concatenate([p.poses for p in parts]),
@@ -109,9 +96,6 @@ class LabelledSamples:
             previous_poses=np.concatenate([q for q, _ in prev]) if context else None,
             previous_forces=np.concatenate([f for _, f in prev]) if context else None,
             weights=np.concatenate([p.sample_weights() for p in parts]) if weighted else None,
-            sensor=np.concatenate([p.sensor for p in parts if p.sensor is not None])
-            if sensed
-            else None,
         )
 
 
@@ -406,98 +390,4 @@ def recording_training_set(
             qp = context_reference(q, alpha)
             fp = context_reference(f, alpha)
             parts.append(LabelledSamples(q, f, tuple(rec.truth), true_q, forces, qp, fp))
-    return LabelledSamples.concatenate(parts)
-
-
-def block_training_set(
-    recordings: Iterable[Recording],
-    *,
-    noises: Sequence[NoiseModel] = (),
-    draws: int = 1,
-    offset: float = 0.0,
-    offset_fraction: float = 0.5,
-    force_jitter: float = 0.0,
-    seed: int = 0,
-    context_alpha: float = 1.0,
-    block_s: float = BLOCK_S,
-    decimate: bool = True,
-) -> LabelledSamples:
-    """Labelled blocks from recordings with a ``truth`` column, at any rate and noise.
-
-    Each recording gives its samples as recorded (draw 0) and ``draws - 1`` copies with the
-    sensor noise of ``noises`` in turn (each copy's noise: fresh draws about the recorded
-    true pose, columns ``truth_x, truth_y, truth_theta, truth_delta``, where the recording
-    has it; else the recording's sensed pose with the noise it lacks added, so never less
-    than its own), extra force noise of ``force_jitter`` N, and with probability
-    ``offset_fraction`` a support calibration offset (as :func:`recording_training_set`).
-    Every copy is then averaged over blocks of ``block_s`` (:func:`block_means`); a block is
-    labelled with the truth at its last sample (from which the monitor's decision holds),
-    its sensor features are its noise's over the samples it averages
-    (:func:`sensor_features`), and its temporal context is the exponential average of the
-    blocks before (:func:`context_reference`). With ``decimate``, a recording sampled
-    faster than ``block_s`` also gives its last sample of each block alone, as recorded: what
-    a monitor that samples the same sensors once a block reads (the loop's, at 5 ms).
-
-    Raises
-    ------
-    InputError
-        Naming a recording without a ``truth`` column.
-    """
-    alpha = _check_alpha(context_alpha)
-    rng = np.random.default_rng(seed)
-    parts = []
-    for rec in recordings:
-        poses, forces, true_q, have_true = _training_arrays(rec)
-        own = NoiseModel.from_dict(rec.header.get("noise"))
-        truth = np.array(rec.truth, dtype=object)
-        for k in range(max(1, int(draws))):
-            if k == 0 or not noises:
-                q, f, noise = poses, forces, own
-            else:
-                target = noises[(k - 1) % len(noises)]
-                pose_std = np.asarray(target.pose_std, dtype=float)
-                own_std = np.asarray(own.pose_std, dtype=float)
-                if have_true:
-                    q = true_q + rng.normal(0.0, pose_std, size=poses.shape)
-                else:
-                    pose_std = np.maximum(pose_std, own_std)
-                    extra = np.sqrt(pose_std**2 - own_std**2)
-                    q = poses + rng.normal(0.0, extra, size=poses.shape)
-                force_std = max(target.force_std, own.force_std)
-                extra_f = math.sqrt(force_std**2 - own.force_std**2 + force_jitter**2)
-                f = forces + rng.normal(0.0, extra_f, size=forces.shape)
-                noise = NoiseModel(tuple(float(v) for v in pose_std), force_std)  # type: ignore[arg-type]
-                if offset > 0.0 and rng.random() < offset_fraction:
-                    q = q.copy()
-                    q[:, :2] += rng.uniform(-offset, offset, 2)
-            last, counts, (qb, fb, tqb, tfb) = block_means(
-                rec.times, q, f, true_q, forces, block_s=block_s
-            )
-            sensor = np.array([sensor_features(noise, int(c)) for c in counts])
-            parts.append(
-                LabelledSamples(
-                    qb,
-                    fb,
-                    tuple(truth[last]),
-                    tqb,
-                    tfb,
-                    context_reference(qb, alpha),
-                    context_reference(fb, alpha),
-                    sensor=sensor,
-                )
-            )
-            if k == 0 and decimate and counts.max() > 1:
-                qd, fd = poses[last], forces[last]
-                parts.append(
-                    LabelledSamples(
-                        qd,
-                        fd,
-                        tuple(truth[last]),
-                        true_q[last],
-                        forces[last],
-                        context_reference(qd, alpha),
-                        context_reference(fd, alpha),
-                        sensor=np.tile(sensor_features(own, 1), (len(last), 1)),
-                    )
-                )
     return LabelledSamples.concatenate(parts)

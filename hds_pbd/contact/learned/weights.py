@@ -42,16 +42,16 @@ class _Saved:
     sources: tuple[str, ...]
     context: bool
     context_alpha: float
-    block_s: float
-    sensor: bool
     task: str
 
 
 def _read_weights(path: Path) -> tuple[MLP, _Saved]:
-    """The net and what else a weights file holds (``context_alpha`` 1, ``block_s`` 0 and
-    ``sensor`` off and the spindle's task where the file has none).
+    """The net and what else a weights file holds (``context_alpha`` 1 and the spindle's
+    task where the file has none).
 
-    Errors name the file.
+    Errors name the file. A file that reads its sensors in blocks (a ``block_s`` other
+    than 0) or takes their noise as features (``sensor`` on) is refused: the monitor reads
+    every sample on its own, with the features of :class:`FeatureMap`.
     """
     if not path.is_file():
         raise InputError(
@@ -80,7 +80,22 @@ def _read_weights(path: Path) -> tuple[MLP, _Saved]:
             context = bool(data["context"]) if "context" in data else False
             alpha = float(data["context_alpha"]) if "context_alpha" in data else 1.0
             block_s = float(data["block_s"]) if "block_s" in data else 0.0
-            sensor = bool(data["sensor"]) if "sensor" in data else False
+            if block_s != 0.0:
+                raise InputError(
+                    "learned monitor weights read the sensors in blocks, which the monitor "
+                    "does not (retrain them with scripts/train_learned_monitor.py)",
+                    source=str(path),
+                    field="block_s",
+                    value=block_s,
+                )
+            if "sensor" in data and bool(data["sensor"]):
+                raise InputError(
+                    "learned monitor weights take the sensors' noise as features, which the "
+                    "monitor does not (retrain them with scripts/train_learned_monitor.py)",
+                    source=str(path),
+                    field="sensor",
+                    value=True,
+                )
             sure_confirm = int(data["sure_confirm"]) if "sure_confirm" in data else 0
             sure_margin = float(data["sure_margin"]) if "sure_margin" in data else 0.9
             sources = tuple(str(s) for s in data["sources"]) if "sources" in data else ()
@@ -106,8 +121,6 @@ def _read_weights(path: Path) -> tuple[MLP, _Saved]:
         and sure_confirm >= 0
         and math.isfinite(sure_margin)
         and 0.0 < alpha <= 1.0
-        and math.isfinite(block_s)
-        and block_s >= 0.0
     )
     if not shapes_ok:
         raise InputError(
@@ -126,8 +139,6 @@ def _read_weights(path: Path) -> tuple[MLP, _Saved]:
         sources=sources,
         context=context,
         context_alpha=alpha,
-        block_s=block_s,
-        sensor=sensor,
         task=task,
     )
 
@@ -175,9 +186,9 @@ def load_learned_monitor(
     Raises
     ------
     InputError
-        Naming the file when it is missing, corrupt, or does not fit the catalogue or the
-        feature map; for a geometry of another task than the one the weights were trained
-        on.
+        Naming the file when it is missing, corrupt, reads its sensors in blocks or takes
+        their noise as features, or does not fit the catalogue or the feature map; for a
+        geometry of another task than the one the weights were trained on.
     """
     p = Path(path) if path is not None else default_weights_path()
     g = geometry or TaskGeometry()
@@ -202,7 +213,7 @@ def load_learned_monitor(
             source=str(p),
             value=missing,
         )
-    size = FeatureMap(g, saved.noise, saved.context, saved.sensor).size
+    size = FeatureMap(g, saved.noise, saved.context).size
     if net.weights[0].shape[0] != size:
         raise InputError(
             f"learned monitor weights take {net.weights[0].shape[0]} features, "
@@ -229,6 +240,4 @@ def load_learned_monitor(
         feature_noise=feature_noise,
         context=saved.context,
         context_alpha=saved.context_alpha,
-        block_s=saved.block_s,
-        sensor=saved.sensor,
     )
