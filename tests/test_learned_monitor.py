@@ -25,6 +25,7 @@ from hds_pbd.contact.learned import (
     recording_training_set,
     synthetic_training_set,
 )
+from hds_pbd.contact.learned.pipeline import HysteresisGrid, choose_hysteresis
 from hds_pbd.contact.monitor_api import MonitorState, run_monitor
 from hds_pbd.contact.monitors import GeometricMonitor, NoiseModel, make_monitor
 from hds_pbd.demonstrator import default_demonstrations_dir
@@ -514,6 +515,29 @@ def test_weights_that_read_blocks_or_sensor_noise_are_refused(small, tmp_path) -
     np.savez(sensed, **saved, sensor=np.array(True))
     with pytest.raises(InputError, match=r"sensed.npz: sensor = True: .* sensors' noise"):
         load_learned_monitor(path=sensed, catalogue=cat)
+
+
+def test_tuning_on_recordings_of_another_noise_keeps_the_training_noise(small, tmp_path) -> None:
+    """Tuning on recordings whose header declares another noise leaves the monitor's noise,
+    so that the saved weights scale their features as in training."""
+    cat, _, held, trained = small
+    monitor = LearnedMonitor(trained.net, trained.ids, cat, trained.noise)
+    k = held.labels.index("20")
+    n = 40
+    demo = {"pose_std": [5e-4, 5e-4, 2e-3, 2e-4], "force_std": 0.05}
+    rec = make_recording(
+        0.005 * np.arange(n),
+        np.repeat(held.poses[k][None], n, 0),
+        np.repeat(held.forces[k][None], n, 0),
+        truth=["20"] * n,
+        header={"noise": demo},
+    )
+    grid = HysteresisGrid(confirm=(2, 3), margin=(0.0,), neighbours_only=(False,))
+    choose_hysteresis(monitor, [rec], grid)
+    assert monitor.noise == trained.noise
+    monitor.save(tmp_path / "tuned.npz")
+    back = load_learned_monitor(path=tmp_path / "tuned.npz", catalogue=cat)
+    assert back.features.sigma_f == trained.features.sigma_f == 0.2
 
 
 def test_synthetic_context_noise_is_the_averages() -> None:

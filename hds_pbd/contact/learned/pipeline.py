@@ -160,7 +160,8 @@ def tune(
     not below ``confirm`` is skipped) x ``sure_margins``; the best has the most state
     paths agreeing with the truth, then the fewest spurious plus missed events, then the
     shortest median delay, then the highest accuracy; among those whose median delay is at
-    most ``max_delay_ms`` when any is. ``monitor.config`` is left at the last setting tried.
+    most ``max_delay_ms`` when any is. ``monitor.config`` is left at the last setting tried;
+    ``monitor.noise`` (what :meth:`LearnedMonitor.save` writes) is left as it was.
     """
     configs = [
         LearnedMonitorConfig(
@@ -170,14 +171,10 @@ def tune(
         if sc < c
         for sm in (sure_margins if sc else sure_margins[:1])
     ]
-    noises = [NoiseModel.from_dict(r.header.get("noise")) for r in recordings]
     results = []
     for config in configs:
         monitor.config = config
-        labels = []
-        for r, noise in zip(recordings, noises):
-            monitor.noise = noise
-            labels.append(run_monitor(monitor, r.times, r.poses, r.forces))
+        labels = [run_monitor(monitor, r.times, r.poses, r.forces) for r in recordings]
         results.append((config, score_labels(recordings, labels)))
     quick = [r for r in results if max_delay_ms is None or r[1].median_delay_ms <= max_delay_ms]
     best = max(
