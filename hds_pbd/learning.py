@@ -31,7 +31,11 @@ class Learned:
     recordings : list of Recording
         The demonstrations' signals.
     labels : list of list of str
-        The recognised formation at every sample of each recording.
+        The recognised formation at every sample of each recording, as the on-line
+        monitor reads it (each change at the sample that confirmed it,
+        :func:`~hds_pbd.contact.monitor_api.run_monitor` with ``onset=False``): the
+        commands are cut where the loop's monitor will see the events. The state paths in
+        ``demonstrations`` stamp each change at its onset instead.
     demonstrations : Demonstrations
         The state paths (time entered, C-space length), as ``hds-pbd learn`` writes them.
     commands : dict
@@ -130,7 +134,9 @@ def learn_from_recordings(
         key = repr(noise)
         if key not in monitors:
             monitors[key] = make_task_monitor(kind, noise, contact)
-        labels.append(run_monitor(monitors[key], rec.times, rec.poses, rec.forces))
+        # The commands are cut where the loop's monitor, which runs on line, will see
+        # each event; the state paths' times are the events' onsets.
+        labels.append(run_monitor(monitors[key], rec.times, rec.poses, rec.forces, onset=False))
         paths.append((name, interpret(rec, monitors[key], half_length=half_length)))
     demos = demonstrations_from_visits(paths, task_model)
     if contact is None:

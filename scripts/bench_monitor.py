@@ -81,7 +81,7 @@ MONITOR_OPTIONS: dict[str, dict[str, Any]] = {}
 def score(rec: Recording, kind: str, start: str | None = None) -> dict:
     monitor = make_monitor(kind, NOISE, **MONITOR_OPTIONS.get(kind, {}))
     t0 = time.perf_counter()
-    labels = run_monitor(monitor, rec.times, rec.poses, rec.forces, start=start)
+    labels = run_monitor(monitor, rec.times, rec.poses, rec.forces, start=start, onset=False)
     per_sample = (time.perf_counter() - t0) / len(rec)
     return _scores(rec, labels, per_sample)
 
@@ -185,7 +185,7 @@ def compare(recs: list[Recording], kind: str, other: Callable[..., Any], rounds:
             for name, make in (("this", make_monitor), ("other", other)):
                 monitor = make(kind, NOISE, **MONITOR_OPTIONS.get(kind, {}))
                 t0 = time.perf_counter()
-                labels[name] = run_monitor(monitor, rec.times, rec.poses, rec.forces)
+                labels[name] = run_monitor(monitor, rec.times, rec.poses, rec.forces, onset=False)
                 best[name][i] = min(best[name][i], (time.perf_counter() - t0) / len(rec))
             if labels["this"] != labels["other"] and rec.source not in differ:
                 differ.append(rec.source)

@@ -91,7 +91,7 @@ def test_hysteresis_holds_a_noisy_constant_signal():
     times = np.arange(n) * 1e-3
     poses = q + rng.normal(0, noise.pose_std, (n, 4))
     forces = np.array([-4.0, 0.3, 0.0, 0.0]) + rng.normal(0, noise.force_std, (n, 4))
-    labels = run_monitor(MONITOR, times, poses, forces)
+    labels = run_monitor(MONITOR, times, poses, forces, onset=False)
     changes = [k for k in range(1, n) if labels[k] != labels[k - 1]]
     assert labels[-1] == ID["a-4"]
     assert len(changes) == 1  # no contact -> a-4 once, then no chatter
@@ -100,7 +100,7 @@ def test_hysteresis_holds_a_noisy_constant_signal():
     cfg = MONITOR.config
     assert changes[0] >= math.ceil(cfg.threshold / cfg.evidence_cap) - 1
     # Started in a-4 (a monitor running since before the series began): no event at all.
-    started = run_monitor(MONITOR, times, poses, forces, start=ID["a-4"])
+    started = run_monitor(MONITOR, times, poses, forces, start=ID["a-4"], onset=False)
     assert set(started) == {ID["a-4"]}
 
 
@@ -117,7 +117,9 @@ def test_step_keeps_state_immutable_and_filtered():
 def test_recognised_path_on_a_default_demonstration():
     """Regression: demo2 of the default set, the monitor expecting its header's noise."""
     rec = load_recording(default_demonstrations_dir() / "demo2.csv")
-    labels = run_monitor(make_monitor("geometric", rec.header["noise"]), *_signals(rec))
+    labels = run_monitor(
+        make_monitor("geometric", rec.header["noise"]), *_signals(rec), onset=False
+    )
     changes = [k for k in range(1, len(labels)) if labels[k] != labels[k - 1]]
     path = [CAT.by_id(labels[k]).label for k in [0, *changes]]
     assert path == ["no contact", "a-4+d-5", "a-4", "seated"]
@@ -126,7 +128,7 @@ def test_recognised_path_on_a_default_demonstration():
     # The feasible member sets it keeps per set of candidate primitives change no answer.
     uncached = make_monitor("geometric", rec.header["noise"])
     uncached.feasible_cache_size = 1
-    assert run_monitor(uncached, *_signals(rec)) == labels
+    assert run_monitor(uncached, *_signals(rec), onset=False) == labels
     assert len(uncached._feasible) == 1
 
 
@@ -149,7 +151,9 @@ def test_geometric_labels_on_the_bundled_demonstrations_unchanged():
     assert [p.name for p in paths] == sorted(GEOMETRIC_LABELS_SHA256)
     for path in paths:
         rec = load_recording(path)
-        labels = run_monitor(make_monitor("geometric", rec.header.get("noise")), *_signals(rec))
+        labels = run_monitor(
+            make_monitor("geometric", rec.header.get("noise")), *_signals(rec), onset=False
+        )
         digest = hashlib.sha256("\n".join(labels).encode()).hexdigest()
         assert digest == GEOMETRIC_LABELS_SHA256[path.name], path.name
 

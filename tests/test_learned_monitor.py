@@ -179,7 +179,7 @@ def test_hysteresis_on_a_noisy_constant_signal(small) -> None:
     noise = NoiseModel()
     poses = held.true_poses[k] + rng.normal(0, noise.pose_std, (n, 4))
     forces = held.true_forces[k] + rng.normal(0, noise.force_std, (n, 4))
-    got = run_monitor(monitor, 0.002 * np.arange(n), poses, forces)
+    got = run_monitor(monitor, 0.002 * np.arange(n), poses, forces, onset=False)
     first = got.index("20")
     # One event, no sooner than ``confirm`` samples, then no chatter.
     assert first >= monitor.config.confirm - 1
@@ -246,7 +246,7 @@ def test_a_challenger_must_win_by_the_margin(small) -> None:
     for margin, expected in ((0.0, ["2"] * 3 + ["20"] * 7), (0.2, ["2"] * 10)):
         config = LearnedMonitorConfig(confirm=4, margin=margin)
         monitor = LearnedMonitor(net, ids, cat, config=config)
-        assert run_monitor(monitor, times, poses, forces) == expected
+        assert run_monitor(monitor, times, poses, forces, onset=False) == expected
 
 
 def test_missing_and_corrupt_weights_are_refused(tmp_path) -> None:
@@ -366,12 +366,12 @@ def test_neighbours_only_restricts_the_winner(small) -> None:
     net = MLP([np.zeros((size, len(ids)), np.float32)], [bias], np.zeros(size), np.ones(size))
     poses, forces, times = np.zeros((20, 4)), np.zeros((20, 4)), 0.005 * np.arange(20)
     free = LearnedMonitor(net, ids, cat, config=LearnedMonitorConfig(confirm=2, margin=0.0))
-    assert run_monitor(free, times, poses, forces)[-1] == "44"
+    assert run_monitor(free, times, poses, forces, onset=False)[-1] == "44"
     config = LearnedMonitorConfig(confirm=2, margin=0.5, neighbours_only=True)
     held = LearnedMonitor(net, ids, cat, config=config)
     # Among no contact and its neighbours a-4 wins; from a-4, 44 is a neighbour.
     assert ("2", "20") in cat.events and ("20", "44") in cat.events
-    got = run_monitor(held, times, poses, forces)
+    got = run_monitor(held, times, poses, forces, onset=False)
     assert got[:1] == ["2"] and "20" in got and got[-1] == "44"
 
 

@@ -86,7 +86,7 @@ def test_geometric_monitor_reads_the_goal_on_a_noisy_series(peg):
     push = -5.0 * bottom.normal
     forces = np.vstack([np.zeros((n_free, 2)), np.tile(push, (n_seated, 1))])
     forces += rng.normal(0.0, sensors.force_std, forces.shape)
-    labels = run_monitor(monitor, np.arange(n_free + n_seated) * 1e-3, poses, forces)
+    labels = run_monitor(monitor, np.arange(n_free + n_seated) * 1e-3, poses, forces, onset=False)
     assert set(labels[:n_free]) == {NO_CONTACT_ID}
     changes = [k for k in range(1, len(labels)) if labels[k] != labels[k - 1]]
     assert [labels[k] for k in changes] == [SEATED_ID]

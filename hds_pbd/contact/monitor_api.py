@@ -90,8 +90,21 @@ def run_monitor(
     poses: np.ndarray,
     forces: np.ndarray,
     start: str | None = None,
+    *,
+    onset: bool = True,
 ) -> list[str]:
     """The recognised formation at every sample of a recorded series.
+
+    A monitor running on line can only enter a formation once its hysteresis has
+    confirmed it, a few samples after the contact changed. Reading a recording, the
+    samples that confirmed it are already known: with ``onset`` (the default) each
+    recognised change is stamped at the first of the consecutive samples that pointed to
+    the new formation (the hysteresis's run of ``candidate``), so that every sample is
+    read as the formation its evidence showed. The changes themselves, and which
+    formation each is to, are those of the on-line monitor; only their times move, by at
+    most the samples the hysteresis waited (``confirm``, or fewer). ``onset=False`` gives
+    the on-line reading, each change at the sample that confirmed it, as the loop's
+    Process Monitor sees it.
 
     Parameters
     ----------
@@ -107,19 +120,34 @@ def run_monitor(
         The formation the monitor is in before the first sample (default: its
         ``initial_state``, the task's start), as for a monitor running since before the
         series began.
+    onset
+        Stamp each change at the onset of its evidence (``True``) or at its detection.
 
     Returns
     -------
     list of str
-        ``state.current`` after each sample, length n.
+        The formation at each sample, length n: ``state.current`` after it, with the
+        samples of each confirming run relabelled when ``onset``.
     """
     state = monitor.initial_state()
     if start is not None:
         state = dc.replace(state, current=start)
-    out = []
+    out: list[str] = []
     poses = np.asarray(poses, dtype=float)
     forces = np.asarray(forces, dtype=float)
+    # Where the candidate's run began, and where the current formation was entered (-1:
+    # before the series). A change moves back to its run's start, but never onto the
+    # sample where the formation before it was entered: every visit keeps a sample.
+    run_start = entered = -1
     for k, t in enumerate(times):
-        state = monitor.step(state, float(t), poses[k], forces[k])
+        new = monitor.step(state, float(t), poses[k], forces[k])
+        if new.current != state.current:
+            if onset and state.candidate == new.current:
+                first = max(run_start, entered + 1)
+                out[first:k] = [new.current] * (k - first)
+            entered = run_start = k
+        elif new.candidate != state.candidate:
+            run_start = k
+        state = new
         out.append(state.current)
     return out

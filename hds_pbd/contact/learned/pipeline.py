@@ -129,7 +129,8 @@ def score_monitor(
 ) -> tuple[Figures, float]:
     """Figures of a monitor factory ``make(noise)`` on recordings, and its µs per sample.
 
-    Each recording is read by a monitor told the noise its header declares.
+    Each recording is read by a monitor told the noise its header declares, as a recording
+    is read (:func:`~hds_pbd.contact.monitor_api.run_monitor`: each change at its onset).
     """
     labels, cost, samples = [], 0.0, 0
     cache: dict[str, ContactMonitor] = {}
@@ -160,7 +161,10 @@ def tune(
     not below ``confirm`` is skipped) x ``sure_margins``; the best has the most state
     paths agreeing with the truth, then the fewest spurious plus missed events, then the
     shortest median delay, then the highest accuracy; among those whose median delay is at
-    most ``max_delay_ms`` when any is. ``monitor.config`` is left at the last setting tried;
+    most ``max_delay_ms`` when any is. The recordings are read as the loop's monitor reads
+    its sensors, each change at the sample that confirmed it (``run_monitor(...,
+    onset=False)``): the hysteresis is chosen for the loop, where its wait is a delay.
+    ``monitor.config`` is left at the last setting tried;
     ``monitor.noise`` (what :meth:`LearnedMonitor.save` writes) is left as it was.
     """
     configs = [
@@ -174,7 +178,7 @@ def tune(
     results = []
     for config in configs:
         monitor.config = config
-        labels = [run_monitor(monitor, r.times, r.poses, r.forces) for r in recordings]
+        labels = [run_monitor(monitor, r.times, r.poses, r.forces, onset=False) for r in recordings]
         results.append((config, score_labels(recordings, labels)))
     quick = [r for r in results if max_delay_ms is None or r[1].median_delay_ms <= max_delay_ms]
     best = max(
