@@ -17,8 +17,10 @@ MONITOR_KINDS = ("geometric", "learned")
 """The monitors :func:`hds_pbd.contact.monitors.make_monitor` makes, by name."""
 
 DEFAULT_MONITOR = "learned"
-"""The monitor used wherever none is named: the learned one, which reads the demonstrations
-and the loop's sensors best on held-out recordings (``docs/results/monitor.md``); the
+"""The monitor used wherever none is named: the learned one, which reads held-out
+demonstrations best and with which the closed loop seats its paths
+(``docs/results/monitor.md``, ``docs/results/defaults.md``; on the loop's sensor benchmark,
+scripted insertions it was not trained on, the geometric one reads more samples right); the
 geometric one is seed 000's interpretable method and the baseline."""
 
 
