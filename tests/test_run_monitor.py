@@ -118,3 +118,24 @@ def test_interpret_times_the_visits_at_their_onsets() -> None:
     onsets = [k for k in range(1, len(stamped)) if stamped[k] != stamped[k - 1]]
     assert [v.time for v in visits[1:]] == [float(rec.times[k]) for k in onsets]
     assert [v.state for v in visits] == [stamped[0], *(stamped[k] for k in onsets)]
+
+
+def test_learning_cuts_the_commands_on_line_and_times_the_paths_at_the_onsets() -> None:
+    from hds_pbd.learning import learn_from_recordings
+
+    path = default_demonstrations_dir() / "demo2.csv"
+    rec = load_recording(path)
+    learned = learn_from_recordings([path])
+    monitor = make_monitor("learned", rec.header.get("noise"))
+    online = run_monitor(monitor, rec.times, rec.poses, rec.forces, onset=False)
+    assert learned.labels == [online]  # what the commands were cut on
+    visits = interpret(rec, monitor)
+    (demo,) = learned.demonstrations.demos
+    assert demo.path == tuple(v.state for v in visits)
+    # Each segment lasts from its visit's onset to the next one's.
+    durations = [b.time - a.time for a, b in zip(visits, visits[1:])]
+    assert [s.time for s in demo.segments] == pytest.approx(durations, abs=1e-3)
+    detected = [float(rec.times[k]) for k in range(1, len(online)) if online[k] != online[k - 1]]
+    onsets = [v.time for v in visits[1:]]
+    assert len(onsets) == len(detected)
+    assert all(o <= d for o, d in zip(onsets, detected)) and onsets != detected
