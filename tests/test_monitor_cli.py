@@ -125,7 +125,7 @@ def test_text_with_truth(tmp_path, made):
     assert text.splitlines() == [
         f"recording  {path} (10 samples; monitor learned)",
         "path       2 -> 21 -> 27 -> 21 -> 27",
-        "events     4",
+        "events     4 (each at the onset of its evidence)",
         "      0.0300 s   2 -> 21",
         "      0.0700 s  21 -> 27",
         "      0.0800 s  27 -> 21",

@@ -66,8 +66,9 @@ def add_monitor_parser(subparsers: Any) -> argparse.ArgumentParser:
         description=(
             "Run a Process Monitor over a recording (columns t,x,y,theta,delta,fl_x,fl_y,"
             "fr_x,fr_y[,truth]; another task's: f_<cell>_x,f_<cell>_y per load cell) and "
-            "print the recognised state path; with a truth column, also the accuracy, the "
-            "confusion table and the event-detection delay."
+            "print the recognised state path, each event stamped at the first of the samples "
+            "that confirmed it; with a truth column, also the accuracy, the confusion table "
+            "and the events' delays from the truth's."
         ),
     )
     parser.add_argument("recording", metavar="RECORDING.csv", help="the recorded time series")
@@ -268,7 +269,7 @@ def format_report(report: dict[str, Any], monitor: str) -> str:
     lines = [
         f"recording  {report['recording']} ({report['samples']} samples; monitor {monitor})",
         f"path       {' -> '.join(report['path'])}",
-        f"events     {len(report['events'])}",
+        f"events     {len(report['events'])} (each at the onset of its evidence)",
     ]
     if report["events"]:
         width = max(len(e["from"]) for e in report["events"])
