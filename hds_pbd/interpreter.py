@@ -93,6 +93,7 @@ def interpret(
     monitor: ContactMonitor,
     *,
     half_length: float = DIMENSIONS.spindle.half_length,
+    labels: Sequence[str] | None = None,
 ) -> list[Visit]:
     """The state path a recording shows, with entry times and C-space lengths.
 
@@ -104,8 +105,12 @@ def interpret(
         The Process Monitor algorithm.
     half_length
         Characteristic length that converts yaw to metres, m.
+    labels
+        ``monitor``'s reading of the recording stamped at the onsets, when already made
+        (:func:`~hds_pbd.contact.monitor_api.read_both`); default: read here.
     """
-    labels = run_monitor(monitor, recording.times, recording.poses, recording.forces)
+    if labels is None:
+        labels = run_monitor(monitor, recording.times, recording.poses, recording.forces)
     travelled = cspace_increments(recording.times, recording.poses, half_length=half_length)
     visits = [Visit(state=labels[0], time=float(recording.times[0]), length=None)]
     last_k = 0

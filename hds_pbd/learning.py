@@ -89,7 +89,7 @@ def learn_from_recordings(
     """
     from hds_pbd.contact.formations import load_spindle_catalogue, spindle_task_path
     from hds_pbd.contact.localisation import demonstrated_gaps
-    from hds_pbd.contact.monitor_api import run_monitor
+    from hds_pbd.contact.monitor_api import read_both
     from hds_pbd.contact.task_build import read_task_directory
     from hds_pbd.contact.task_contact import (
         check_recording_task,
@@ -136,8 +136,9 @@ def learn_from_recordings(
             monitors[key] = make_task_monitor(kind, noise, contact)
         # The commands are cut where the loop's monitor, which runs on line, will see
         # each event; the state paths' times are the events' onsets.
-        labels.append(run_monitor(monitors[key], rec.times, rec.poses, rec.forces, onset=False))
-        paths.append((name, interpret(rec, monitors[key], half_length=half_length)))
+        online, stamped = read_both(monitors[key], rec.times, rec.poses, rec.forces)
+        labels.append(online)
+        paths.append((name, interpret(rec, monitors[key], half_length=half_length, labels=stamped)))
     demos = demonstrations_from_visits(paths, task_model)
     if contact is None:
         catalogue = load_spindle_catalogue()

@@ -131,10 +131,35 @@ def run_monitor(
         The formation at each sample, length n: ``state.current`` after it, with the
         samples of each confirming run relabelled when ``onset``.
     """
+    online, stamped = read_both(monitor, times, poses, forces, start)
+    return stamped if onset else online
+
+
+def read_both(
+    monitor: ContactMonitor,
+    times: Sequence[float],
+    poses: np.ndarray,
+    forces: np.ndarray,
+    start: str | None = None,
+) -> tuple[list[str], list[str]]:
+    """Both readings of :func:`run_monitor` from one pass of the monitor over the series.
+
+    Parameters
+    ----------
+    monitor, times, poses, forces, start
+        As :func:`run_monitor`'s.
+
+    Returns
+    -------
+    tuple of list of str
+        The on-line reading (``onset=False``) and the one stamped at the onsets
+        (``onset=True``), each of length n.
+    """
     state = monitor.initial_state()
     if start is not None:
         state = dc.replace(state, current=start)
-    out: list[str] = []
+    online: list[str] = []
+    moves: list[tuple[int, int, str]] = []  # (first, k, formation): samples first..k-1
     poses = np.asarray(poses, dtype=float)
     forces = np.asarray(forces, dtype=float)
     # Where the candidate's run began, and where the current formation was entered (-1:
@@ -144,12 +169,14 @@ def run_monitor(
     for k, t in enumerate(times):
         new = monitor.step(state, float(t), poses[k], forces[k])
         if new.current != state.current:
-            if onset and state.candidate == new.current:
-                first = max(run_start, entered + 1)
-                out[first:k] = [new.current] * (k - first)
+            if state.candidate == new.current:
+                moves.append((max(run_start, entered + 1), k, new.current))
             entered = run_start = k
         elif new.candidate != state.candidate:
             run_start = k
         state = new
-        out.append(state.current)
-    return out
+        online.append(state.current)
+    stamped = list(online)
+    for first, k, formation in moves:
+        stamped[first:k] = [formation] * (k - first)
+    return online, stamped
