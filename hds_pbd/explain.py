@@ -8,11 +8,13 @@ Plain Python over the planner's inputs (no Drake):
 - :func:`deciding_terms` compares a disposition's path with the paths it did not take (the
   best path by its stressed term alone, and the other dispositions' paths), term by term:
   the weighted difference of each cost term summed along the two paths, so that the term
-  that outweighed the others is named with its numbers.
+  that outweighed the others is named with its numbers, and by how much the chosen path
+  won in all (near ties are worth knowing: they turn on small changes of the readings).
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
@@ -100,11 +102,19 @@ class Comparison:
     advantage
         Cost term -> its weight times (its sum along ``other`` minus along the chosen path):
         positive where the chosen path is better in that term.
+    margin
+        The whole cost of ``other`` minus the chosen path's (> 0: by how much the chosen
+        path won; W_u included on undemonstrated events).
+    cost
+        The chosen path's whole cost (``margin`` as a share of it says how near a tie it
+        was: a small change to a demonstration's reading can turn a narrow one).
     """
 
     other: str
     why: str
     advantage: dict[str, float]
+    margin: float = math.nan
+    cost: float = math.nan
 
     @property
     def decisive(self) -> str:
@@ -112,12 +122,18 @@ class Comparison:
         return max(self.advantage, key=lambda k: self.advantage[k])
 
     def as_text(self) -> str:
-        """``over 2-..-1 (why): Cr +12.3 decided (Ct -5.1, Ce +1, Cn +0)``."""
+        """``over 2-..-1 (why): Cr +12.3 decided (Ct -5.1, Ce +1, Cn +0), won by 8.2 (1.5 %)``
+        (the share of the chosen path's cost)."""
         rest = ", ".join(f"{k} {v:+.3g}" for k, v in self.advantage.items() if k != self.decisive)
-        return (
+        text = (
             f"over {self.other} ({self.why}): {self.decisive} "
             f"{self.advantage[self.decisive]:+.3g} decided ({rest})"
         )
+        if math.isfinite(self.margin) and math.isfinite(self.cost) and self.cost > 0:
+            share = 100 * self.margin / self.cost
+            shown = f"{share:.0f}" if abs(share) >= 10 else f"{share:.2g}"
+            text += f", won by {self.margin:.3g} ({shown} %)"
+        return text
 
 
 def _term_sums(db_rows: dict, path: Sequence[str], terms: Sequence[str]) -> dict[str, float]:
@@ -186,5 +202,7 @@ def deciding_terms(
         mine = _term_sums(rows, chosen, model.terms)
         theirs = _term_sums(rows, path, model.terms)
         advantage = {t: w[TERM_WEIGHT[t]] * (theirs[t] - mine[t]) for t in model.terms}
-        out.append(Comparison("-".join(path), why, advantage))
+        cost = _term_sums(rows, chosen, ("cost",))["cost"]
+        margin = _term_sums(rows, path, ("cost",))["cost"] - cost
+        out.append(Comparison("-".join(path), why, advantage, margin, cost))
     return "-".join(chosen), out

@@ -83,3 +83,15 @@ def test_a_sketchs_strategy_is_its_own_head_and_body():
     }
     assert strategies_of(["2", "43", "16", "1"], shown) == ("tilt-and-rotate", "?")
     assert strategies_of(["2", "1"], shown) == ("straight-in", "straight-in or tilt-and-rotate")
+
+
+def test_the_margin_is_the_whole_cost_difference(example):
+    task, demos = example
+    path, (c,) = deciding_terms(task, demos, "path-length", "time", {"x": "A-C-G"})
+    # The weighted terms add up to the cost difference (every event demonstrated).
+    assert c.margin == pytest.approx(sum(c.advantage.values()))
+    assert c.margin == pytest.approx(10 * 100 - 0.005 + 2.0)
+    # A-B-G: W_t = 10 on 300 mm, Cr 1.03 + 1.01, Ce 1 + 1, Cn 1 + 1.
+    assert c.cost == pytest.approx(10 * 300 + 2.04 + 2 + 2)
+    # 1002 of 3006: 33 %.
+    assert c.as_text().endswith(", won by 1e+03 (33 %)")
