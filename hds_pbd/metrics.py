@@ -522,3 +522,52 @@ def ideal_detection_delay(
     energy = np.cumsum(np.sum(c * c, axis=1))
     reached = np.flatnonzero(energy >= (z * sigma) ** 2)
     return None if reached.size == 0 else float((reached[0] + 1) * dt)
+
+
+def ideal_accuracy(
+    times: Sequence[float] | np.ndarray,
+    event_times: Sequence[float],
+    delays: Sequence[float | None],
+) -> float:
+    """The per-sample accuracy of a detector that is right everywhere but while it waits.
+
+    Each true event ``i`` at ``event_times[i]`` is read ``delays[i]`` later (``None``:
+    never, so its samples up to the next event are wrong); every other sample is read
+    right. With the ideal detector's delays (:func:`ideal_detection_delay`) this bounds
+    the per-sample accuracy any monitor that expects nothing can reach on the recording.
+
+    Parameters
+    ----------
+    times
+        The sample times the accuracy is counted at, s; shape (n,), increasing.
+    event_times
+        The true events' times, s, increasing.
+    delays
+        One delay per event, s (>= 0), or ``None``.
+
+    Returns
+    -------
+    float
+        The fraction of ``times`` outside every event's wait, in [0, 1].
+
+    Raises
+    ------
+    ValueError
+        When ``times`` is empty, or the events and delays differ in number, or a delay is
+        negative or not finite.
+    """
+    t = np.asarray(times, dtype=float)
+    if t.size == 0:
+        raise ValueError("times must hold at least one sample")
+    if len(event_times) != len(delays):
+        raise ValueError(
+            f"event_times and delays differ in number: {len(event_times)} and {len(delays)}"
+        )
+    wrong = np.zeros(t.size, dtype=bool)
+    for i, (t0, d) in enumerate(zip(event_times, delays)):
+        if d is not None and not (math.isfinite(d) and d >= 0):
+            raise ValueError(f"delays[{i}] must be finite and >= 0 or None, got {d!r}")
+        following = event_times[i + 1] if i + 1 < len(event_times) else math.inf
+        end = following if d is None else min(t0 + d, following)
+        wrong |= (t >= t0) & (t < end)
+    return float(1.0 - wrong.mean())

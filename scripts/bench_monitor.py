@@ -34,7 +34,10 @@ the noise-free readings, from the event's sample on, and tests it against white 
 the benchmark's level (:func:`hds_pbd.metrics.ideal_detection_delay`), against the
 signals going on as they were. It bounds a monitor that expects nothing, and only where
 the change begins at the truth's event, as at a contact onset (the truth counts the contact
-from the first 0.05 N). A monitor that expects the event can be quicker: the learned
+from the first 0.05 N). It also prints, per motion, the per-sample accuracy of that ideal
+detector at the samples fed (``--every``): right everywhere but while it waits for each
+true event (:func:`hds_pbd.metrics.ideal_accuracy`), an upper bound for a monitor that
+expects nothing. A monitor that expects the event can be quicker: the learned
 monitor, trained on such motions, takes the approach seen in the pose as evidence of the
 contact to come. And where the truth changes after the signals did (it keeps a primitive
 while its points are within 0.1 mm, after the force has gone), any monitor can be.
@@ -65,7 +68,7 @@ from hds_pbd.contact.evaluation import (
 from hds_pbd.contact.monitor_api import run_monitor
 from hds_pbd.contact.monitors import make_monitor
 from hds_pbd.demonstration.scripted import HOVER_GAPS, hover_path, simulate_motion
-from hds_pbd.metrics import accuracy, events, match_events
+from hds_pbd.metrics import accuracy, events, ideal_accuracy, match_events
 from hds_pbd.recording import Recording, load_recording
 
 CATALOGUE_LABELLER = spindle_labeller()
@@ -194,6 +197,34 @@ def compare(recs: list[Recording], kind: str, other: Callable[..., Any], rounds:
     return {"this_s": mean["this"], "other_s": mean["other"], "differ": differ}
 
 
+def print_accuracy_bounds(
+    bounds: list[tuple[str, int, list[float]]], monitor_rows: dict[str, list[tuple[str, dict]]]
+) -> None:
+    """Per simulated motion, the per-sample accuracy of the ideal detector (load cells and
+    pose) at each z: right everywhere but while it waits for each true event (its
+    delay); the samples are those fed to the monitors. Beside it, each monitor's."""
+    z_head = "/".join(f"{z:g}" for z in BOUND_Z)
+    names = list(monitor_rows)
+    print(
+        "\nper-sample accuracy of the ideal detector that expects nothing (right but while "
+        f"it waits for each true event) at z = {z_head} σ, and each monitor's"
+    )
+    print(f"  {'motion':<46} {'ideal':>20} " + " ".join(f"{n:>10}" for n in names))
+    scored = {n: dict(rows) for n, rows in monitor_rows.items()}
+    for name, _n, accs in bounds:
+        print(
+            f"  {name:<46} {'/'.join(f'{a:.4f}' for a in accs):>20} "
+            + " ".join(f"{scored[m][name]['accuracy']:>10.4f}" for m in names)
+        )
+    total = sum(n for _, n, _ in bounds)
+    pooled = [sum(n * a[i] for _, n, a in bounds) / total for i in range(len(BOUND_Z))]
+    mine = {m: sum(n * scored[m][name]["accuracy"] for name, n, _ in bounds) / total for m in names}
+    print(
+        f"  {'all motions':<46} {'/'.join(f'{a:.4f}' for a in pooled):>20} "
+        + " ".join(f"{mine[m]:>10.4f}" for m in names)
+    )
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("recordings", nargs="*", help="more recordings (with truth) to score")
@@ -235,6 +266,7 @@ def main(argv: list[str] | None = None) -> int:
     recs: list[Recording] = []
     plant_cost = []
     bound_rows: list[tuple] = []
+    accuracy_bounds: list[tuple[str, int, list[float]]] = []
     for i, (tilt, squeeze, duration) in enumerate(variants[: args.motions]):
         name = f"insertion tilt={tilt:+.2f} squeeze={squeeze * 1e3:.0f}mm {duration:.0f}s"
         print(f"simulating {name}", file=sys.stderr)
@@ -253,7 +285,21 @@ def main(argv: list[str] | None = None) -> int:
         recs.append(rec)
         plant_cost.append(cost)
         if clean is not None:
-            bound_rows += ideal_bounds(rec, np.array(clean), np.array(clean_poses))
+            rows = ideal_bounds(rec, np.array(clean), np.array(clean_poses))
+            bound_rows += rows
+            # What a monitor that expects nothing could reach, counted at the fed samples.
+            fed = every_nth(rec, args.every).times if args.every > 1 else rec.times
+            starts = [e.t for e in events(rec.times, rec.truth)]
+            accuracy_bounds.append(
+                (
+                    name,
+                    len(fed),
+                    [
+                        ideal_accuracy(fed, starts, [r[2][i] for r in rows])
+                        for i in range(len(BOUND_Z))
+                    ],
+                )
+            )
     print("simulating seated, held still 2 s", file=sys.stderr)
     still, cost = simulate(
         "seated, held still", duration=2.0, tilt=None, squeeze=0.0, seed=99, noise=NOISE
@@ -338,6 +384,7 @@ def main(argv: list[str] | None = None) -> int:
             )
     if args.bound:
         print_bounds(bound_rows, monitor_rows)
+        print_accuracy_bounds(accuracy_bounds, monitor_rows)
     return 0
 
 
