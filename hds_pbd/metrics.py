@@ -13,7 +13,9 @@ Plain functions on label sequences (one label per sample) and event lists, no Dr
   formation at or after it, within a window; the delays, their median, the missed true events
   and the spurious recognised ones;
 - :func:`ideal_detection_delay`: how soon a detector could tell a known change of a signal
-  from white sensor noise (a lower bound on the delay of a monitor that expects nothing).
+  from white sensor noise (a lower bound on the delay of a monitor that expects nothing);
+- :func:`ideal_accuracy`: the per-sample accuracy of a detector right everywhere but while it
+  waits for each event (with the ideal delays: the bound of a monitor that expects nothing).
 """
 
 from __future__ import annotations
