@@ -548,7 +548,9 @@ def write_report(
                 "disposition did not take (the best by its stressed term alone, the other "
                 "dispositions' paths), with the weighted difference of each cost term summed "
                 "along the two paths (positive: in the selected path's favour; lengths in "
-                "mm) and the term that gained most."
+                "mm), the term that gained most, and by how much the selected path won in "
+                "all (its share of the selected path's cost: a small share is a near tie, "
+                "which a small change to a demonstration's reading can turn)."
             )
         )
         header, rows = story_table(summary, stories)
