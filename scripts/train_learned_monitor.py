@@ -6,19 +6,26 @@ Usage::
         [--held-out DIR] [--out PATH] [--tune-only WEIGHTS] [options]
 
 The shipped ``hds_pbd/data/spindle/learned_monitor.npz`` (every sample read on its own,
-the previous sample as context) was made by::
+its temporal context against an exponential average of the samples before, about 25 ms
+at 200 Hz) was made by::
 
     python scripts/bench_demonstrations.py -n 60 --seed0 2000 --jobs 1 --out build/train60
-    python scripts/bench_demonstrations.py -n 40 --seed0 2060 --jobs 1 --out build/train40b
+    python scripts/bench_demonstrations.py -n 60 --seed0 2100 --jobs 1 --out build/train2100
     python scripts/train_learned_monitor.py --demos build/train60 \
-        --out build/expA.npz --held-out hds_pbd/data/demonstrations
-    python scripts/train_learned_monitor.py --demos build/train60 \
-        --validation-demos build/train40b --tune-only build/expA.npz \
+        --validation-demos build/train2100 --context-alpha 0.2 --out build/expD.npz \
         --tune-confirm 2 3 4 --tune-margin 0.3 0.6 0.8 --tune-neighbours 0 \
         --tune-sure 0 2 --tune-sure-margin 0.75 0.9
+    python scripts/train_learned_monitor.py --demos build/train60 \
+        --validation-demos build/train2100 --tune-only build/expD.npz \
+        --tune-confirm 3 --tune-margin 0.6 --tune-neighbours 0 --tune-sure 0 \
+        --tune-sure-margin 0.75 --out hds_pbd/data/spindle/learned_monitor.npz
 
-(the simulations take about 10-20 s of wall each on one core; the training about 35
-minutes on a shared core, most of it the 30 epochs; the re-tuning a few minutes).
+The tuning picked confirm 2, margin 0.8. The second step sets the hysteresis to
+confirm 3, margin 0.6, with no sure wins: a single setting, so no tuning. That setting
+read the design demonstrations (seeds 9000-9049 and 9500-9549) about as well (mean 0.992
+against 0.990), and with confirm 2 the closed loop thrashed (``docs/results/monitor.md``).
+The simulations take about 10-20 s of wall each on one core, the training about 9 minutes
+on a shared core (most of it the 30 epochs), the re-tuning a few minutes.
 
 Trains the multilayer perceptron of :mod:`hds_pbd.contact.learned` (with
 :mod:`hds_pbd.contact.learned.pipeline`, which ``hds-pbd task train-monitor`` runs for any

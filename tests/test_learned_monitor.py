@@ -485,8 +485,8 @@ def test_step_keeps_an_exponential_context_and_the_weights_keep_alpha(small, tmp
     path = tmp_path / "a.npz"
     averaged.save(path)
     assert load_learned_monitor(path=path, catalogue=cat).context_alpha == 0.25
-    # The shipped weights: the previous sample as context.
-    assert load_learned_monitor().context_alpha == 1.0
+    # The shipped weights: the context against a 25 ms average at 200 Hz.
+    assert load_learned_monitor().context_alpha == 0.2
     # A file written before alpha existed reads as before it.
     with np.load(path) as data:
         old = {k: data[k] for k in data.files if k != "context_alpha"}
@@ -554,15 +554,16 @@ def test_synthetic_context_noise_is_the_averages() -> None:
 
 #: sha256 of the shipped learned monitor's full state after every sample of each bundled
 #: demonstration (the monitor expecting the header's noise): ``repr`` of (current,
-#: candidate, count, since, evidence, filtered), one line per sample. Recorded before the
-#: per-sample step was made cheaper: a faster step must read the same.
+#: candidate, count, since, evidence, filtered), one line per sample. Recorded for the
+#: weights shipped since 2026-12-22 (context against a 25 ms average): a faster step must
+#: read the same.
 LEARNED_STATES_SHA256 = {
-    "demo1.csv": "c137bb4d7e5a446821a36f1ae11e6aa98682ea7efaa550dd6302273315c10f98",
-    "demo2.csv": "df02ba689e031c7452e916711a7b9ab888b2f3bed33b88bea58a7aa39fbcaf47",
-    "demo3.csv": "99d13de3548b612a2bbc5a03d8f0d89bebb737cf2adfa3f438ceec9f9e1f6baf",
-    "demo4.csv": "865a075d0a85fc9562ca359a557a04c3c4b51483b44b39abff97f499ddef933b",
-    "demo5.csv": "004bf73d33f76a52def121bdc7bf494d1b392bbf9ac287f55b80459c299f19cc",
-    "demo6.csv": "4a33f6ed9e9595fd8fd0b4e844c5879b0f686c634e32e7c4ab1cba070e014243",
+    "demo1.csv": "a9d6796069245b0539a4b5783e70982c0c887061c2551c82400c8b79081ee8dd",
+    "demo2.csv": "25c49bd6090a0edcf0caa15aa6800ea9e1c18d209a7edcaae0266820574f0a57",
+    "demo3.csv": "3ce07b85cce58aa8ea2deab73ccc36270a20b81e6d912936eda1754ae36b602b",
+    "demo4.csv": "709993e6e86702b8e0c70faf3d4b4151cbd2d1e627fc0da9a7666412d3915746",
+    "demo5.csv": "afbd9cf002a7d263eefbdd36c73e7521cc2fc7db54e0e89838091080d18c68de",
+    "demo6.csv": "fa1af41c8e384b6f0408f46738d423b5a5418a85cc25b21bddd6dbed64d4ce52",
 }
 
 
@@ -594,7 +595,7 @@ def test_learned_states_on_the_bundled_demonstrations_unchanged() -> None:
                 (0, "2"),
                 (637, "33"),
                 (642, "62"),
-                (1116, "20"),
+                (1119, "20"),
                 (1147, "61"),
                 (1330, "1"),
             ]
