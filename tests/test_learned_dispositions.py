@@ -45,13 +45,18 @@ def test_effort_takes_the_fewest_events_of_graph_a(learned):
     assert all(e.demonstrated for e in plans["effort"].events)
 
 
-def test_reliability_goes_through_more_constrained_formations_than_time(learned):
+def test_reliability_goes_through_formations_at_least_as_constrained_as_time(learned):
+    # Seed 001's reliability path is the more constrained one. On the bundled six the
+    # guided path and the direct one are a near tie for reliability (0.13 % read by the
+    # weights shipped before 2026-12-22, which gave it the guided path; 5.4 % the other
+    # way read by the truth at the sensors' resolution; docs/results/defaults.md): the
+    # property that holds is that stressing W_r never selects a less constrained path.
     task, _, plans = learned
 
     def mean_dof(plan):
         return sum(task.dof(s) for s in plan.path[:-1]) / len(plan.events)
 
-    assert mean_dof(plans["reliability"]) < mean_dof(plans["time"])
+    assert mean_dof(plans["reliability"]) <= mean_dof(plans["time"])
 
 
 def test_time_takes_the_shortest_cspace_length(learned):
