@@ -66,7 +66,9 @@ def contact_sample():
 
 
 def test_process_monitor(contact_sample):
-    pose, forces, formation = contact_sample
+    _, _, formation = contact_sample
+    rec = load_recording(str(files("hds_pbd") / "data" / "demonstrations" / "demo1.csv"))
+    entered = int(np.flatnonzero(np.asarray(rec.truth) == formation)[0])
     system = ProcessMonitor()
     context = system.CreateDefaultContext()
     system.GetInputPort("spindle_pose").FixValue(context, np.array(DIMENSIONS.start_pose))
@@ -74,19 +76,21 @@ def test_process_monitor(contact_sample):
     system.GetInputPort("right_force").FixValue(context, np.zeros(2))
     system.ExecuteInitializationEvents(context)
     assert system.GetOutputPort("formation").Eval(context) == "2"  # no contact
-    # The spindle in contact: each forced update is one sensor sample of the monitor, which
-    # confirms a new formation over a few samples (its hysteresis).
-    system.GetInputPort("spindle_pose").FixValue(context, pose)
-    system.GetInputPort("left_force").FixValue(context, forces[:2])
-    system.GetInputPort("right_force").FixValue(context, forces[2:])
-    forced_unrestricted_update(system, context)
-    assert system.GetOutputPort("formation").Eval(context) == "2"
-    for k in range(1, 11):
-        context.SetTime(k * HDS_PERIOD_S)
+    # The demonstration's samples up to 0.2 s into its first contact, one forced update
+    # each (the recording's 5 ms is the monitor's period): the monitor confirms the new
+    # formation over a few samples (its hysteresis), and only it.
+    for k in range(entered + 40):
+        context.SetTime(float(rec.times[k]))
+        system.GetInputPort("spindle_pose").FixValue(context, rec.poses[k])
+        system.GetInputPort("left_force").FixValue(context, rec.forces[k][:2])
+        system.GetInputPort("right_force").FixValue(context, rec.forces[k][2:])
         forced_unrestricted_update(system, context)
+        if k == entered:
+            assert system.GetOutputPort("formation").Eval(context) == "2"  # not yet sure
     assert system.GetOutputPort("formation").Eval(context) == formation
     ((t, source, target),) = system.GetOutputPort("events").Eval(context)
-    assert (source, target) == ("2", formation) and 0.0 < t < 10 * HDS_PERIOD_S
+    assert (source, target) == ("2", formation)
+    assert rec.times[entered] <= t <= rec.times[entered] + 10 * HDS_PERIOD_S
 
 
 def test_ground_truth_formation(free_spindle):
