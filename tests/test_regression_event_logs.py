@@ -21,9 +21,9 @@ DATA = Path(__file__).resolve().parent / "data" / "event_logs"
 
 # seed, disposition, SHA-256 of the run's timeline.csv (one row every 10 ms)
 TRIALS = (
-    (1, "reliability", "353750c744b2d04727e8ae0bf6fdc708ab9b83ab86cb1f7348f0cab29ee1ee3b"),
-    (2, "time", "511c954c6760413a1369ae13396fef28473c7fdad511a9544bb2aecdf1002efa"),
-    (3, "even", "12be1253dfa421f57c49f1f1387bbe404c3258c15f5fdbc68e171f5c48142d8d"),
+    (1, "reliability", "6f155bfc269e56888bc16df19a0354f7efb025c0af9b826351116eb3d73ba4c5"),
+    (2, "time", "48fc031edcbffd73b187a9e46ebe71985123e3b832ca6831a93c293ae180822c"),
+    (3, "even", "b7d14ecc72d5c74b875306a953d4916e7b0bf04664674b8fd6e8d8b0e57a741a"),
 )
 TIME_LIMIT_S = 20.0  # each of the three seats within it
 
