@@ -195,14 +195,14 @@ def deciding_terms(
             candidates.append((tuple(text.split("-")), f"{other_name}'s path"))
     out: list[Comparison] = []
     seen = {chosen}
+    summed = (*model.terms, "cost")  # the terms, and the whole weighted cost
+    mine = _term_sums(rows, chosen, summed)
     for path, why in candidates:
         if path in seen or any((a, b) not in rows for a, b in zip(path[:-1], path[1:])):
             continue
         seen.add(path)
-        mine = _term_sums(rows, chosen, model.terms)
-        theirs = _term_sums(rows, path, model.terms)
+        theirs = _term_sums(rows, path, summed)
         advantage = {t: w[TERM_WEIGHT[t]] * (theirs[t] - mine[t]) for t in model.terms}
-        cost = _term_sums(rows, chosen, ("cost",))["cost"]
-        margin = _term_sums(rows, path, ("cost",))["cost"] - cost
-        out.append(Comparison("-".join(path), why, advantage, margin, cost))
+        margin = theirs["cost"] - mine["cost"]
+        out.append(Comparison("-".join(path), why, advantage, margin, mine["cost"]))
     return "-".join(chosen), out
